@@ -7,9 +7,11 @@
 #include "error.h"
 #include "force.h"
 #include "kspace.h"
+#include "neighbor.h"
 #include "update.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <mpi.h>
 
@@ -18,10 +20,11 @@ using namespace FixConst;
 
 static constexpr double MOMENT_OF_INERTIA_FACTOR = 0.4;    // I = 2/5 m r^2, solid sphere
 static constexpr double FOUR_PI = 12.566370614359172;
+static constexpr double REBUILD_SPEED_MARGIN = 2.0;    // peculiar speeds may grow in collisions before the next check
 
 FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), omega_orbit(0.0), background(false), gravity_constant(0.0), use_respa(false),
-    inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0)
+    inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0)
 {
   if (narg < 4) error->all(FLERR, "Illegal fix hill command: expected 'fix ID group hill Omega [keywords]'");
   omega_orbit = utils::numeric(FLERR, arg[3], false, lmp);
@@ -37,18 +40,27 @@ FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
       iarg += 2;
     } else if (strcmp(arg[iarg], "respa") == 0) {
       iarg++;
-      while (iarg < narg && strcmp(arg[iarg], "background") != 0) {
+      while (iarg < narg && strcmp(arg[iarg], "background") != 0 && strcmp(arg[iarg], "reneighbor") != 0) {
         int factor = utils::inumeric(FLERR, arg[iarg], false, lmp);
         if (factor < 1) error->all(FLERR, "Fix hill: respa loop factors must be >= 1, got {}", arg[iarg]);
         respa_loop.push_back(factor);
         iarg++;
       }
       if (respa_loop.empty()) error->all(FLERR, "Fix hill: keyword respa needs loop factors n1 n2 ...");
+    } else if (strcmp(arg[iarg], "reneighbor") == 0) {
+      if (iarg + 2 > narg || strcmp(arg[iarg + 1], "flow") != 0)
+        error->all(FLERR, "Fix hill: keyword reneighbor takes the value 'flow'");
+      flow_reneighbor = true;
+      iarg += 2;
     } else {
-      error->all(FLERR, "Fix hill: unknown keyword {} (allowed: background, respa)", arg[iarg]);
+      error->all(FLERR, "Fix hill: unknown keyword {} (allowed: background, respa, reneighbor)", arg[iarg]);
     }
   }
   time_integrate = 1;
+  if (flow_reneighbor) {
+    force_reneighbor = 1;
+    next_reneighbor = -1;
+  }
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     error->all(FLERR, "Fix hill requires atom_style sphere (radius, rmass, omega, torque)");
 }
@@ -58,6 +70,7 @@ int FixHill::setmask()
   int mask = INITIAL_INTEGRATE | FINAL_INTEGRATE | INITIAL_INTEGRATE_RESPA | FINAL_INTEGRATE_RESPA | PRE_EXCHANGE |
       END_OF_STEP;
   if (background) mask |= POST_FORCE | POST_FORCE_RESPA;
+  if (flow_reneighbor) mask |= POST_INTEGRATE | POST_INTEGRATE_RESPA | POST_NEIGHBOR;
   return mask;
 }
 
@@ -69,6 +82,10 @@ void FixHill::init()
   if (!use_respa && !respa_loop.empty())
     error->all(FLERR, "Fix hill: keyword respa given but run_style is not respa");
   set_level_steps();
+  if (flow_reneighbor && !neighbor->build_once)
+    error->all(FLERR, "Fix hill reneighbor flow decides the neighbor rebuilds itself: use 'neigh_modify once yes'");
+  if (flow_reneighbor && !domain->triclinic)
+    error->all(FLERR, "Fix hill reneighbor flow needs the triclinic (sheared) box");
   tilt_rate = domain->triclinic ? 1.5 * omega_orbit * domain->yprd : 0.0;
   tilt_ahead = 0.0;
   tilt_set = domain->xy;
@@ -95,10 +112,15 @@ void FixHill::setup(int vflag)
   inner_calls = 0;
 }
 
-// Advance the box tilt with the particles' clock (see fix_hill.h): xy += 1.5 Omega L_Y dt.
+// Advance the box with the particles' clock (see fix_hill.h): xy += 1.5 Omega L_Y dt, and the X edges move with
+// the flow at Y = ylo, 1.5 Omega ylo, so that the whole box comoves with the shear flow.
 void FixHill::advance_tilt(double dt)
 {
+  time_since_build += dt;
   if (tilt_rate == 0.0) return;
+  const double edge_shift = 1.5 * omega_orbit * domain->boxlo[1] * dt;
+  domain->boxlo[0] += edge_shift;
+  domain->boxhi[0] += edge_shift;
   domain->xy += tilt_rate * dt;
   tilt_ahead += tilt_rate * dt;
   tilt_set = domain->xy;
@@ -111,12 +133,82 @@ void FixHill::advance_tilt(double dt)
 // now, not at fix deform's next end_of_step (else the first force after a flip comes from the old basis).
 void FixHill::pre_exchange()
 {
+  recentre_box();
   if (tilt_rate == 0.0 || domain->xy == tilt_set) return;
   domain->xy += tilt_ahead;
   tilt_set = domain->xy;
   domain->set_global_box();
   domain->set_local_box();
   if (force->kspace) force->kspace->setup();
+}
+
+// The comoving box drifts along X by 0.75 Omega L_Y per unit time; at a rebuild, before the atoms are remapped,
+// move it back by whole periods L_X (a lattice translation: no atom or image changes place).
+void FixHill::recentre_box()
+{
+  if (tilt_rate == 0.0) return;
+  const double periods = std::round(0.5 * (domain->boxlo[0] + domain->boxhi[0]) / domain->xprd);
+  if (periods == 0.0) return;
+  domain->boxlo[0] -= periods * domain->xprd;
+  domain->boxhi[0] -= periods * domain->xprd;
+  domain->set_global_box();
+  domain->set_local_box();
+}
+
+// Reference positions of a fresh neighbor list, in box (lamda) coordinates, which the comoving box keeps fixed
+// for particles that follow the shear flow.
+void FixHill::post_neighbor()
+{
+  if (!flow_reneighbor) return;
+  double **x = atom->x;
+  const int nlocal = atom->nlocal;
+  lamda_at_build.resize(3 * (size_t) nlocal);
+  for (int i = 0; i < nlocal; i++) domain->x2lamda(x[i], &lamda_at_build[3 * (size_t) i]);
+  time_since_build = 0.0;
+}
+
+void FixHill::setup_post_neighbor()
+{
+  post_neighbor();
+}
+
+// Shear-aware rebuild criterion (see fix_hill.h). Called after the positions of a (outer) step are updated and
+// before Neighbor::decide(); it must also cover the steps until the next call, one update->dt later.
+void FixHill::post_integrate()
+{
+  if (!flow_reneighbor) return;
+  double **x = atom->x, **v = atom->v;
+  const double *h = domain->h;
+  const int nlocal = atom->nlocal;
+  int stale = lamda_at_build.size() != 3 * (size_t) nlocal;    // atoms added or removed between runs
+  int any_stale;
+  MPI_Allreduce(&stale, &any_stale, 1, MPI_INT, MPI_MAX, world);
+  if (any_stale) {
+    next_reneighbor = update->ntimestep;
+    return;
+  }
+  double local[2] = {0.0, 0.0};    // max |d|^2 (displacement off the flow since the build), max |v - v_flow|^2
+  for (int i = 0; i < nlocal; i++) {
+    double lamda[3];
+    domain->x2lamda(x[i], lamda);
+    const double *held = &lamda_at_build[3 * (size_t) i];
+    const double dl0 = lamda[0] - held[0], dl1 = lamda[1] - held[1], dl2 = lamda[2] - held[2];
+    const double dx = h[0] * dl0 + h[5] * dl1 + h[4] * dl2, dy = h[1] * dl1 + h[3] * dl2, dz = h[2] * dl2;
+    local[0] = std::max(local[0], dx * dx + dy * dy + dz * dz);
+    const double vx = v[i][0] - 1.5 * omega_orbit * x[i][1];
+    local[1] = std::max(local[1], vx * vx + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+  }
+  double global[2];
+  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, world);
+  const double ahead = update->dt;
+  const double drift = std::sqrt(global[0]) + REBUILD_SPEED_MARGIN * std::sqrt(global[1]) * ahead;
+  const double shear = 1.5 * omega_orbit * neighbor->cutneighmax * (time_since_build + ahead);
+  if (2.0 * drift + shear > neighbor->skin) next_reneighbor = update->ntimestep;
+}
+
+void FixHill::post_integrate_respa(int ilevel, int /*iloop*/)
+{
+  if (ilevel == (int) level_step.size() - 1) post_integrate();
 }
 
 // fix deform has just set the box for the end of this step: the lattice and the particles agree again.

@@ -17,11 +17,26 @@
  * the same value at the end of each (outer) step and performs the flips; after a flip this fix re-applies the
  * increments fix deform has not yet counted.
  *
- * Syntax: fix ID group hill Omega [background G] [respa n1 n2 ...]
+ * Comoving box: the X edges move with the flow at Y = ylo (1.5 Omega ylo) while the tilt grows, so every point of
+ * the box moves with the shear flow v_X = 1.5 Omega Y and a particle on the flow keeps its box (lamda)
+ * coordinates; PPPM's grid, the bins and the MPI subdomains then comove with the flow. At rebuilds the box is moved
+ * back by whole periods L_X.
+ *
+ * Shear-aware rebuilds (keyword reneighbor flow, with `neigh_modify once yes`): LAMMPS's own check counts the
+ * absolute motion of atoms and box corners, which in a shearing box is the flow itself (1.5 Omega L_Y / 2 at the
+ * radial edges) and forces a rebuild every ~skin / (Omega L_Y) whatever the particles do. A pair's separation
+ * changes only by the particles' displacements off the flow, d_i = h (lamda_i - lamda_i,build), and by the
+ * flow's shear across the pair, 1.5 Omega |Y_ij| t with |Y_ij| <= cutneighmax for any pair that can come within the
+ * force cutoff. The fix forces a rebuild before 2 max|d| + 1.5 Omega cutneighmax t can reach the skin, looking one
+ * (outer) step ahead with 2x the largest peculiar speed |v - v_flow|. Rebuild intervals then depend on the
+ * velocity dispersion, not on the patch size.
+ *
+ * Syntax: fix ID group hill Omega [background G] [respa n1 n2 ...] [reneighbor flow]
  *   background G : add f_Z,i += -(4 pi G m_i M_tot / V)(Z_i - Z_cm), G in m^3 kg^-1 s^-2; cancels the vertical
  *                  field of the neutralising background PPPM adds in a z-periodic box (applied on the outermost
  *                  respa level, where kspace runs)
  *   respa n1 ... : the loop factors given to run_style respa (needed for the per-level steps; checked at run time)
+ *   reneighbor flow : the fix decides neighbor rebuilds from motion off the shear flow (needs neigh_modify once yes)
  */
 #ifndef RINGLMP_FIX_HILL_H
 #define RINGLMP_FIX_HILL_H
@@ -47,6 +62,10 @@ class FixHill : public Fix {
   void post_force_respa(int, int, int) override;
   void final_integrate_respa(int, int) override;
   void reset_dt() override;
+  void post_integrate() override;
+  void post_integrate_respa(int, int) override;
+  void post_neighbor() override;
+  void setup_post_neighbor() override;
 
  private:
   double omega_orbit;              // s^-1
@@ -61,8 +80,13 @@ class FixHill : public Fix {
   double tilt_ahead;               // tilt added since fix deform last set the box, m
   double tilt_set;                 // xy as this fix last set it, m
 
+  bool flow_reneighbor;                 // this fix decides neighbor rebuilds (keyword reneighbor flow)
+  std::vector<double> lamda_at_build;   // box coordinates of the local atoms at the last neighbor build
+  double time_since_build;              // s
+
   void kick(double dt_half);
   void advance_tilt(double dt);
+  void recentre_box();
   void hill_flow(double dt);
   void set_level_steps();
 };

@@ -20,8 +20,7 @@ DUMP_NAME = "dump.lammpstrj"
 CHECKPOINT_STEM = "checkpoint"
 DUMP_COLUMNS = "id x y z vx vy vz omegax omegay omegaz radius mass"  # read by ringlmp.analysis.dump
 TEMPLATE_NAME = "ring_patch.lmp.j2"
-NEIGHBOR_SKIN_RADII = 1.0  # smallest neighbor skin, in particle radii (best of 0.5-3 R, docs/performance.md)
-STEPS_PER_TILT_REBUILD = 50  # a sheared box forces a rebuild when its corners move ~ one skin: make that rare
+NEIGHBOR_SKIN_RADII = 1.0  # neighbor skin, in particle radii (docs/performance.md)
 
 
 def template_directory() -> Path:
@@ -129,7 +128,7 @@ def render_deck(config: Config, interactions_: Interactions, *, standalone: bool
         version=__version__, omega_orbit=_fmt(config.omega_orbit), timestep=_fmt(plan.timestep),
         steps_per_orbit=f"{plan.steps_per_orbit:.6g}", n_particles=config.n_particles,
         restart_file=restart_file or "", data_file=DATA_NAME,
-        neighbor_skin=_fmt(neighbor_skin(config, interactions_.respa_inner)),
+        neighbor_skin=_fmt(neighbor_skin(config)),
         pair_style=interactions_.pair_style, pair_coeffs=interactions_.pair_coeffs,
         gravity_commands=interactions_.gravity_commands, run_style=interactions_.run_style,
         tilt_rate=_fmt(tilt_rate(config)), hill_keywords=interactions_.hill_keywords,
@@ -140,18 +139,13 @@ def render_deck(config: Config, interactions_: Interactions, *, standalone: bool
     return _environment().get_template(TEMPLATE_NAME).render(**values)
 
 
-def neighbor_skin(config: Config, respa_inner: int) -> float:
-    """Neighbor skin, m.
+def neighbor_skin(config: Config) -> float:
+    """Neighbor skin, m: NEIGHBOR_SKIN_RADII R.
 
-    A sheared box forces a rebuild when its corners have moved about one skin (LAMMPS's neighbor check counts
-    the corner motion), and each rebuild also rebuilds gravity's long coul/long list. The skin is therefore at
-    least NEIGHBOR_SKIN_RADII R; wide enough that the tilt forces a rebuild only every STEPS_PER_TILT_REBUILD
-    contact steps; and, since under rRESPA lists are checked once per outer step, wider than 2.5 outer steps of
-    corner motion, so that no rebuild is ever "dangerous" (a contact across the radial boundary missed)."""
-    corner_speed = tilt_rate(config)
-    return max(NEIGHBOR_SKIN_RADII * config.particles.radius,
-               STEPS_PER_TILT_REBUILD * corner_speed * config.timestep,
-               2.5 * corner_speed * config.timestep * respa_inner)
+    fix hill (reneighbor flow) rebuilds the lists only when particles have moved off the shear flow, or the flow
+    has sheared pairs, by about a skin; the skin therefore need not grow with the patch or with the rRESPA outer
+    step (docs/performance.md)."""
+    return NEIGHBOR_SKIN_RADII * config.particles.radius
 
 
 def tilt_rate(config: Config) -> float:

@@ -2,8 +2,10 @@
 
 LAMMPS axes relate to Hill axes by X = y_hill, Y = -x_hill, Z = z_hill (positions, velocities and spins alike);
 the triclinic box (L_X, L_Y, L_Z, tilt xy) has Hill lattice rows e_radial = (L_Y, -xy, 0),
-e_azimuthal = (0, L_X, 0), e_vertical = (0, 0, L_Z). Positions are taken relative to the box centre and wrapped
-into the Hill rectangle; a particle moved by a radial lattice vector gets the image's shear velocity.
+e_azimuthal = (0, L_X, 0), e_vertical = (0, 0, L_Z). Radial and vertical positions are taken relative to the box
+centre (Hill x = 0 is where the shear flow is at rest); azimuths are kept as LAMMPS has them (ringlmp's box
+comoves with the flow, so its X centre drifts) and, like all positions, wrapped into the Hill rectangle; a particle
+moved by a radial lattice vector gets the image's shear velocity.
 
 Atoms are parsed by MDAnalysis' ``DumpReader`` (which sorts rows by id). Coordinates and velocities are taken from
 its float64 ``additional_columns`` rather than ``ts.positions`` / ``ts.velocities`` (float32), and the box bounds
@@ -75,7 +77,7 @@ def convert_dump(dump_path, out_path, omega_orbit: float, timestep: float, param
             edges = np.array([[lengths[1], -xy, 0.0], [0.0, lengths[0], 0.0], [0.0, 0.0, lengths[2]]])
             lattice = ShearLattice.from_edges(edges)
             centre = lo + 0.5 * lengths
-            positions = _lammps_to_hill(data["x"] - centre[0], data["y"] - centre[1], data["z"] - centre[2])
+            positions = _lammps_to_hill(data["x"], data["y"] - centre[1], data["z"] - centre[2])
             velocities = _lammps_to_hill(data["vx"], data["vy"], data["vz"])
             spins = _lammps_to_hill(data["omegax"], data["omegay"], data["omegaz"])
             positions[:, 0], positions[:, 1], n_radial = lattice.wrap(positions[:, 0], positions[:, 1])
