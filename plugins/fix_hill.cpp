@@ -21,10 +21,11 @@ using namespace FixConst;
 static constexpr double MOMENT_OF_INERTIA_FACTOR = 0.4;    // I = 2/5 m r^2, solid sphere
 static constexpr double FOUR_PI = 12.566370614359172;
 static constexpr double REBUILD_SPEED_MARGIN = 2.0;    // peculiar speeds may grow in collisions before the next check
+static constexpr int MAX_STEPS_BETWEEN_CHECKS = 1000;
 
 FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), omega_orbit(0.0), background(false), gravity_constant(0.0), use_respa(false),
-    inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0)
+    inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0), steps_to_check(0)
 {
   if (narg < 4) error->all(FLERR, "Illegal fix hill command: expected 'fix ID group hill Omega [keywords]'");
   omega_orbit = utils::numeric(FLERR, arg[3], false, lmp);
@@ -165,6 +166,7 @@ void FixHill::post_neighbor()
   lamda_at_build.resize(3 * (size_t) nlocal);
   for (int i = 0; i < nlocal; i++) domain->x2lamda(x[i], &lamda_at_build[3 * (size_t) i]);
   time_since_build = 0.0;
+  steps_to_check = 0;
 }
 
 void FixHill::setup_post_neighbor()
@@ -173,12 +175,16 @@ void FixHill::setup_post_neighbor()
 }
 
 // Shear-aware rebuild criterion (see fix_hill.h). Called after the positions of a (outer) step are updated and
-// before Neighbor::decide(); it must also cover the steps until the next call, one update->dt later.
+// before Neighbor::decide(). With d the largest displacement off the flow, v the largest peculiar speed and t the
+// time since the build, the pair bound j steps of update->dt ahead is
+//   g(j) = 2 (d + REBUILD_SPEED_MARGIN v j dt) + 1.5 Omega cutneighmax (t + j dt):
+// rebuild now if g(1) > skin, else check again after the last j with g(j) <= skin.
 void FixHill::post_integrate()
 {
   if (!flow_reneighbor) return;
+  if (--steps_to_check > 0) return;
   double **x = atom->x, **v = atom->v;
-  const double *h = domain->h;
+  const double *h = domain->h, *lo = domain->boxlo;
   const int nlocal = atom->nlocal;
   int stale = lamda_at_build.size() != 3 * (size_t) nlocal;    // atoms added or removed between runs
   int any_stale;
@@ -187,23 +193,29 @@ void FixHill::post_integrate()
     next_reneighbor = update->ntimestep;
     return;
   }
+  const double shear_rate = 1.5 * omega_orbit;
   double local[2] = {0.0, 0.0};    // max |d|^2 (displacement off the flow since the build), max |v - v_flow|^2
   for (int i = 0; i < nlocal; i++) {
-    double lamda[3];
-    domain->x2lamda(x[i], lamda);
-    const double *held = &lamda_at_build[3 * (size_t) i];
-    const double dl0 = lamda[0] - held[0], dl1 = lamda[1] - held[1], dl2 = lamda[2] - held[2];
-    const double dx = h[0] * dl0 + h[5] * dl1 + h[4] * dl2, dy = h[1] * dl1 + h[3] * dl2, dz = h[2] * dl2;
+    const double *held = &lamda_at_build[3 * (size_t) i];    // where the flow has carried the build position
+    const double dx = x[i][0] - (lo[0] + h[0] * held[0] + h[5] * held[1] + h[4] * held[2]);
+    const double dy = x[i][1] - (lo[1] + h[1] * held[1] + h[3] * held[2]);
+    const double dz = x[i][2] - (lo[2] + h[2] * held[2]);
     local[0] = std::max(local[0], dx * dx + dy * dy + dz * dz);
-    const double vx = v[i][0] - 1.5 * omega_orbit * x[i][1];
+    const double vx = v[i][0] - shear_rate * x[i][1];
     local[1] = std::max(local[1], vx * vx + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
   }
   double global[2];
   MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, world);
-  const double ahead = update->dt;
-  const double drift = std::sqrt(global[0]) + REBUILD_SPEED_MARGIN * std::sqrt(global[1]) * ahead;
-  const double shear = 1.5 * omega_orbit * neighbor->cutneighmax * (time_since_build + ahead);
-  if (2.0 * drift + shear > neighbor->skin) next_reneighbor = update->ntimestep;
+  const double dt = update->dt;
+  const double shear_speed = shear_rate * neighbor->cutneighmax;
+  const double slack = neighbor->skin - 2.0 * std::sqrt(global[0]) - shear_speed * time_since_build;
+  const double growth = 2.0 * REBUILD_SPEED_MARGIN * std::sqrt(global[1]) * dt + shear_speed * dt;    // per step
+  const double steps_safe = slack / growth;
+  if (steps_safe < 1.0) {
+    next_reneighbor = update->ntimestep;
+  } else {
+    steps_to_check = (int) std::min(steps_safe, (double) MAX_STEPS_BETWEEN_CHECKS);
+  }
 }
 
 void FixHill::post_integrate_respa(int ilevel, int /*iloop*/)

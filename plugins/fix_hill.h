@@ -27,9 +27,10 @@
  * radial edges) and forces a rebuild every ~skin / (Omega L_Y) whatever the particles do. A pair's separation
  * changes only by the particles' displacements off the flow, d_i = h (lamda_i - lamda_i,build), and by the
  * flow's shear across the pair, 1.5 Omega |Y_ij| t with |Y_ij| <= cutneighmax for any pair that can come within the
- * force cutoff. The fix forces a rebuild before 2 max|d| + 1.5 Omega cutneighmax t can reach the skin, looking one
- * (outer) step ahead with 2x the largest peculiar speed |v - v_flow|. Rebuild intervals then depend on the
- * velocity dispersion, not on the patch size.
+ * force cutoff. The fix forces a rebuild before 2 max|d| + 1.5 Omega cutneighmax t can reach the skin, looking
+ * ahead with 2x the largest peculiar speed |v - v_flow|; it evaluates the bound again only when that look-ahead
+ * says it could (at most every 1000 steps). Rebuild intervals then depend on the velocity dispersion, not on the
+ * patch size.
  *
  * Syntax: fix ID group hill Omega [background G] [respa n1 n2 ...] [reneighbor flow]
  *   background G : add f_Z,i += -(4 pi G m_i M_tot / V)(Z_i - Z_cm), G in m^3 kg^-1 s^-2; cancels the vertical
@@ -83,6 +84,7 @@ class FixHill : public Fix {
   bool flow_reneighbor;                 // this fix decides neighbor rebuilds (keyword reneighbor flow)
   std::vector<double> lamda_at_build;   // box coordinates of the local atoms at the last neighbor build
   double time_since_build;              // s
+  int steps_to_check;                   // (outer) steps until the criterion must be evaluated again
 
   void kick(double dt_half);
   void advance_tilt(double dt);
