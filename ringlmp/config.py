@@ -197,7 +197,7 @@ class Gravity:
             raise ConfigError(f"gravity.enabled = {self.enabled!r}: must be true or false")
         _number("gravity.accuracy", self.accuracy, 1.0e-6, 0.1)
         if self.respa_inner != "auto":
-            _integer("gravity.respa_inner", self.respa_inner, 1, 64)
+            _integer("gravity.respa_inner", self.respa_inner, 1, 1024)
 
 
 @dataclass(frozen=True)

@@ -74,11 +74,14 @@ MAX_FFT_POINTS = 2**27  # refuse meshes above this (about 2 GB of FFT work array
 # Cost model, microseconds on one core (fit in benchmarks/bench_gravity.py, docs/gravity.md): per pair in the
 # coul/long neighbour list (half list, rc + skin), per particle per stencil point (make_rho + fieldforce), per mesh
 # point per FFT (times log2 of the mesh size; ik PPPM does 4 FFTs per step) and per mesh point for the Green's
-# function that fix deform makes PPPM recompute every (outer) step.
+# function that fix deform makes PPPM recompute every (outer) step; and per extra ghost atom (the shell the gravity
+# cutoff adds beyond the contacts' one) per inner step, for its forward and reverse communication (measured at
+# N = 8000: comm time at rc = 15 m against rc = 3 m, docs/gravity.md).
 COST_PER_PAIR = 0.0093
 COST_PER_STENCIL_POINT = 0.002
 COST_PER_FFT_POINT_LOG = 0.0035
 COST_PER_GREENS_POINT = 0.105
+COST_PER_GHOST_STEP = 0.03
 
 
 def reference_force(config: Config) -> float:
@@ -202,15 +205,28 @@ def box_lammps(config: Config, box_height: float | None = None) -> tuple[float, 
     return (azimuthal, radial, config.box_height if box_height is None else box_height)
 
 
+def extra_ghosts_per_particle(cutoff: float, box: tuple[float, float, float], radius: float) -> float:
+    """Ghost atoms per particle that a gravity cutoff (m) adds to the contacts' ghost shell (2R + skin wide)."""
+    skin = NEIGHBOR_SKIN_RADII * radius
+    area = box[0] * box[1]
+
+    def shell(width):
+        return (box[0] + 2.0 * width) * (box[1] + 2.0 * width) / area - 1.0
+    return max(0.0, shell(cutoff + skin) - shell(2.0 * radius + skin))
+
+
 def estimated_cost(cutoff: float, order: int, mesh: tuple[int, int, int], n_particles: int,
-                   number_per_area: float, radius: float) -> float:
-    """Estimated gravity cost per particle per force evaluation, microseconds (see the COST_* constants)."""
+                   number_per_area: float, radius: float, box: tuple[float, float, float],
+                   inner_steps: int) -> float:
+    """Estimated gravity cost per particle per force evaluation, microseconds (see the COST_* constants), when
+    one evaluation serves `inner_steps` contact steps (its ghosts are communicated on every one of them)."""
     reach = cutoff + NEIGHBOR_SKIN_RADII * radius
     pairs = 0.5 * math.pi * reach**2 * number_per_area
     points = mesh[0] * mesh[1] * mesh[2]
     per_particle_points = points / n_particles
     return (COST_PER_PAIR * pairs + COST_PER_STENCIL_POINT * order**3
-            + per_particle_points * (4.0 * COST_PER_FFT_POINT_LOG * math.log2(points) + COST_PER_GREENS_POINT))
+            + per_particle_points * (4.0 * COST_PER_FFT_POINT_LOG * math.log2(points) + COST_PER_GREENS_POINT)
+            + COST_PER_GHOST_STEP * inner_steps * extra_ghosts_per_particle(cutoff, box, radius))
 
 
 @dataclass(frozen=True)
@@ -295,7 +311,8 @@ def settings_for(config: Config, g_ewald: float, mesh: tuple[int, int, int], cut
         error_real=real_space_error(g_ewald, cutoff, number_per_area),
         error_kspace=kspace_error(mesh, box, g_ewald, order, number_per_area, radius),
         error_images=image_error(box[2], max(box[0], box[1])),
-        estimated_cost=estimated_cost(cutoff, order, mesh, config.n_particles, number_per_area, radius))
+        estimated_cost=estimated_cost(cutoff, order, mesh, config.n_particles, number_per_area, radius, box,
+                                      respa_inner_steps(config)))
 
 
 def choose_pppm(config: Config, box_height: float | None = None, cutoffs=None, orders=ORDERS) -> PPPMSettings:
@@ -316,6 +333,7 @@ def choose_pppm(config: Config, box_height: float | None = None, cutoffs=None, o
     budget = math.sqrt(accuracy**2 - eps_img**2)
     number_per_area = config.n_particles / (box[0] * box[1])
     radius = config.particles.radius
+    inner_steps = respa_inner_steps(config)
     longest_cutoff = 0.5 * min(box)
     best = None
     if cutoffs is None:
@@ -348,7 +366,8 @@ def choose_pppm(config: Config, box_height: float | None = None, cutoffs=None, o
                             _next_factorable(math.ceil(box[2] / h_z)))
                     if mesh[0] * mesh[1] * mesh[2] > MAX_FFT_POINTS:
                         continue
-                    cost = estimated_cost(cutoff, order, mesh, config.n_particles, number_per_area, radius)
+                    cost = estimated_cost(cutoff, order, mesh, config.n_particles, number_per_area, radius, box,
+                                          inner_steps)
                     if best is None or cost < best[0]:
                         best = (cost, g_ewald, mesh, cutoff, order)
     if best is None:
@@ -363,19 +382,24 @@ def background_keyword(settings: PPPMSettings) -> str:
     return f"background {settings.background_gravity!r}"
 
 
-KICK_VELOCITY_FRACTION = 0.01  # largest gravity kick per outer step, in units of Omega R
-SLOW_TIME_FRACTION = 1.0e-3  # largest outer step, in units of min(1/Omega, 1/sqrt(G rho))
+KICK_VELOCITY_FRACTION = 0.05  # largest gravity kick per outer step, in units of Omega R
+SLOW_TIME_FRACTION = 5.0e-3  # largest outer step, in units of min(1/Omega, 1/sqrt(G rho))
+MAX_INNER_STEPS = 256
 
 
 def respa_inner_steps(config: Config) -> int:
     """Inner (contact + Hill) steps per gravity step M for ``run_style respa 2 M``; `[gravity] respa_inner` if set.
 
-    "auto": the largest M (at most 64) whose outer step M dt keeps
-    (1) the gravity kick per outer step below 1 % of the particle-scale velocity, 2 pi G sigma M dt <= 0.01 Omega R
-        (the kick a particle resting in an aggregate receives; the velocity dispersion is >= Omega R), and
-    (2) M dt <= 1e-3 min(1/Omega, 1/sqrt(G rho)), the times on which the smooth field changes.
+    "auto": the largest M (at most MAX_INNER_STEPS) whose outer step M dt keeps
+    (1) the gravity kick per outer step below 5 % of the particle-scale velocity, 2 pi G sigma M dt <= 0.05 Omega R
+        (the kick a particle resting in an aggregate receives; the velocity dispersion is >= Omega R, and the
+        escape speed of two touching particles is 2.7 Omega R for the default particles), and
+    (2) M dt <= 5e-3 min(1/Omega, 1/sqrt(G rho)), the times on which the smooth field changes (tree codes use
+        ~1e-2 of the dynamical time for the whole step).
     Gravity's stiffness between touching particles (2 G m^2 / r^3 ~ 3e-4 N/m) is 1e-7 of k_n, so outer steps longer
-    than a contact cannot excite the contact springs (no MTS resonance). 1 without gravity. Defaults: M = 33.
+    than a contact cannot excite the contact springs (no MTS resonance). 1 without gravity. Default particles at
+    the paper's stiffness: M = 169 (outer step 12.5 s = 1/2500 orbit). The measured effect of M on the physics is in
+    docs/gravity.md and benchmarks/RESULTS.md (rRESPA sweep).
     """
     if not config.gravity.enabled:
         return 1
@@ -386,7 +410,7 @@ def respa_inner_steps(config: Config) -> int:
     by_kick = KICK_VELOCITY_FRACTION * config.omega_orbit * config.particles.radius / sheet_acceleration
     slow_time = min(1.0 / config.omega_orbit, 1.0 / math.sqrt(G * config.particles.density))
     by_slow_force = SLOW_TIME_FRACTION * slow_time
-    return max(1, min(64, int(math.floor(min(by_kick, by_slow_force) / dt + 1e-9))))
+    return max(1, min(MAX_INNER_STEPS, int(math.floor(min(by_kick, by_slow_force) / dt + 1e-9))))
 
 
 @dataclass(frozen=True)
