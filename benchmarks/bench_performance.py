@@ -88,30 +88,9 @@ def render_cases(config: Config, directory: Path) -> dict[str, str]:
     nograv_text = deck_module.render_deck(contact_only, deck_module.interactions(contact_only), standalone=True)
     floor_text = re.sub(r"^fix\s+hill\s+all\s+hill.*$", "fix             nve all nve/sphere", nograv_text,
                         flags=re.M)
+    # without fix hill nothing decides the rebuilds: the floor uses LAMMPS's own displacement check
+    floor_text = floor_text.replace("neigh_modify    once yes", "neigh_modify    delay 0 every 1 check yes")
     return {"full": full_text, "nograv": nograv_text, "floor": floor_text}
-
-
-PROPOSED_SORT = "atom_modify     map array sort 100 0.0"  # spatial sort every 100 LAMMPS steps (and at each setup)
-PROPOSED_SKIN_RADII = 1.0  # neighbor skin; best of 0.5, 1, 1.5, 2, 3 R at N = 8k and 32k (docs/performance.md)
-
-
-def proposed_skin(config: Config, respa_inner: int) -> float:
-    """Neighbor skin (m) of the proposed deck: 1 R.
-
-    In a sheared box LAMMPS rebuilds when an atom's displacement plus the box-corner displacement exceeds half the
-    skin; edge atoms move 0.75 Omega L_Y t with the flow and the corner 1.5 Omega L_Y t, so rebuilds come every
-    skin / (3 Omega L_Y) seconds, rounded up to outer steps. A larger skin rebuilds less often but every inner step
-    then loops over more contact candidates (radsum + skin): measured, 1 R balances the two from 67 m to 268 m patches.
-    respa_inner is accepted for rules that depend on the outer step.
-    """
-    return PROPOSED_SKIN_RADII * config.particles.radius
-
-
-def proposed_deck(text: str, config: Config, respa_inner: int) -> str:
-    """A rendered deck with the proposed settings: atom sorting every 100 steps and the skin rule."""
-    text = re.sub(r"^atom_modify\s.*$", PROPOSED_SORT, text, flags=re.M)
-    return re.sub(r"^neighbor\s+\S+\s+bin", f"neighbor        {proposed_skin(config, respa_inner)!r} bin", text,
-                  flags=re.M)
 
 
 # ---- running and parsing ---------------------------------------------------------------------------------------
@@ -184,8 +163,7 @@ def side_by_side(directory: Path, cases: dict[str, tuple[str, int, int]], repeat
 
 
 # ---- benchmarks ------------------------------------------------------------------------------------------------
-def bench_size(n_target: int, contact_steps: int, repeats: int, workdir: Path, ranks=(1,), extra=(),
-               proposed: bool = True) -> dict:
+def bench_size(n_target: int, contact_steps: int, repeats: int, workdir: Path, ranks=(1,), extra=()) -> dict:
     """full / nograv / floor at one N, side by side (1 rank; with 2 in `ranks` also full and floor on 2 ranks)."""
     config = default_physics(n_target)
     directory = workdir / f"n{config.n_particles}"
@@ -195,11 +173,6 @@ def bench_size(n_target: int, contact_steps: int, repeats: int, workdir: Path, r
     cases = {"full": (timed_deck(texts["full"], outer, extra), m, 1),
              "nograv": (timed_deck(texts["nograv"], outer * m, extra), 1, 1),
              "floor": (timed_deck(texts["floor"], outer * m, extra), 1, 1)}
-    if proposed:
-        cases["full_proposed"] = (timed_deck(proposed_deck(texts["full"], config, m), outer, extra), m, 1)
-        # the floor's own best: sorted, skin 0.5 R (a verlet run checks every step; a larger skin only costs it)
-        floor_sorted = re.sub(r"^atom_modify\s.*$", PROPOSED_SORT, texts["floor"], flags=re.M)
-        cases["floor_sorted"] = (timed_deck(floor_sorted, outer * m, extra), 1, 1)
     for n_ranks in ranks:
         if n_ranks > 1:
             for name in [name for name in cases if name.startswith(("full", "floor"))]:
@@ -212,11 +185,9 @@ def bench_size(n_target: int, contact_steps: int, repeats: int, workdir: Path, r
             "pppm": {"mesh": plan.settings.mesh, "order": plan.settings.order, "cutoff_m": plan.settings.cutoff,
                      "g_ewald": plan.settings.g_ewald, "estimated_us": plan.settings.estimated_cost},
             "cases": measured,
-            "proposed_skin_m": proposed_skin(config, m),
+            "skin_m": deck_module.neighbor_skin(config),
             "full_over_floor_cpu": measured["full"]["us_cpu"] / measured["floor"]["us_cpu"],
             "full_over_floor_wall": measured["full"]["us_wall"] / measured["floor"]["us_wall"],
-            "proposed_full_over_floor_cpu": (measured["full_proposed"]["us_cpu"] / measured["floor_sorted"]["us_cpu"]
-                                             if proposed else None),
             "core_seconds_per_orbit": measured["full"]["us_cpu"] * 1e-6 * config.n_particles * steps_per_orbit}
 
 
@@ -338,25 +309,23 @@ def splitting_error(config: Config, directory: Path, inner_values: tuple[int, ..
     return errors
 
 
-def bench_tune(n_target: int, contact_steps: int, repeats: int, workdir: Path, skins=(1.0, 1.5, 2.0)) -> dict:
-    """Deck settings the lead could change, side by side on the full physics: skin, atom sort, binsize."""
+def bench_tune(n_target: int, contact_steps: int, repeats: int, workdir: Path, skins=(0.5, 1.0, 1.5, 2.0)) -> dict:
+    """The neighbor skin (in particle radii) of the full-physics deck, side by side."""
     results = {}
     config = default_physics(n_target)
     m = deck_module.interactions(config).respa_inner
     outer = max(2, contact_steps // m)
     directory = workdir / f"tune_n{config.n_particles}"
     base = render_cases(config, directory)["full"]
-    sorted_base = base.replace("atom_modify     map array sort 0 0.0", "atom_modify     map array sort 1000 0.0")
-    variants = {"baseline": base, "sort_1000": sorted_base}
-    for skin in skins:
-        variants[f"sort_1000_skin_{skin:g}"] = re.sub(r"^neighbor\s+\S+\s+bin", f"neighbor        {skin!r} bin",
-                                                      sorted_base, flags=re.M)
-    variants["sort_100"] = base.replace("atom_modify     map array sort 0 0.0", "atom_modify     map array sort 100 0.0")
+    variants = {f"skin_{skin:g}R": re.sub(r"^neighbor\s+\S+\s+bin",
+                                          f"neighbor        {skin * config.particles.radius!r} bin", base, flags=re.M)
+                for skin in skins}
     cases = {name: (timed_deck(text, outer), m, 1) for name, text in variants.items()}
     measured = side_by_side(directory, cases, repeats)
+    baseline = f"skin_{deck_module.NEIGHBOR_SKIN_RADII:g}R"
     for name, value in measured.items():
-        results[name] = {**value, "relative_to_baseline": value["us_cpu"] / measured["baseline"]["us_cpu"]}
-    return {"n_particles": config.n_particles, "respa_inner": m, "cases": results}
+        results[name] = {**value, "relative_to_baseline": value["us_cpu"] / measured[baseline]["us_cpu"]}
+    return {"n_particles": config.n_particles, "respa_inner": m, "baseline": baseline, "cases": results}
 
 
 def with_pppm(text: str, settings) -> str:
@@ -367,17 +336,15 @@ def with_pppm(text: str, settings) -> str:
 
 def bench_pppm_cutoffs(n_target: int, contact_steps: int, repeats: int, workdir: Path,
                        cutoffs=(9.0, 12.0, None)) -> dict:
-    """Full physics (proposed deck settings) with gravity.py's cheapest PPPM at fixed real-space cutoffs.
+    """Full physics with gravity.py's cheapest PPPM at fixed real-space cutoffs (None = gravity.py's own choice).
 
-    None = gravity.py's own choice. Each variant meets the same estimated accuracy; the cost model's estimate per
-    gravity evaluation is reported beside the measured cost, because the model leaves out the neighbor-list builds
-    whose stencil is set by the coul/long cutoff (all three pair lists share its bins).
-    """
+    Each variant meets the same estimated accuracy; the cost model's estimate per gravity evaluation is reported
+    beside the measured cost."""
     config = default_physics(n_target)
     m = deck_module.interactions(config).respa_inner
     outer = max(2, contact_steps // m)
     directory = workdir / f"pppm_n{config.n_particles}"
-    base = proposed_deck(render_cases(config, directory)["full"], config, m)
+    base = render_cases(config, directory)["full"]
     cases, chosen = {}, {}
     for cutoff in cutoffs:
         settings = gravity.choose_pppm(config) if cutoff is None else gravity.choose_pppm(config, cutoffs=[cutoff])
@@ -509,18 +476,16 @@ def write_markdown(results: dict, path: Path) -> None:
                          f"{case['us_cpu']:.3f} | " + " | ".join(f"{s.get(k, 0):.3f}" for k in
                                                              ("Pair", "Kspace", "Neigh", "Comm", "Modify", "Other"))
                          + f" | {case['neighbor_builds_per_1000_contact_steps']:.1f} |")
-    lines += ["", "| N | patch side m | M | full / floor (cpu) | full / floor (wall) | full_proposed / floor_sorted (cpu) | "
-              "proposed skin m | core-s per orbit (rendered) | core-s per orbit (proposed) | 2-rank speed-up full (wall, cpu) |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+    lines += ["", "| N | patch side m | M | skin m | full / floor (cpu) | full / floor (wall) | core-s per orbit | "
+              "2-rank speed-up full (wall, cpu) | 2-rank speed-up floor (wall, cpu) |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for size in results["sizes"]:
-        speedup = _speedup(size, "full")
-        per_orbit = {k: size["cases"][k]["us_cpu"] * 1e-6 * size["n_particles"] * size["contact_steps_per_orbit"]
-                     for k in ("full", "full_proposed")}
+        per_orbit = size["cases"]["full"]["us_cpu"] * 1e-6 * size["n_particles"] * size["contact_steps_per_orbit"]
+        speedups = [_speedup(size, name) for name in ("full", "floor")]
         lines.append(f"| {size['n_particles']} | {size['patch_side_m']:.1f} | {size['respa_inner']} | "
-                     f"{size['full_over_floor_cpu']:.1f} | {size['full_over_floor_wall']:.1f} | "
-                     f"{size['proposed_full_over_floor_cpu']:.1f} | {size['proposed_skin_m']:.2f} | "
-                     f"{per_orbit['full']:.3g} | {per_orbit['full_proposed']:.3g} | "
-                     + (f"{speedup[0]:.2f}, {speedup[1]:.2f}" if speedup else "–") + " |")
+                     f"{size['skin_m']:.2f} | {size['full_over_floor_cpu']:.1f} | {size['full_over_floor_wall']:.1f} | "
+                     f"{per_orbit:.3g} | "
+                     + " | ".join(f"{x[0]:.2f}, {x[1]:.2f}" if x else "–" for x in speedups) + " |")
     lines += ["", "## Targets", "", "| target | measured | met |", "|---|---|---|"]
     for row in results["targets"]:
         lines.append(f"| {row['target']} | {row['measured']} | {'yes' if row['met'] else 'no'} |")
@@ -537,18 +502,18 @@ def write_markdown(results: dict, path: Path) -> None:
                          f"{s.get('Neigh', 0):.3f} | {case['ke_relative_diff_vs_M1']:+.2e} | "
                          + ", ".join(f"{x:+.1e}" for x in case["sigma_relative_diff_vs_M1"])
                          + f" | {'–' if err is None else f'{err:.2e}'} |")
-    for key in ("tune", "tune_32k", "pppm_cutoffs"):
+    for key in ("tune", "pppm_cutoffs"):
         if not results.get(key):
             continue
         t = results[key]
         pppm = key == "pppm_cutoffs"
-        title = ("PPPM candidates from gravity.py at fixed real-space cutoffs (proposed deck settings)" if pppm
-                 else "Deck settings (full physics)")
+        title = ("PPPM candidates from gravity.py at fixed real-space cutoffs" if pppm
+                 else "Neighbor skin (full physics)")
         lines += ["", f"## {title}, N = {t['n_particles']}, M = {t['respa_inner']}", "",
                   "| variant | µs cpu | relative | Pair | Kspace | Neigh | Modify | builds/1000 steps |"
                   + (" rc m | mesh | order | model µs/eval |" if pppm else ""),
                   "|---|---|---|---|---|---|---|---|" + ("---|---|---|---|" if pppm else "")]
-        reference = t["cases"].get("baseline", t["cases"].get("gravity_py_choice"))["us_cpu"]
+        reference = t["cases"][t.get("baseline", "gravity_py_choice")]["us_cpu"]
         for name, case in t["cases"].items():
             sec = case["sections_us"]
             row = (f"| {name} | {case['us_cpu']:.3f} | {case['us_cpu'] / reference:.2f} | {sec.get('Pair', 0):.3f} | "
@@ -592,41 +557,32 @@ def _speedup(size: dict, name: str) -> tuple[float, float] | None:
 
 
 def targets(results: dict) -> list[dict]:
-    """The [Performance] targets, measured (as rendered and with the proposed deck settings)."""
+    """The [Performance] targets, measured."""
     sizes = results["sizes"]
-    rows = []
-    for label, key in (("deck as rendered", "full_over_floor_cpu"), ("proposed settings", "proposed_full_over_floor_cpu")):
-        if sizes[0].get(key) is None:
-            continue
-        rows.append({"target": f"full ≤ 2× floor per particle-step ({label})",
-                     "measured": ", ".join(f"{s[key]:.1f}× (N={s['n_particles']})" for s in sizes),
-                     "met": max(s[key] for s in sizes) <= 2.0})
-    for label, key in (("deck as rendered", "cost_per_particle_step_us"),
-                       ("proposed settings", "proposed_cost_per_particle_step_us")):
-        value = results.get(key)
-        if value is not None:
-            rows.append({"target": f"≤ 0.25 µs per particle-step per core ({label})",
-                         "measured": f"{value:.3f} µs CPU ({results['default_n']} particles)", "met": value <= 0.25})
-    for label, key in (("deck as rendered", "orbit_cost_exponent"), ("proposed settings", "proposed_orbit_cost_exponent")):
-        exponent = results.get(key)
-        if exponent is not None:
-            span = f"{sizes[0]['n_particles']}→{sizes[-1]['n_particles']}"
-            rows.append({"target": f"cost per orbit ∝ N^≤1.1 ({label})", "measured": f"N^{exponent:.2f} ({span})",
-                         "met": exponent <= 1.1})
+    rows = [{"target": "full ≤ 2× floor per particle-step",
+             "measured": ", ".join(f"{s['full_over_floor_cpu']:.1f}× (N={s['n_particles']})" for s in sizes),
+             "met": max(s["full_over_floor_cpu"] for s in sizes) <= 2.0}]
+    value = results["cost_per_particle_step_us"]
+    rows.append({"target": "≤ 0.25 µs per particle-step per core",
+                 "measured": f"{value:.3f} µs CPU ({results['default_n']} particles)", "met": value <= 0.25})
+    exponent = results.get("orbit_cost_exponent")
+    if exponent is not None:
+        span = f"{sizes[0]['n_particles']}→{sizes[-1]['n_particles']}"
+        rows.append({"target": "cost per orbit ∝ N^≤1.1", "measured": f"N^{exponent:.2f} ({span})",
+                     "met": exponent <= 1.1})
     for size in sizes:
-        for name in ("full", "full_proposed"):
-            speedup = _speedup(size, name)
-            if speedup:
-                rows.append({"target": f"2 ranks ≥ 1.8× at N ≥ 16k ({name})",
-                             "measured": f"{speedup[0]:.2f}× wall, {speedup[1]:.2f}× CPU-time (N={size['n_particles']})",
-                             "met": speedup[0] >= 1.8})
+        speedup = _speedup(size, "full")
+        if speedup:
+            rows.append({"target": "2 ranks ≥ 1.8× at N ≥ 16k",
+                         "measured": f"{speedup[0]:.2f}× wall, {speedup[1]:.2f}× CPU-time (N={size['n_particles']})",
+                         "met": speedup[0] >= 1.8})
     return rows
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="N = 2k, 8k only, one repeat, short runs (~3 min)")
-    parser.add_argument("--tune", action="store_true", help="also try deck settings (skin, sort) at N = 8k")
+    parser.add_argument("--quick", action="store_true", help="N = 2k, 8k only, one repeat, short runs (~8 min)")
+    parser.add_argument("--tune", action="store_true", help="also the neighbor skin and PPPM cutoffs at N = 8k")
     parser.add_argument("--out", type=Path, default=HERE, help="where RESULTS.json and RESULTS.md go")
     parser.add_argument("--workdir", type=Path, default=None, help="scratch directory (default: a temp dir)")
     parser.add_argument("--report-only", action="store_true", help="rewrite RESULTS.md from --out/RESULTS.json")
@@ -651,11 +607,11 @@ def main(argv=None) -> int:
     workdir.mkdir(parents=True, exist_ok=True)
     results = {"machine": machine(), "mode": "quick" if args.quick else "full", "workdir": str(workdir)}
     if args.quick:
-        plan = [(2000, 660, 1, (1,)), (8000, 660, 1, (1, 2))]
-        respa = (2000, (1, 4, 8, 16, 33), 528, 1)
+        plan = [(2000, 8350, 1, (1,)), (8000, 8350, 1, (1, 2))]
+        respa = (2000, (1, 32, 64, 128, 167), 21376, 1)
     else:
-        plan = [(2000, 1320, 2, (1,)), (8000, 990, 2, (1,)), (32000, 330, 2, (1, 2))]
-        respa = (8000, (1, 4, 8, 16, 33, 64), 2112, 1)
+        plan = [(2000, 16700, 2, (1,)), (8000, 16700, 2, (1,)), (32000, 8350, 2, (1, 2))]
+        respa = (2000, (1, 32, 64, 128, 167, 256), 42752, 1)
     results["sizes"] = []  # noqa
     for n_target, steps, repeats, ranks in plan:
         print(f"size N ~ {n_target} ...", flush=True)
@@ -664,20 +620,17 @@ def main(argv=None) -> int:
     results["respa"] = bench_respa(*respa[:3], repeats=respa[3], workdir=workdir)
     if args.tune:
         print("deck settings ...", flush=True)
-        results["tune"] = bench_tune(8000, 990, 2 if not args.quick else 1, workdir)
-        results["tune_32k"] = bench_tune(32000, 330, 1, workdir, skins=(1.0, 2.0))
-        results["pppm_cutoffs"] = bench_pppm_cutoffs(8000, 990, 2 if not args.quick else 1, workdir)
+        results["tune"] = bench_tune(8000, 8350, 2 if not args.quick else 1, workdir)
+        results["pppm_cutoffs"] = bench_pppm_cutoffs(8000, 8350, 2 if not args.quick else 1, workdir)
     default_size = min(results["sizes"], key=lambda s: abs(s["n_particles"] - 8000))
     results["default_n"] = default_size["n_particles"]
     results["cost_per_particle_step_us"] = default_size["cases"]["full"]["us_cpu"]
     results["cost_per_particle_step_note"] = (
         f"full physics, deck as rendered (default settings), 1 rank, N = {default_size['n_particles']}: CPU time per "
         "particle per contact step per core, µs (wall-clock on the shared machine in sizes[].cases.full.us_wall)")
-    results["proposed_cost_per_particle_step_us"] = default_size["cases"]["full_proposed"]["us_cpu"]
     results["cost_per_particle_step_us_by_n"] = {str(s["n_particles"]): s["cases"]["full"]["us_cpu"]
                                                  for s in results["sizes"]}  # grows with the patch side, see docs
     results["orbit_cost_exponent"] = scaling_exponent(results["sizes"], "full")
-    results["proposed_orbit_cost_exponent"] = scaling_exponent(results["sizes"], "full_proposed")
     results["targets"] = targets(results)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "RESULTS.json").write_text(json.dumps(results, indent=1))

@@ -5,7 +5,7 @@ wavelength in lambda_c and the pitch angle per frame, and how strongly the domin
 noise of the same grid; published local simulations (Salo 1995; Daisaka & Ida 1999) find 0.5-1 lambda_c and
 10-30 degrees. Writes RUN_DIR/wakes.json and a snapshot; the outcome is recorded in docs/gravity.md.
 
-    python tests/gravity/validate_wakes.py RUN_DIR [--orbits 3] [--softening 4] [--ranks 2] [--respa 30]
+    python tests/gravity/validate_wakes.py RUN_DIR [--orbits 3] [--softening 4] [--ranks 2] [--respa auto]
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ringlmp import Simulation, from_dict
+from ringlmp import Simulation, deck, from_dict
 from ringlmp.analysis import Trajectory
 from ringlmp.analysis.wakes import WakeSpectrum, surface_density_spectrum
 
@@ -38,7 +38,8 @@ def main(argv=None) -> int:
     parser.add_argument("--orbits", type=float, default=3.0)
     parser.add_argument("--softening", type=float, default=4.0)
     parser.add_argument("--ranks", type=int, default=2)
-    parser.add_argument("--respa", type=int, default=30, help="contact steps per gravity step")
+    parser.add_argument("--respa", type=lambda v: v if v == "auto" else int(v), default="auto",
+                        help="contact steps per gravity step (default: ringlmp.gravity's choice)")
     parser.add_argument("--size", type=float, default=2.0, help="patch side in Toomre wavelengths")
     args = parser.parse_args(argv)
     config = from_dict({"patch": {"tau_dyn": 1.4, "size_lambda": [args.size, args.size], "seed": 11},
@@ -57,7 +58,7 @@ def main(argv=None) -> int:
     late = orbits >= 0.5 * orbits.max()  # the second half of the run: wakes have formed (< 1 orbit)
     summary = {
         "n_particles": config.n_particles, "patch_lambda_c": args.size, "softening": args.softening,
-        "respa_inner": args.respa,
+        "respa_inner": deck.interactions(config).respa_inner,
         "toomre_wavelength_m": config.toomre_wavelength,
         "orbits": orbits.tolist(), "wavelength_over_lambda_c": np.asarray(spectrum.wavelength_over_toomre).tolist(),
         "pitch_angle_deg": np.asarray(spectrum.pitch_angle_deg).tolist(), "wake_contrast": contrast,
