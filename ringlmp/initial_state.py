@@ -64,58 +64,30 @@ def jittered_lattice(config: Config) -> ParticleState:
                          radii=np.full(n_wanted, radius), masses=np.full(n_wanted, config.particle_mass))
 
 
-def _dataset(h5file, path: str, filename: Path):
-    if path not in h5file:
-        raise ConfigError(f"patch.initial_state = {filename}: missing {path}")
-    return h5file[path]
-
-
 def from_h5md(config: Config, path: str | Path) -> ParticleState:
-    """The last frame of an H5MD file (Hill frame, SI, positions relative to the patch centre, with radii).
+    """The last frame of an H5MD file (Hill frame, SI, positions relative to the patch centre, with radii), read
+    and validated by ringlmp.analysis.Trajectory; masses default to the config's density.
 
     The file's in-plane box must match the config's patch size (to 1e-6 relative)."""
-    import h5py
+    from ringlmp.analysis.trajectory import Trajectory, TrajectoryError
 
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"patch.initial_state = {path}: no such file")
     try:
-        h5file = h5py.File(path, "r")
-    except OSError as err:
-        raise ConfigError(f"patch.initial_state = {path}: not an HDF5 file ({err})") from None
-    with h5file:
-        groups = list(h5file.get("particles", {}).keys())
-        if not groups:
-            raise ConfigError(f"patch.initial_state = {path}: no /particles group")
-        group = f"particles/{groups[0]}"
-        positions = np.asarray(_dataset(h5file, f"{group}/position/value", path)[-1], dtype=float)
-        velocities = np.asarray(_dataset(h5file, f"{group}/velocity/value", path)[-1], dtype=float)
-        spins_path = f"{group}/angular_velocity/value"
-        spins = np.asarray(h5file[spins_path][-1], dtype=float) if spins_path in h5file else np.zeros_like(positions)
-        radius_data = _dataset(h5file, f"{group}/radius", path)
-        radii = np.asarray(radius_data["value"][-1] if isinstance(radius_data, h5py.Group) else radius_data, float)
-        mass_path = f"{group}/mass"
-        if mass_path in h5file:
-            mass_data = h5file[mass_path]
-            masses = np.asarray(mass_data["value"][-1] if isinstance(mass_data, h5py.Group) else mass_data, float)
-        else:
-            masses = 4.0 / 3.0 * math.pi * radii**3 * config.particles.density
-        edges = np.asarray(_dataset(h5file, f"{group}/box/edges/value", path)[-1], dtype=float)
-    n = len(positions)
-    for name, array, shape in (("velocity", velocities, (n, 3)), ("angular_velocity", spins, (n, 3)),
-                               ("radius", radii, (n,)), ("mass", masses, (n,))):
-        if array.shape != shape:
-            raise ConfigError(f"patch.initial_state = {path}: {name} has shape {array.shape}, expected {shape}")
-    for name, array in (("position", positions), ("velocity", velocities), ("radius", radii)):
-        if not np.all(np.isfinite(array)):
-            raise ConfigError(f"patch.initial_state = {path}: {name} holds non-finite values")
-    if edges.shape != (3, 3):
-        raise ConfigError(f"patch.initial_state = {path}: box edges must be a 3x3 matrix of lattice vectors")
+        trajectory = Trajectory(path, omega_orbit=config.omega_orbit)
+        frame = trajectory[len(trajectory) - 1]
+    except TrajectoryError as err:
+        raise ConfigError(f"patch.initial_state = {err}") from None
+    radii = trajectory.radius
+    masses = trajectory.mass if trajectory.has_mass else 4.0 / 3.0 * math.pi * radii**3 * config.particles.density
+    edges = frame.box_edges_hill
     length_x, length_y = config.patch_size
     if not (math.isclose(edges[0, 0], length_x, rel_tol=1e-6) and math.isclose(edges[1, 1], length_y, rel_tol=1e-6)):
         raise ConfigError(f"patch.initial_state = {path}: its patch is {edges[0, 0]:g} m x {edges[1, 1]:g} m but "
                           f"the config's is {length_x:g} m x {length_y:g} m; set patch.size_m to match")
-    return ParticleState(positions=positions, velocities=velocities, spins=spins, radii=radii, masses=masses,
+    return ParticleState(positions=frame.positions_hill, velocities=frame.velocities_hill,
+                         spins=frame.angular_velocities_hill, radii=radii, masses=masses,
                          image_offset=float(edges[0, 1]))
 
 
