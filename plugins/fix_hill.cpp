@@ -228,6 +228,18 @@ void FixHill::end_of_step()
 {
   tilt_ahead = 0.0;
   tilt_set = domain->xy;
+  if (tilt_rate != 0.0 && std::fabs(domain->xy) > 0.5 * domain->xprd) wrap_before_flip();
+}
+
+// fix deform has just decided to flip the box at the next step. Its flip remaps atoms that lie outside the box
+// onto the flipped lattice without the velocity change of remap v, so an atom that has crossed the radial
+// boundary since the last rebuild would keep the shear velocity of the image it left (an error of 1.5 Omega L_Y).
+// Wrap the atoms now with LAMMPS's own pbc(), which applies remap v; the flip's rebuild follows on the next step.
+void FixHill::wrap_before_flip()
+{
+  domain->x2lamda(atom->nlocal);
+  domain->pbc();
+  domain->lamda2x(atom->nlocal);
 }
 
 // v += dt_half * f/m and omega += dt_half * torque / I for the atoms of the group.

@@ -17,6 +17,10 @@
  * the same value at the end of each (outer) step and performs the flips; after a flip this fix re-applies the
  * increments fix deform has not yet counted.
  *
+ * Flips: fix deform flips the box at the start of the step after the tilt passes L_X / 2, remapping atoms that lie
+ * outside the box without remap v's velocity change; this fix therefore wraps the atoms itself (domain->pbc(),
+ * velocities included) at the end of the step before a flip.
+ *
  * Comoving box: the X edges move with the flow at Y = ylo (1.5 Omega ylo) while the tilt grows, so every point of
  * the box moves with the shear flow v_X = 1.5 Omega Y and a particle on the flow keeps its box (lamda)
  * coordinates; PPPM's grid, the bins and the MPI subdomains then comove with the flow. At rebuilds the box is moved
@@ -89,6 +93,7 @@ class FixHill : public Fix {
   void kick(double dt_half);
   void advance_tilt(double dt);
   void recentre_box();
+  void wrap_before_flip();
   void hill_flow(double dt);
   void set_level_steps();
 };
