@@ -103,3 +103,42 @@ def test_particles_on_the_flow_rebuild_when_the_shear_across_the_cutoff_reaches_
     dy = frames["position"][-1][:, 1] - expected_y
     np.testing.assert_allclose(dy - np.round(dy / size) * size, 0.0, atol=1e-8)
     np.testing.assert_allclose(frames["position"][-1][:, 0], positions[:, 0], atol=1e-9)
+
+
+def test_particles_crossing_the_radial_boundary_keep_their_epicycles_through_a_box_flip(tmp_path, state_file):
+    """Free particles 10 m apart on small epicycles, one row astride the radial boundary, and a 20 m skin so that
+    no rebuild comes between the start and the box flip at t = 1 / (3 Omega): the particles that crossed the
+    radial boundary lie outside the box at the flip. Every particle must still follow the analytic epicycle, its
+    peculiar velocity v - v_flow(x) unchanged by the radial image change."""
+    from test_hill_integrator import epicycle  # same directory (pytest puts it on sys.path)
+
+    size = 100.0
+    probe = from_dict({"patch": {"size_m": [size, size]}, "gravity": {"enabled": False}})
+    omega = probe.omega_orbit
+    x, y = np.meshgrid(49.8 - 10.0 * np.arange(10), -45.0 + 10.0 * np.arange(10), indexing="ij")
+    positions = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    rng = np.random.default_rng(5)
+    peculiar = rng.normal(0.0, 2e-4, size=positions.shape)
+    velocities = peculiar + np.column_stack([np.zeros(x.size), -1.5 * omega * positions[:, 0], np.zeros(x.size)])
+    start = state_file(positions, velocities, hill_box_edges(size, size, probe.box_height, 0.0))
+    config = probe.replace(patch={"initial_state": str(start)},
+                           run={"orbits": 0.1, "output_interval": "0.02 orbits", "checkpoint_interval": "1.0 orbits"})
+    deck, timestep = rendered(config, tmp_path)
+    deck = re.sub(r"^neighbor\s+\S+", "neighbor        20.0", deck, flags=re.M)
+    frames, _builds = run_deck(tmp_path, deck, timestep, config.omega_orbit)
+    assert np.any(np.abs(np.diff(frames["edges"][:, 0, 1])) > 0.5 * size)  # the box flipped
+    flip_time = 1.0 / (3.0 * omega)
+    outside_at_flip = np.abs(epicycle(flip_time, *positions.T, *velocities.T, omega)[0][:, 0]) > 0.5 * size
+    assert outside_at_flip.sum() >= 2
+    elapsed = int(round(0.1 * config.orbital_period / timestep)) * timestep
+    expected_x, expected_v = epicycle(elapsed, *positions.T, *velocities.T, omega)
+    crossed = np.abs(expected_x[:, 0]) > 0.5 * size
+    assert crossed.any()  # some particles end beyond the radial boundary (wrapped into the patch)
+    final_x, final_v = frames["position"][-1], frames["velocity"][-1]
+    dx = final_x[:, 0] - expected_x[:, 0]
+    np.testing.assert_allclose(dx - np.round(dx / size) * size, 0.0, atol=1e-7)
+    peculiar_final = final_v + np.column_stack([np.zeros(len(final_x)), 1.5 * omega * final_x[:, 0],
+                                                np.zeros(len(final_x))])
+    peculiar_expected = expected_v + np.column_stack([np.zeros(len(final_x)), 1.5 * omega * expected_x[:, 0],
+                                                      np.zeros(len(final_x))])
+    np.testing.assert_allclose(peculiar_final, peculiar_expected, rtol=0, atol=1e-9)
