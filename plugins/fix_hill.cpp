@@ -7,6 +7,7 @@
 #include "error.h"
 #include "force.h"
 #include "kspace.h"
+#include "modify.h"
 #include "neighbor.h"
 #include "update.h"
 
@@ -21,11 +22,10 @@ using namespace FixConst;
 static constexpr double MOMENT_OF_INERTIA_FACTOR = 0.4;    // I = 2/5 m r^2, solid sphere
 static constexpr double FOUR_PI = 12.566370614359172;
 static constexpr double REBUILD_SPEED_MARGIN = 2.0;    // peculiar speeds may grow in collisions before the next check
-static constexpr int MAX_STEPS_BETWEEN_CHECKS = 1000;
 
 FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), omega_orbit(0.0), background(false), gravity_constant(0.0), use_respa(false),
-    inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0), steps_to_check(0)
+    inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0), deform_fix(nullptr), background_pending(false)
 {
   if (narg < 4) error->all(FLERR, "Illegal fix hill command: expected 'fix ID group hill Omega [keywords]'");
   omega_orbit = utils::numeric(FLERR, arg[3], false, lmp);
@@ -71,7 +71,8 @@ int FixHill::setmask()
   int mask = INITIAL_INTEGRATE | FINAL_INTEGRATE | INITIAL_INTEGRATE_RESPA | FINAL_INTEGRATE_RESPA | PRE_EXCHANGE |
       END_OF_STEP;
   if (background) mask |= POST_FORCE | POST_FORCE_RESPA;
-  if (flow_reneighbor) mask |= POST_INTEGRATE | POST_INTEGRATE_RESPA | POST_NEIGHBOR;
+  mask |= POST_INTEGRATE | POST_INTEGRATE_RESPA | PRE_FORCE_RESPA;
+  if (flow_reneighbor) mask |= POST_NEIGHBOR;
   return mask;
 }
 
@@ -88,6 +89,10 @@ void FixHill::init()
   if (flow_reneighbor && !domain->triclinic)
     error->all(FLERR, "Fix hill reneighbor flow needs the triclinic (sheared) box");
   tilt_rate = domain->triclinic ? 1.5 * omega_orbit * domain->yprd : 0.0;
+  const auto deform_fixes = modify->get_fix_by_style("^deform");
+  deform_fix = deform_fixes.empty() ? nullptr : deform_fixes.front();
+  if (tilt_rate != 0.0 && !deform_fix)
+    error->all(FLERR, "Fix hill in a triclinic box needs fix deform (xy vel 1.5*Omega*L_Y remap v flip yes)");
   tilt_ahead = 0.0;
   tilt_set = domain->xy;
 }
@@ -106,8 +111,10 @@ void FixHill::reset_dt()
 
 void FixHill::setup(int vflag)
 {
+  // Under rRESPA the first outer half-kick takes the outer forces from FixRespa's per-level copy, made before
+  // this call: the background term is added to them at that kick instead (initial_integrate_respa).
   if (background) {
-    if (use_respa) post_force_respa(vflag, (int) level_step.size() - 1, 0);
+    if (use_respa) background_pending = true;
     else post_force(vflag);
   }
   inner_calls = 0;
@@ -166,7 +173,6 @@ void FixHill::post_neighbor()
   lamda_at_build.resize(3 * (size_t) nlocal);
   for (int i = 0; i < nlocal; i++) domain->x2lamda(x[i], &lamda_at_build[3 * (size_t) i]);
   time_since_build = 0.0;
-  steps_to_check = 0;
 }
 
 void FixHill::setup_post_neighbor()
@@ -174,15 +180,15 @@ void FixHill::setup_post_neighbor()
   post_neighbor();
 }
 
-// Shear-aware rebuild criterion (see fix_hill.h). Called after the positions of a (outer) step are updated and
-// before Neighbor::decide(). With d the largest displacement off the flow, v the largest peculiar speed and t the
-// time since the build, the pair bound j steps of update->dt ahead is
-//   g(j) = 2 (d + REBUILD_SPEED_MARGIN v j dt) + 1.5 Omega cutneighmax (t + j dt):
-// rebuild now if g(1) > skin, else check again after the last j with g(j) <= skin.
+// Called after the positions of a (outer) step are updated and before Neighbor::decide(): the wrap before a box
+// flip, then the shear-aware rebuild criterion (see fix_hill.h). With d the largest displacement off the flow, v the
+// largest peculiar speed and t the time since the build, the pair bound one (outer) step dt ahead is
+//   2 (d + REBUILD_SPEED_MARGIN v dt) + 1.5 Omega cutneighmax (t + dt);
+// the lists are rebuilt now if it exceeds the skin.
 void FixHill::post_integrate()
 {
+  if (deform_fix && deform_fix->next_reneighbor == update->ntimestep) wrap_before_flip();
   if (!flow_reneighbor) return;
-  if (--steps_to_check > 0) return;
   double **x = atom->x, **v = atom->v;
   const double *h = domain->h, *lo = domain->boxlo;
   const int nlocal = atom->nlocal;
@@ -207,15 +213,9 @@ void FixHill::post_integrate()
   double global[2];
   MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, world);
   const double dt = update->dt;
-  const double shear_speed = shear_rate * neighbor->cutneighmax;
-  const double slack = neighbor->skin - 2.0 * std::sqrt(global[0]) - shear_speed * time_since_build;
-  const double growth = 2.0 * REBUILD_SPEED_MARGIN * std::sqrt(global[1]) * dt + shear_speed * dt;    // per step
-  const double steps_safe = slack / growth;
-  if (steps_safe < 1.0) {
-    next_reneighbor = update->ntimestep;
-  } else {
-    steps_to_check = (int) std::min(steps_safe, (double) MAX_STEPS_BETWEEN_CHECKS);
-  }
+  const double bound = 2.0 * (std::sqrt(global[0]) + REBUILD_SPEED_MARGIN * std::sqrt(global[1]) * dt) +
+      shear_rate * neighbor->cutneighmax * (time_since_build + dt);
+  if (bound > neighbor->skin) next_reneighbor = update->ntimestep;
 }
 
 void FixHill::post_integrate_respa(int ilevel, int /*iloop*/)
@@ -228,13 +228,12 @@ void FixHill::end_of_step()
 {
   tilt_ahead = 0.0;
   tilt_set = domain->xy;
-  if (tilt_rate != 0.0 && std::fabs(domain->xy) > 0.5 * domain->xprd) wrap_before_flip();
 }
 
-// fix deform has just decided to flip the box at the next step. Its flip remaps atoms that lie outside the box
-// onto the flipped lattice without the velocity change of remap v, so an atom that has crossed the radial
-// boundary since the last rebuild would keep the shear velocity of the image it left (an error of 1.5 Omega L_Y).
-// Wrap the atoms now with LAMMPS's own pbc(), which applies remap v; the flip's rebuild follows on the next step.
+// fix deform flips the box in this step's pre_exchange (it set next_reneighbor for it). Its flip remaps atoms that
+// lie outside the box onto the flipped lattice without the velocity change of remap v, so an atom that has crossed
+// the radial boundary since the last rebuild would keep the shear velocity of the image it left (an error of
+// 1.5 Omega L_Y). Wrap the atoms first with LAMMPS's own pbc(), which applies remap v; the rebuild follows.
 void FixHill::wrap_before_flip()
 {
   domain->x2lamda(atom->nlocal);
@@ -305,7 +304,7 @@ void FixHill::final_integrate()
   kick(0.5 * update->dt);
 }
 
-void FixHill::initial_integrate_respa(int /*vflag*/, int ilevel, int /*iloop*/)
+void FixHill::initial_integrate_respa(int vflag, int ilevel, int /*iloop*/)
 {
   const int outermost = (int) level_step.size() - 1;
   if (ilevel > outermost) error->all(FLERR, "Fix hill: run_style respa has more levels than its respa keyword");
@@ -316,6 +315,10 @@ void FixHill::initial_integrate_respa(int /*vflag*/, int ilevel, int /*iloop*/)
       error->all(FLERR, "Fix hill: {} innermost steps per outer step, but the respa keyword implies {}",
                  inner_calls, expected);
     inner_calls = 0;
+    if (background_pending) {
+      post_force(vflag);
+      background_pending = false;
+    }
   }
   kick(0.5 * level_step[ilevel]);
   if (ilevel == 0) {
@@ -352,6 +355,14 @@ void FixHill::post_force(int /*vflag*/)
     if (!(mask[i] & groupbit)) continue;
     f[i][2] -= coeff * rmass[i] * (x[i][2] - z_cm) / force->ftm2v;
   }
+}
+
+// PPPM's k vectors and Green's function follow the tilt only when kspace->setup() runs (fix deform: at the end of
+// each outer step); the tilt has moved on during the inner steps, so set kspace up for the current box before the
+// outer forces.
+void FixHill::pre_force_respa(int /*vflag*/, int ilevel, int /*iloop*/)
+{
+  if (ilevel == (int) level_step.size() - 1 && force->kspace && tilt_rate != 0.0) force->kspace->setup();
 }
 
 void FixHill::post_force_respa(int vflag, int ilevel, int /*iloop*/)

@@ -19,7 +19,9 @@
  *
  * Flips: fix deform flips the box at the start of the step after the tilt passes L_X / 2, remapping atoms that lie
  * outside the box without remap v's velocity change; this fix therefore wraps the atoms itself (domain->pbc(),
- * velocities included) at the end of the step before a flip.
+ * velocities included) in post_integrate of the flip step, before fix deform's pre_exchange. Under rRESPA the fix
+ * also sets kspace up for the current tilt before the outer forces (fix deform does so only at the end of the
+ * outer step, one outer step of shear late).
  *
  * Comoving box: the X edges move with the flow at Y = ylo (1.5 Omega ylo) while the tilt grows, so every point of
  * the box moves with the shear flow v_X = 1.5 Omega Y and a particle on the flow keeps its box (lamda)
@@ -32,9 +34,8 @@
  * changes only by the particles' displacements off the flow, d_i = h (lamda_i - lamda_i,build), and by the
  * flow's shear across the pair, 1.5 Omega |Y_ij| t with |Y_ij| <= cutneighmax for any pair that can come within the
  * force cutoff. The fix forces a rebuild before 2 max|d| + 1.5 Omega cutneighmax t can reach the skin, looking
- * ahead with 2x the largest peculiar speed |v - v_flow|; it evaluates the bound again only when that look-ahead
- * says it could (at most every 1000 steps). Rebuild intervals then depend on the velocity dispersion, not on the
- * patch size.
+ * ahead with 2x the largest peculiar speed |v - v_flow|, evaluated every (outer) step. Rebuild intervals then
+ * depend on the velocity dispersion, not on the patch size.
  *
  * Syntax: fix ID group hill Omega [background G] [respa n1 n2 ...] [reneighbor flow]
  *   background G : add f_Z,i += -(4 pi G m_i M_tot / V)(Z_i - Z_cm), G in m^3 kg^-1 s^-2; cancels the vertical
@@ -65,6 +66,7 @@ class FixHill : public Fix {
   void end_of_step() override;
   void initial_integrate_respa(int, int, int) override;
   void post_force_respa(int, int, int) override;
+  void pre_force_respa(int, int, int) override;
   void final_integrate_respa(int, int) override;
   void reset_dt() override;
   void post_integrate() override;
@@ -88,7 +90,8 @@ class FixHill : public Fix {
   bool flow_reneighbor;                 // this fix decides neighbor rebuilds (keyword reneighbor flow)
   std::vector<double> lamda_at_build;   // box coordinates of the local atoms at the last neighbor build
   double time_since_build;              // s
-  int steps_to_check;                   // (outer) steps until the criterion must be evaluated again
+  class Fix *deform_fix;                // the fix deform that owns the box (flips)
+  bool background_pending;              // rRESPA: add the background term at the first outer kick after setup
 
   void kick(double dt_half);
   void advance_tilt(double dt);
