@@ -141,26 +141,12 @@ void FixHill::advance_tilt(double dt)
 // now, not at fix deform's next end_of_step (else the first force after a flip comes from the old basis).
 void FixHill::pre_exchange()
 {
-  recentre_box();
   if (tilt_rate == 0.0 || domain->xy == tilt_set) return;
   domain->xy += tilt_ahead;
   tilt_set = domain->xy;
   domain->set_global_box();
   domain->set_local_box();
   if (force->kspace) force->kspace->setup();
-}
-
-// The comoving box drifts along X by 0.75 Omega L_Y per unit time; at a rebuild, before the atoms are remapped,
-// move it back by whole periods L_X (a lattice translation: no atom or image changes place).
-void FixHill::recentre_box()
-{
-  if (tilt_rate == 0.0) return;
-  const double periods = std::round(0.5 * (domain->boxlo[0] + domain->boxhi[0]) / domain->xprd);
-  if (periods == 0.0) return;
-  domain->boxlo[0] -= periods * domain->xprd;
-  domain->boxhi[0] -= periods * domain->xprd;
-  domain->set_global_box();
-  domain->set_local_box();
 }
 
 // Reference positions of a fresh neighbor list, in box (lamda) coordinates, which the comoving box keeps fixed

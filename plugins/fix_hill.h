@@ -25,8 +25,10 @@
  *
  * Comoving box: the X edges move with the flow at Y = ylo (1.5 Omega ylo) while the tilt grows, so every point of
  * the box moves with the shear flow v_X = 1.5 Omega Y and a particle on the flow keeps its box (lamda)
- * coordinates; PPPM's grid, the bins and the MPI subdomains then comove with the flow. At rebuilds the box is moved
- * back by whole periods L_X.
+ * coordinates; PPPM's grid, the bins and the MPI subdomains then comove with the flow. The box drifts along X by
+ * L_X / 2 per flip (2.4e5 m after 100 orbits of a 500 m patch: 2e-11 m of double precision); it is not moved back,
+ * because moving it by a period makes atoms just outside it wrap to beyond the other side, where an MPI exchange
+ * drops them.
  *
  * Shear-aware rebuilds (keyword reneighbor flow, with `neigh_modify once yes`): LAMMPS's own check counts the
  * absolute motion of atoms and box corners, which in a shearing box is the flow itself (1.5 Omega L_Y / 2 at the
@@ -95,7 +97,6 @@ class FixHill : public Fix {
 
   void kick(double dt_half);
   void advance_tilt(double dt);
-  void recentre_box();
   void wrap_before_flip();
   void hill_flow(double dt);
   void set_level_steps();

@@ -129,6 +129,21 @@ def test_two_ranks_give_the_same_physics_as_one(tmp_path):
     assert "on 2 procs" in log
 
 
+def test_two_ranks_keep_every_particle_through_flips_and_the_box_drift(tmp_path):
+    """A dense self-gravitating 120 m patch on 2 ranks (rRESPA) for 0.12 orbit: through a box flip and past the
+    time (0.106 orbit) at which the comoving box has drifted half a period along the orbit. Every particle stays
+    owned by a rank (the run stops with 'Lost atoms' otherwise) and stays in the layer."""
+    config = from_dict({"patch": {"size_m": [120.0, 120.0], "tau_dyn": 1.4, "seed": 11},
+                        "contact": {"softening": 4.0},
+                        "run": {"orbits": 0.12, "output_interval": "0.04 orbits", "checkpoint_interval": "1.0 orbits",
+                                "ranks": 2}})
+    result = Simulation(config, tmp_path / "run", progress=False).run()
+    data = frames(result.trajectory_path)
+    assert data["position"].shape[1] == config.n_particles
+    assert np.any(np.abs(np.diff(data["edges"][:, 0, 1])) > 0.5 * 120.0)  # the box flipped
+    assert np.abs(data["position"][-1][:, 2]).max() < 10.0  # no particle thrown out of the layer
+
+
 def test_dilute_patch_keeps_the_keplerian_shear_profile_across_box_flips(tmp_path):
     config = from_dict({"patch": {"size_m": [40.0, 40.0], "tau_dyn": 0.05, "seed": 3, "velocity_dispersion": 1.0},
                         "gravity": {"enabled": False},
