@@ -90,9 +90,7 @@ void FixHill::init()
     error->all(FLERR, "Fix hill reneighbor flow needs the triclinic (sheared) box");
   tilt_rate = domain->triclinic ? 1.5 * omega_orbit * domain->yprd : 0.0;
   const auto deform_fixes = modify->get_fix_by_style("^deform");
-  deform_fix = deform_fixes.empty() ? nullptr : deform_fixes.front();
-  if (tilt_rate != 0.0 && !deform_fix)
-    error->all(FLERR, "Fix hill in a triclinic box needs fix deform (xy vel 1.5*Omega*L_Y remap v flip yes)");
+  deform_fix = deform_fixes.empty() ? nullptr : deform_fixes.front();    // owns the flips, if any
   tilt_ahead = 0.0;
   tilt_set = domain->xy;
 }
