@@ -20,7 +20,7 @@ DUMP_NAME = "dump.lammpstrj"
 CHECKPOINT_STEM = "checkpoint"
 DUMP_COLUMNS = "id x y z vx vy vz omegax omegay omegaz radius mass"  # read by ringlmp.analysis.dump
 TEMPLATE_NAME = "ring_patch.lmp.j2"
-NEIGHBOR_SKIN_RADII = 1.0  # neighbor skin, in particle radii (docs/performance.md)
+NEIGHBOR_SKIN_RADII = 0.5  # neighbor skin, in particle radii (best of 0.5-2 R with shear-aware rebuilds, docs/performance.md)
 
 
 def template_directory() -> Path:

@@ -68,7 +68,7 @@ VERTICAL_COHERENT_FACTOR = 0.2  # eps_coh prefactor; measured 0.01-0.17 (docs/gr
 SHEET_DENSITY_FACTOR = 1.0  # n_eff = N_A * factor * g_ewald for a sheet thinner than 1/g (calibrated, docs/gravity.md)
 IMAGE_MODE_AMPLITUDE = 0.5  # assumed relative amplitude delta sigma / sigma of the box-scale density mode
 IMAGE_SHARE = 1.0 / 3.0  # fraction of the accuracy given to z images when the box height is derived
-NEIGHBOR_SKIN_RADII = 1.0  # neighbour skin assumed by the cost model, in particle radii (ringlmp.deck)
+NEIGHBOR_SKIN_RADII = 0.5  # neighbour skin assumed by the cost model, in particle radii (= ringlmp.deck)
 MAX_FFT_POINTS = 2**27  # refuse meshes above this (about 2 GB of FFT work arrays)
 
 # Cost model, microseconds on one core (fit in benchmarks/bench_gravity.py, docs/gravity.md): per pair in the
