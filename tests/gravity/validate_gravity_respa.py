@@ -18,6 +18,8 @@ import h5py
 import numpy as np
 import pytest
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the source checkout, not a stale installed copy
+
 SIDE = 40.0  # m
 ORBITS = 0.5
 

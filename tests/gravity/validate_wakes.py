@@ -13,13 +13,16 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from ringlmp import Simulation, deck, from_dict
-from ringlmp.analysis import Trajectory
-from ringlmp.analysis.wakes import WakeSpectrum, surface_density_spectrum
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the source checkout, not a stale installed copy
+
+from ringlmp import Simulation, deck, from_dict  # noqa: E402
+from ringlmp.analysis import Trajectory  # noqa: E402
+from ringlmp.analysis.wakes import WakeSpectrum, surface_density_spectrum  # noqa: E402
 
 
 def wake_contrast(frame, mass, n_grid: int = 64) -> float:
