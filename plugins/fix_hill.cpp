@@ -135,8 +135,9 @@ void FixHill::advance_tilt(double dt)
 }
 
 // fix deform flips the box in its pre_exchange to the tilt it computed at the end of the last step; re-apply the
-// increments made since then. A flip changes the triclinic basis, so kspace must rebuild its Green's function
-// now, not at fix deform's next end_of_step (else the first force after a flip comes from the old basis).
+// increments made since then. A flip changes the triclinic basis, so under Verlet kspace must rebuild its Green's
+// function now, not at fix deform's next end_of_step (else the first force after a flip comes from the old basis);
+// under rRESPA pre_force_respa does it before every outer force anyway.
 void FixHill::pre_exchange()
 {
   if (tilt_rate == 0.0 || domain->xy == tilt_set) return;
@@ -144,7 +145,7 @@ void FixHill::pre_exchange()
   tilt_set = domain->xy;
   domain->set_global_box();
   domain->set_local_box();
-  if (force->kspace) force->kspace->setup();
+  if (force->kspace && !use_respa) force->kspace->setup();
 }
 
 // Reference positions of a fresh neighbor list, in box (lamda) coordinates, which the comoving box keeps fixed
@@ -176,23 +177,22 @@ void FixHill::post_integrate()
   double **x = atom->x, **v = atom->v;
   const double *h = domain->h, *lo = domain->boxlo;
   const int nlocal = atom->nlocal;
-  int stale = lamda_at_build.size() != 3 * (size_t) nlocal;    // atoms added or removed between runs
-  int any_stale;
-  MPI_Allreduce(&stale, &any_stale, 1, MPI_INT, MPI_MAX, world);
-  if (any_stale) {
-    next_reneighbor = update->ntimestep;
-    return;
-  }
   const double shear_rate = 1.5 * omega_orbit;
-  double local[2] = {0.0, 0.0};    // max |d|^2 (displacement off the flow since the build), max |v - v_flow|^2
-  for (int i = 0; i < nlocal; i++) {
-    const double *held = &lamda_at_build[3 * (size_t) i];    // where the flow has carried the build position
-    const double dx = x[i][0] - (lo[0] + h[0] * held[0] + h[5] * held[1] + h[4] * held[2]);
-    const double dy = x[i][1] - (lo[1] + h[1] * held[1] + h[3] * held[2]);
-    const double dz = x[i][2] - (lo[2] + h[2] * held[2]);
-    local[0] = std::max(local[0], dx * dx + dy * dy + dz * dz);
-    const double vx = v[i][0] - shear_rate * x[i][1];
-    local[1] = std::max(local[1], vx * vx + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+  // max |d|^2 (displacement off the flow since the build), max |v - v_flow|^2; infinite if atoms were added or
+  // removed between runs (the build positions no longer match), which forces a rebuild on every rank
+  double local[2] = {0.0, 0.0};
+  if (lamda_at_build.size() != 3 * (size_t) nlocal) {
+    local[0] = INFINITY;
+  } else {
+    for (int i = 0; i < nlocal; i++) {
+      const double *held = &lamda_at_build[3 * (size_t) i];    // where the flow has carried the build position
+      const double dx = x[i][0] - (lo[0] + h[0] * held[0] + h[5] * held[1] + h[4] * held[2]);
+      const double dy = x[i][1] - (lo[1] + h[1] * held[1] + h[3] * held[2]);
+      const double dz = x[i][2] - (lo[2] + h[2] * held[2]);
+      local[0] = std::max(local[0], dx * dx + dy * dy + dz * dz);
+      const double vx = v[i][0] - shear_rate * x[i][1];
+      local[1] = std::max(local[1], vx * vx + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    }
   }
   double global[2];
   MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, world);
