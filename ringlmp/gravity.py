@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 from ringlmp.config import Config, ConfigError
 from ringlmp.constants import COULOMB_QQR2E_SI, G
+from ringlmp.deck import NEIGHBOR_SKIN_RADII  # the deck's skin, which the cost model's lists and ghosts include
 
 # ik-differentiation error coefficients a_m^(P) of Deserno & Holm, J. Chem. Phys. 109, 7698 (1998), Table I
 # (the same numbers LAMMPS tabulates); index [P][m], m = 0 .. P-1.
@@ -68,7 +69,6 @@ VERTICAL_COHERENT_FACTOR = 0.2  # eps_coh prefactor; measured 0.01-0.17 (docs/gr
 SHEET_DENSITY_FACTOR = 1.0  # n_eff = N_A * factor * g_ewald for a sheet thinner than 1/g (calibrated, docs/gravity.md)
 IMAGE_MODE_AMPLITUDE = 0.5  # assumed relative amplitude delta sigma / sigma of the box-scale density mode
 IMAGE_SHARE = 1.0 / 3.0  # fraction of the accuracy given to z images when the box height is derived
-NEIGHBOR_SKIN_RADII = 0.5  # neighbour skin assumed by the cost model, in particle radii (= ringlmp.deck)
 MAX_FFT_POINTS = 2**27  # refuse meshes above this (about 2 GB of FFT work arrays)
 
 # Cost model, microseconds on one core (fit in benchmarks/bench_gravity.py, docs/gravity.md): per pair in the
@@ -398,7 +398,7 @@ def respa_inner_steps(config: Config) -> int:
         ~1e-2 of the dynamical time for the whole step).
     Gravity's stiffness between touching particles (2 G m^2 / r^3 ~ 3e-4 N/m) is 1e-7 of k_n, so outer steps longer
     than a contact cannot excite the contact springs (no MTS resonance). 1 without gravity. Default particles at
-    the paper's stiffness: M = 169 (outer step 12.5 s = 1/2500 orbit). The measured effect of M on the physics is in
+    the paper's stiffness: M = 167 (outer step 12.4 s = 1/2600 orbit). The measured effect of M on the physics is in
     docs/gravity.md and benchmarks/RESULTS.md (rRESPA sweep).
     """
     if not config.gravity.enabled:
