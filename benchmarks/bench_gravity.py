@@ -2,16 +2,19 @@
 
 Runs the decks `ringlmp render` writes, side by side (bench_performance's machinery), for the default patch
 (ringlmp/presets/default.toml) and optionally larger ones:
-  floor      contacts only: granular + cohesion, fix nve/sphere, same sheared box, no gravity (verlet)
-  nograv     contacts + fix hill (verlet)
+  floor      contacts only: granular + cohesion, fix nve/sphere, LAMMPS's own rebuild check, no gravity (verlet)
+  nograv     contacts + fix hill (verlet): the production deck without gravity
   verlet     contacts + fix hill + gravity on every contact step ([gravity] respa_inner = 1)
   respa      contacts + fix hill + gravity every M contact steps (M from ringlmp.gravity)
+  respa_2M   the same with 2M: the parts that do not fall by 2 are paid per contact step, whatever M
 Parts, in microseconds per particle per contact step on one core (CPU time):
-  contacts          floor: Pair + Neigh + Comm
+  contacts          nograv: Pair + Neigh + Comm (contacts_floor: the same for the floor deck)
   Hill fix          nograv Modify - floor Modify (fix hill against fix nve/sphere)
-  gravity real      Pair + Neigh + Comm of the gravity case minus those of nograv (coul/long, its list, its ghosts)
+  gravity pair      Pair of the gravity case - Pair of nograv (the coul/long loop, once per outer step)
+  gravity lists     Neigh of the gravity case - Neigh of nograv (the coul/long list and its rebuilds)
+  gravity ghosts    Comm of the gravity case - Comm of nograv (its ghost shell, sent on every contact step)
   gravity mesh      Kspace of the gravity case (PPPM: charge assignment, FFTs, Green's function, forces)
-The [Gravity] target is gravity real + mesh <= contacts / 2 with rRESPA.
+The [Gravity] target is gravity (pair + lists + ghosts + mesh) <= contacts / 2 with rRESPA.
 Not a test. Usage: python benchmarks/bench_gravity.py [--sides 50 134] [--contact-steps 16700] [--repeats 2]
 Writes gravity_results.json beside this file (or --out).
 """
@@ -33,25 +36,45 @@ from ringlmp.config import load  # noqa: E402
 
 DEFAULT_PRESET = Path(__file__).resolve().parent.parent / "ringlmp" / "presets" / "default.toml"
 SECTIONS = ("Pair", "Neigh", "Comm")
+GRAVITY_CASES = ("verlet", "respa", "respa_2M")
 
 
 def _part(case: dict, names=SECTIONS) -> float:
     return sum(case["sections_us"].get(name, 0.0) for name in names)
 
 
+def _section(case: dict, name: str) -> float:
+    return case["sections_us"].get(name, 0.0)
+
+
 def parts(measured: dict[str, dict]) -> dict[str, dict[str, float]]:
-    """Cost parts (µs per particle per contact step) of the verlet and respa gravity cases."""
+    """Cost parts (µs per particle per contact step) of the gravity cases."""
     floor, nograv = measured["floor"], measured["nograv"]
-    contacts = _part(floor)
-    hill = nograv["sections_us"].get("Modify", 0.0) - floor["sections_us"].get("Modify", 0.0)
+    contacts = _part(nograv)
+    hill = _section(nograv, "Modify") - _section(floor, "Modify")
     out = {}
-    for name in ("verlet", "respa"):
+    for name in GRAVITY_CASES:
         case = measured[name]
-        real = _part(case) - _part(nograv)
-        mesh = case["sections_us"].get("Kspace", 0.0)
-        out[name] = {"contacts": contacts, "hill_fix": hill, "gravity_real": real, "gravity_mesh": mesh,
-                     "gravity_over_contacts": (real + mesh) / contacts, "total": case["us_cpu"]}
+        p = {"contacts": contacts, "contacts_floor": _part(floor), "hill_fix": hill,
+             "gravity_pair": _section(case, "Pair") - _section(nograv, "Pair"),
+             "gravity_lists": _section(case, "Neigh") - _section(nograv, "Neigh"),
+             "gravity_ghosts": _section(case, "Comm") - _section(nograv, "Comm"),
+             "gravity_mesh": _section(case, "Kspace"), "total": case["us_cpu"]}
+        p["gravity"] = p["gravity_pair"] + p["gravity_lists"] + p["gravity_ghosts"] + p["gravity_mesh"]
+        p["gravity_over_contacts"] = p["gravity"] / contacts
+        p["gravity_over_contacts_floor"] = p["gravity"] / p["contacts_floor"]
+        out[name] = p
     return out
+
+
+def doubled_inner(deck_text: str, m: int) -> str:
+    """The rRESPA deck with 2M inner steps per outer step (outer timestep doubled, the contact step kept)."""
+    timestep = float(next(line.split()[1] for line in deck_text.splitlines() if line.startswith("timestep")))
+    text = deck_text.replace(f"respa 2 {m} ", f"respa 2 {2 * m} ").replace(f" respa {m} ", f" respa {2 * m} ")
+    text = "\n".join(f"timestep        {2.0 * timestep!r}" if line.startswith("timestep") else line
+                     for line in text.splitlines())
+    assert text.count(f"{2 * m}") >= 2, "rRESPA loop factors not found in the deck"
+    return text
 
 
 def bench_side(side: float, contact_steps: int, repeats: int, workdir: Path) -> dict:
@@ -66,7 +89,8 @@ def bench_side(side: float, contact_steps: int, repeats: int, workdir: Path) -> 
     cases = {"floor": (bench.timed_deck(texts["floor"], outer * m), 1, 1),
              "nograv": (bench.timed_deck(texts["nograv"], outer * m), 1, 1),
              "verlet": (bench.timed_deck(verlet_text, max(2, contact_steps // 8)), 1, 1),
-             "respa": (bench.timed_deck(texts["full"], outer), m, 1)}
+             "respa": (bench.timed_deck(texts["full"], outer), m, 1),
+             "respa_2M": (bench.timed_deck(doubled_inner(texts["full"], m), max(2, outer // 2)), 2 * m, 1)}
     measured = bench.side_by_side(directory, cases, repeats)
     return {"side_m": side, "n_particles": config.n_particles, "respa_inner": m, "cases": measured,
             "parts_us": parts(measured)}
@@ -82,15 +106,16 @@ def main(argv=None) -> int:
     workdir = Path(tempfile.mkdtemp(prefix="ringlmp-gravity-bench-"))
     results = {"machine": bench.machine(), "sides": []}
     print("µs per particle per contact step, 1 rank, CPU time")
-    print(f"{'side m':>7} {'N':>6} {'M':>4} {'case':<7} {'contacts':>9} {'Hill fix':>9} {'grav real':>10} "
-          f"{'grav mesh':>10} {'grav/contacts':>14} {'total':>7}")
+    columns = ("contacts", "contacts_floor", "hill_fix", "gravity_pair", "gravity_lists", "gravity_ghosts",
+               "gravity_mesh", "gravity", "gravity_over_contacts", "gravity_over_contacts_floor", "total")
+    print(f"{'side m':>7} {'N':>6} {'M':>4} {'case':<8} " + " ".join(f"{c:>12.12}" for c in columns))
     for side in args.sides:
         result = bench_side(side, args.contact_steps, args.repeats, workdir)
         results["sides"].append(result)
         for name, p in result["parts_us"].items():
-            print(f"{side:7.0f} {result['n_particles']:6d} {result['respa_inner'] if name == 'respa' else 1:4d} "
-                  f"{name:<7} {p['contacts']:9.3f} {p['hill_fix']:9.3f} {p['gravity_real']:10.3f} "
-                  f"{p['gravity_mesh']:10.3f} {p['gravity_over_contacts']:14.2f} {p['total']:7.3f}", flush=True)
+            m = {"verlet": 1, "respa": result["respa_inner"], "respa_2M": 2 * result["respa_inner"]}[name]
+            print(f"{side:7.0f} {result['n_particles']:6d} {m:4d} {name:<8} "
+                  + " ".join(f"{p[c]:12.4f}" for c in columns), flush=True)
     (args.out / "gravity_results.json").write_text(json.dumps(results, indent=1))
     return 0
 

@@ -75,13 +75,14 @@ MAX_FFT_POINTS = 2**27  # refuse meshes above this (about 2 GB of FFT work array
 # coul/long neighbour list (half list, rc + skin), per particle per stencil point (make_rho + fieldforce), per mesh
 # point per FFT (times log2 of the mesh size; ik PPPM does 4 FFTs per step) and per mesh point for the Green's
 # function that fix deform makes PPPM recompute every (outer) step; and per extra ghost atom (the shell the gravity
-# cutoff adds beyond the contacts' one) per inner step, for its forward and reverse communication (measured at
-# N = 8000: comm time at rc = 15 m against rc = 3 m, docs/gravity.md).
+# cutoff adds beyond the contacts' one) per inner step, for its forward communication (the decks run newton off,
+# so no reverse communication; measured at N = 8000: comm time with a 14.3 m ghost cutoff against the contacts'
+# own, 0.58x of the newton-on cost, docs/gravity.md).
 COST_PER_PAIR = 0.0093
 COST_PER_STENCIL_POINT = 0.002
 COST_PER_FFT_POINT_LOG = 0.0035
 COST_PER_GREENS_POINT = 0.105
-COST_PER_GHOST_STEP = 0.03
+COST_PER_GHOST_STEP = 0.017
 
 
 def reference_force(config: Config) -> float:
