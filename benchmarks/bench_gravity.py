@@ -13,8 +13,10 @@ Parts, in microseconds per particle per contact step on one core (CPU time):
   gravity pair      Pair of the gravity case - Pair of nograv (the coul/long loop, once per outer step)
   gravity lists     Neigh of the gravity case - Neigh of nograv (the coul/long list and its rebuilds)
   gravity ghosts    Comm of the gravity case - Comm of nograv (its ghost shell, sent on every contact step)
-  gravity mesh      Kspace of the gravity case (PPPM: charge assignment, FFTs, Green's function, forces)
-The [Gravity] target is gravity (pair + lists + ghosts + mesh) <= contacts / 2 with rRESPA.
+  gravity mesh      Kspace of the gravity case (PPPM: charge assignment, FFTs, forces)
+  gravity setup     Modify of the gravity case - Modify of nograv (PPPM's Green's function for the new tilt,
+                    which fix hill and fix deform recompute every outer step, and the background term)
+The [Gravity] target is gravity (pair + lists + ghosts + mesh + setup) <= contacts / 2 with rRESPA.
 Not a test. Usage: python benchmarks/bench_gravity.py [--sides 50 134] [--contact-steps 16700] [--repeats 2]
 Writes gravity_results.json beside this file (or --out).
 """
@@ -59,8 +61,10 @@ def parts(measured: dict[str, dict]) -> dict[str, dict[str, float]]:
              "gravity_pair": _section(case, "Pair") - _section(nograv, "Pair"),
              "gravity_lists": _section(case, "Neigh") - _section(nograv, "Neigh"),
              "gravity_ghosts": _section(case, "Comm") - _section(nograv, "Comm"),
-             "gravity_mesh": _section(case, "Kspace"), "total": case["us_cpu"]}
-        p["gravity"] = p["gravity_pair"] + p["gravity_lists"] + p["gravity_ghosts"] + p["gravity_mesh"]
+             "gravity_mesh": _section(case, "Kspace"),
+             "gravity_setup": _section(case, "Modify") - _section(nograv, "Modify"), "total": case["us_cpu"]}
+        p["gravity"] = sum(p[part] for part in ("gravity_pair", "gravity_lists", "gravity_ghosts", "gravity_mesh",
+                                                "gravity_setup"))
         p["gravity_over_contacts"] = p["gravity"] / contacts
         p["gravity_over_contacts_floor"] = p["gravity"] / p["contacts_floor"]
         out[name] = p
@@ -107,7 +111,7 @@ def main(argv=None) -> int:
     results = {"machine": bench.machine(), "sides": []}
     print("µs per particle per contact step, 1 rank, CPU time")
     columns = ("contacts", "contacts_floor", "hill_fix", "gravity_pair", "gravity_lists", "gravity_ghosts",
-               "gravity_mesh", "gravity", "gravity_over_contacts", "gravity_over_contacts_floor", "total")
+               "gravity_mesh", "gravity_setup", "gravity", "gravity_over_contacts", "gravity_over_contacts_floor", "total")
     print(f"{'side m':>7} {'N':>6} {'M':>4} {'case':<8} " + " ".join(f"{c:>12.12}" for c in columns))
     for side in args.sides:
         result = bench_side(side, args.contact_steps, args.repeats, workdir)
