@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from ringlmp.campaign import from_mapping, load_campaign, statepoint_id
@@ -95,3 +97,26 @@ def test_deck_checks_run_up_front():
         from_mapping({"base": {**BASE, "gravity": {"enabled": True}, "patch": {**BASE["patch"],
                                                                               "height_factor": 0.2}}},
                      directory="/tmp/unused-campaign")
+
+
+def test_shipped_presets_validate_and_mini_keeps_the_papers_escape_speeds(tmp_path):
+    """Both shipped campaigns load (every statepoint validated, decks checked); `mini` softens the springs only within
+    the range docs/performance.md validates and keeps each paper cohesion value's escape speed: the c LAMMPS uses is
+    c / s while k_n falls by s^2, so F_C / sqrt(k_n) is the unsoftened one."""
+    from ringlmp import contacts
+    from ringlmp.campaign.presets import preset_names, preset_path
+
+    assert {"mini", "paper"} <= set(preset_names())
+    for name in preset_names():
+        loaded = load_campaign(preset_path(name), directory=tmp_path / name)
+        assert loaded.statepoints
+    mini = load_campaign(preset_path("mini"), directory=tmp_path / "mini-again")
+    for point in mini.statepoints:
+        config = point.config
+        assert 1.0 <= config.contact.softening <= 4.0
+        stiff = config.replace(contact={"softening": 1.0})
+        soft, unsoftened = contacts.contact_parameters(config), contacts.contact_parameters(stiff)
+        assert soft.k_n == pytest.approx(unsoftened.k_n / config.contact.softening**2, rel=1e-12)
+        assert soft.cohesion_force > 0.0
+        assert soft.cohesion_force / math.sqrt(soft.k_n) == pytest.approx(
+            unsoftened.cohesion_force / math.sqrt(unsoftened.k_n), rel=1e-12)
