@@ -14,17 +14,18 @@ import pytest
 from ringlmp import Simulation, from_dict
 from ringlmp.analysis.dump import convert_dump
 from ringlmp.frames import hill_box_edges
-from ringlmp.lammps_runtime import lmp_executable, subprocess_environment
+from ringlmp.lammps_runtime import lmp_executable, mpiexec, subprocess_environment
 
 LAMMPS_CHECK = "neigh_modify    delay 0 every 1 check yes"
 
 
-def run_deck(directory: Path, deck_text: str, timestep: float, omega: float):
-    """Run `deck_text` with `lmp` in `directory` (which holds its data file); (frames, neighbor builds during the
-    runs, not counting the build of each run's setup)."""
+def run_deck(directory: Path, deck_text: str, timestep: float, omega: float, ranks: int = 1):
+    """Run `deck_text` with `lmp` (on `ranks` MPI ranks) in `directory`, which holds its data file; (frames,
+    neighbor builds during the runs, not counting the build of each run's setup)."""
     (directory / "in.lmp").write_text(deck_text)
-    result = subprocess.run([str(lmp_executable()), "-in", "in.lmp", "-log", "log.lammps", "-screen", "none"],
-                            cwd=directory, env=subprocess_environment(), capture_output=True, text=True)
+    command = [str(mpiexec()), "-n", str(ranks)] if ranks > 1 else []
+    command += [str(lmp_executable()), "-in", "in.lmp", "-log", "log.lammps", "-screen", "none"]
+    result = subprocess.run(command, cwd=directory, env=subprocess_environment(), capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
     per_run = [int(n) for n in re.findall(r"Neighbor list builds = (\d+)", (directory / "log.lammps").read_text())]
     builds = sum(per_run) - len(per_run)
@@ -35,6 +36,16 @@ def run_deck(directory: Path, deck_text: str, timestep: float, omega: float):
         frames = {name: ring[f"{name}/value"][:] for name in ("position", "velocity")}
         frames["edges"] = ring["box/edges/value"][:]
     return frames, builds
+
+
+def assert_same_trajectory(reference: dict, other: dict) -> None:
+    """Positions within 1e-5 m and velocities within 1e-7 m/s at every frame (a particle wrapped across the radial
+    boundary in one run and not the other is compared through the period)."""
+    length_y = reference["edges"][0, 1, 1]
+    dy = other["position"][..., 1] - reference["position"][..., 1]
+    other["position"][..., 1] -= np.round(dy / length_y) * length_y
+    np.testing.assert_allclose(other["position"], reference["position"], rtol=0, atol=1e-5)
+    np.testing.assert_allclose(other["velocity"], reference["velocity"], rtol=0, atol=1e-7)
 
 
 def with_lammps_check(deck_text: str) -> str:
@@ -67,11 +78,7 @@ def test_flow_rebuilds_give_lammps_checked_trajectory_with_fewer_builds(tmp_path
     rendered(config, check_dir)
     flow, flow_builds = run_deck(flow_dir, deck, timestep, config.omega_orbit)
     check, check_builds = run_deck(check_dir, with_lammps_check(deck), timestep, config.omega_orbit)
-    length_y = flow["edges"][0, 1, 1]
-    dy = check["position"][..., 1] - flow["position"][..., 1]
-    check["position"][..., 1] -= np.round(dy / length_y) * length_y
-    np.testing.assert_allclose(flow["position"], check["position"], rtol=0, atol=1e-5)
-    np.testing.assert_allclose(flow["velocity"], check["velocity"], rtol=0, atol=1e-7)
+    assert_same_trajectory(flow, check)
     assert np.abs(flow["velocity"][-1] - flow["velocity"][0]).max() > 1e-4  # collisions changed the velocities
     if gravity:
         assert flow_builds <= 1.25 * check_builds, (flow_builds, check_builds)
