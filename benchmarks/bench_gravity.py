@@ -71,30 +71,23 @@ def parts(measured: dict[str, dict]) -> dict[str, dict[str, float]]:
     return out
 
 
-def doubled_inner(deck_text: str, m: int) -> str:
-    """The rRESPA deck with 2M inner steps per outer step (outer timestep doubled, the contact step kept)."""
-    timestep = float(next(line.split()[1] for line in deck_text.splitlines() if line.startswith("timestep")))
-    text = deck_text.replace(f"respa 2 {m} ", f"respa 2 {2 * m} ").replace(f" respa {m} ", f" respa {2 * m} ")
-    text = "\n".join(f"timestep        {2.0 * timestep!r}" if line.startswith("timestep") else line
-                     for line in text.splitlines())
-    assert text.count(f"{2 * m}") >= 2, "rRESPA loop factors not found in the deck"
-    return text
-
-
 def bench_side(side: float, contact_steps: int, repeats: int, workdir: Path) -> dict:
     """floor / nograv / verlet / respa side by side on a side x side m default patch."""
     config = load(DEFAULT_PRESET).replace(patch={"size_m": [side, side]})
     directory = workdir / f"side{side:g}"
     texts = bench.render_cases(config, directory)
     m = deck_module.interactions(config).respa_inner
-    verlet_config = config.replace(gravity={"respa_inner": 1})
-    verlet_text = deck_module.render_deck(verlet_config, deck_module.interactions(verlet_config), standalone=True)
+    def deck_with_inner(inner: int) -> str:
+        """The same patch's deck with `inner` contact steps per gravity step (history springs scaled to match)."""
+        changed = config.replace(gravity={"respa_inner": inner})
+        return deck_module.render_deck(changed, deck_module.interactions(changed), standalone=True)
+    verlet_text = deck_with_inner(1)
     outer = max(2, contact_steps // m)
     cases = {"floor": (bench.timed_deck(texts["floor"], outer * m), 1, 1),
              "nograv": (bench.timed_deck(texts["nograv"], outer * m), 1, 1),
              "verlet": (bench.timed_deck(verlet_text, max(2, contact_steps // 8)), 1, 1),
              "respa": (bench.timed_deck(texts["full"], outer), m, 1),
-             "respa_2M": (bench.timed_deck(doubled_inner(texts["full"], m), max(2, outer // 2)), 2 * m, 1)}
+             "respa_2M": (bench.timed_deck(deck_with_inner(2 * m), max(2, outer // 2)), 2 * m, 1)}
     measured = bench.side_by_side(directory, cases, repeats)
     return {"side_m": side, "n_particles": config.n_particles, "respa_inner": m, "cases": measured,
             "parts_us": parts(measured)}
