@@ -180,7 +180,6 @@ class Simulation:
             status = read_status(self.out_dir)
             raise SimulationError(status.get("error") or f"MPI run in {self.out_dir} failed "
                                   f"(exit code {result.returncode}); see {self.out_dir / LOG_NAME}")
-        self._write_snapshot()  # the figure of the last frame, also when a rank's matplotlib could not write it
         return self
 
     def _run_in_process(self) -> None:
