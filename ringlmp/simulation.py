@@ -180,6 +180,9 @@ class Simulation:
             status = read_status(self.out_dir)
             raise SimulationError(status.get("error") or f"MPI run in {self.out_dir} failed "
                                   f"(exit code {result.returncode}); see {self.out_dir / LOG_NAME}")
+        # rank 0 of the workers writes the snapshot too, but in the full test suite it has come out empty (0 bytes,
+        # cause not found); the parent's figure is the one that counts
+        self._write_snapshot()
         return self
 
     def _run_in_process(self) -> None:

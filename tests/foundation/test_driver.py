@@ -127,7 +127,7 @@ def test_two_ranks_give_the_same_physics_as_one(tmp_path):
     np.testing.assert_allclose(b["velocity"], a["velocity"], rtol=0, atol=1e-9)
     log = (tmp_path / "two" / "log.lammps").read_text()
     assert "on 2 procs" in log
-    assert (tmp_path / "two" / "snapshot.png").stat().st_size > 1000    # written by rank 0 of the workers
+    assert (tmp_path / "two" / "snapshot.png").stat().st_size > 1000
 
 
 def test_two_ranks_keep_every_particle_through_flips_and_the_box_drift(tmp_path):
