@@ -282,6 +282,8 @@ class Run:
     ranks: int = 1
     contact_kernel: str = "auto"  # "fused" (pair ring/contact), "granular" (granular + cohesion/bridge), "auto"
     viscosity: bool = True  # interval-averaged pressure tensor parts and viscosities in every frame (fix ring/stress)
+    # orbits after the kinetic energy's detected equilibrium start at which the run ends early; false: run.orbits
+    stop_after_equilibrium: float | bool = False
 
     def __post_init__(self):
         _number("run.orbits", self.orbits, 0.0, 1.0e4, low_open=True)
@@ -296,6 +298,11 @@ class Run:
         _choice("run.contact_kernel", self.contact_kernel, CONTACT_KERNELS)
         if not isinstance(self.viscosity, bool):
             raise ConfigError(f"run.viscosity = {self.viscosity!r}: must be true or false")
+        if self.stop_after_equilibrium is not False:
+            if self.stop_after_equilibrium is True:
+                raise ConfigError("run.stop_after_equilibrium = true: must be false or a number of orbits in [0, 1e4]")
+            object.__setattr__(self, "stop_after_equilibrium",
+                               _number("run.stop_after_equilibrium", self.stop_after_equilibrium, 0.0, 1.0e4))
 
 
 PHYSICS_SECTIONS = {"planet": Planet, "particles": Particles, "patch": Patch, "contact": Contact,

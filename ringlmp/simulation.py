@@ -34,7 +34,7 @@ from ringlmp.progress import Progress
 from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,
                                 RunFolderError, checkpoint_step, clear_run_files, newest_checkpoint, read_status,
                                 refuse_overwrite, resumed_config, write_json_atomic)
-from ringlmp.watch import BlowUp, check_frame, reference_energy
+from ringlmp.watch import BlowUp, EquilibriumStop, check_frame, reference_energy
 
 WORKER_ENV = "RINGLMP_MPI_WORKER"
 PLAN_NAME = ".plan.pickle"
@@ -86,6 +86,8 @@ class Simulation:
         self.lmp = None
         self.rank = int(os.environ.get("PMI_RANK", "0"))
         self._stop_reason: str | None = None
+        self._equilibrium: EquilibriumStop | None = None  # run.stop_after_equilibrium's watch, set at start
+        self._equilibrium_stop: dict | None = None  # its stop record once it says stop
         self._mpiexec: subprocess.Popen | None = None
         if plan is not None:  # an MPI worker: the parent checked the folder and owns its lock
             self.plan, self.config, self.resume = plan, plan.config, True
@@ -215,6 +217,14 @@ class Simulation:
             raise ConfigError(f"orbits = {orbits!r}: must be a positive number of orbits")
         steps = self.plan.schedule
         done = self.lammps_step
+        stopped = self._stopped_at_equilibrium()
+        if orbits is None and stopped and self.config.run.orbits <= stopped["orbits_asked"]:
+            if self.rank == 0:
+                print(f"ringlmp: {self.out_dir} stopped at {stopped['orbits']:.4g} orbits, "
+                      f"{self.config.run.stop_after_equilibrium} after its equilibrium start at "
+                      f"{stopped['equilibrium_orbits']:.4g} (run.stop_after_equilibrium); nothing to do, nothing "
+                      f"changed (ask for more than {stopped['orbits_asked']:g} orbits to extend it)", file=sys.stderr)
+            return self
         target = steps.n_lammps_steps if orbits is None else done + steps.steps_for(orbits)
         if target <= done:
             if self.rank == 0:
@@ -222,6 +232,15 @@ class Simulation:
                       f"{steps.orbits(target):.4g}); nothing to do, nothing changed", file=sys.stderr)
             return self
         return self.run_to_step(target)
+
+    def _stopped_at_equilibrium(self) -> dict | None:
+        """status.json's record of an early stop at equilibrium (None if the run never stopped so)."""
+        if self.lmp is not None:
+            return self._status.get("stopped_at_equilibrium")
+        try:
+            return read_status(self.out_dir).get("stopped_at_equilibrium")
+        except RunFolderError:
+            return None
 
     @property
     def lammps_step(self) -> int:
@@ -252,6 +271,7 @@ class Simulation:
             if self.rank == 0:
                 self.render()
                 self._set_aside_trajectory()
+        self._equilibrium = self._equilibrium_watch(checkpoint)  # before LAMMPS starts: rank 0 edits the file after
         self._start_lammps(checkpoint)
         self._segment_start = int(self.lmp.extract_global("ntimestep"))
         self._status = {**read_status(self.out_dir), "pid": os.getpid()}  # every rank: the same reference energy
@@ -273,6 +293,16 @@ class Simulation:
                 self._prepare_trajectory(state)
         if self.rank == 0:
             (self.out_dir / CONFIG_NAME).write_text(self.config.to_toml())
+
+    def _equilibrium_watch(self, checkpoint: str | None) -> EquilibriumStop | None:
+        """run.stop_after_equilibrium's watch, holding the frames up to the checkpoint; None if off, or if the run
+        stopped at equilibrium before (a resume past that stop extends the run to run.orbits)."""
+        margin = self.config.run.stop_after_equilibrium
+        if margin is False or self._stopped_at_equilibrium():
+            return None
+        history = ((), ()) if checkpoint is None else h5md.energy_history(self.trajectory_path,
+                                                                          checkpoint_step(Path(checkpoint)))
+        return EquilibriumStop(margin, self.config.omega_orbit, *history)
 
     def _set_aside_trajectory(self) -> None:
         """A run that starts from step 0 keeps a trajectory already there (a resume that found no checkpoint) as
@@ -313,10 +343,12 @@ class Simulation:
     def _write_frame(self, state: State) -> None:
         """Check the frame for a blow-up (every rank, same data: they agree), then append it (rank 0)."""
         check_frame(state, self.config, self._status["reference_energy"])
-        if self.rank != 0:
-            return
         observables = h5md.frame_observables(state.positions, state.velocities, state.spins, state.masses,
                                              state.radii, self.config.omega_orbit)
+        if self._equilibrium is not None:  # every rank: the same frames, the same decision
+            self._equilibrium_stop = self._equilibrium.add(state.time, observables["kinetic_energy_per_mass"])
+        if self.rank != 0:
+            return
         observables.update(self._interval_observables(state))
         fields = {"position": state.positions, "velocity": state.velocities, "angular_velocity": state.spins,
                   "id": state.ids, "box/edges": state.box_edges}
@@ -344,6 +376,7 @@ class Simulation:
         self._write_status()
         progress = Progress(total_orbits=steps.orbits(target_step), start_orbits=steps.orbits(step),
                             enabled=self.show_progress and self.rank == 0)
+        equilibrated = False
         while step < target_step:
             chunk_end = min((step // out_every + 1) * out_every, target_step)
             if self.plan.respa_inner > 1:
@@ -352,7 +385,6 @@ class Simulation:
                 options = f" start {self._segment_start} stop {stop} pre no post no"
             self._execute(f"run {chunk_end - step}{options}")
             step = chunk_end
-            at_checkpoint = step % ckpt_every == 0 or step == target_step
             if step % out_every == 0 or step == target_step:
                 try:
                     self._write_frame(self.state())
@@ -361,18 +393,31 @@ class Simulation:
                     raise SimulationError(f"blow-up in {self.out_dir} at step {step} "
                                           f"({steps.orbits(step):.4g} orbits): {err}; the last good checkpoint "
                                           f"{self._status.get('checkpoint')} is kept") from None
+            equilibrated = self._equilibrium_stop is not None
+            at_checkpoint = step % ckpt_every == 0 or step == target_step or equilibrated
             if at_checkpoint:
                 if step % ckpt_every != 0:  # the segment's end: the deck's `restart` did not write this one
                     self._execute(f'write_restart "{self.out_dir / deck.checkpoint_name(step)}"')
                 self._keep_checkpoint(step)
             self._status.update(step=step, orbits_done=steps.orbits(step), updated=time.time())
+            if equilibrated:
+                self._status["stopped_at_equilibrium"] = {**self._equilibrium_stop,
+                                                          "orbits_asked": self.config.run.orbits}
             self._write_status()
             progress.update(steps.orbits(step))
+            if equilibrated:
+                if self.rank == 0:
+                    print(f"\nringlmp: kinetic energy in equilibrium since "
+                          f"{self._equilibrium_stop['equilibrium_orbits']:.4g} orbits: stopped at "
+                          f"{steps.orbits(step):.4g} orbits (run.stop_after_equilibrium = "
+                          f"{self.config.run.stop_after_equilibrium:g})", file=sys.stderr)
+                self._equilibrium = self._equilibrium_stop = None  # a further run(orbits=x) extends the run
+                break
             if self._stop_reason is not None:
                 progress.close()
                 raise Stopped(self._stop_reason)
         progress.close()
-        self._status.update(state="done" if step >= steps.n_lammps_steps else "paused")
+        self._status.update(state="done" if step >= steps.n_lammps_steps or equilibrated else "paused")
         self._write_status()
         if self.rank == 0:
             self.write_snapshot()
@@ -436,7 +481,7 @@ class Simulation:
                 error = read_status(self.out_dir).get("error")
             except RunFolderError:
                 error = None
-            raise SimulationError(error or f"MPI run in {self.out_dir} failed (exit code {result.returncode}); "
+            raise SimulationError(error or f"MPI run in {self.out_dir} failed (exit code {returncode}); "
                                   f"see {self.out_dir / LOG_NAME}")
         self.resume = True
         return self

@@ -1,4 +1,5 @@
-"""Watch a running run for a blow-up: every output frame is checked before its checkpoint is kept.
+"""Watch a running run: for a blow-up (every output frame is checked before its checkpoint is kept) and, if asked,
+for the end of its warm-up (EquilibriumStop).
 
 A frame is a blow-up when a value is not finite, when two spheres overlap by more than MAX_OVERLAP_DIAMETERS of
 the smaller one (the spring cannot hold them apart: a timestep or stiffness the contacts cannot integrate), or
@@ -8,8 +9,11 @@ frame's and that of the design impact speed (energy runaway). Lost atoms stop LA
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ringlmp.analysis.equilibrium import EquilibriumDetector
 from ringlmp.config import Config
 from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.overlaps import contact_pairs
@@ -17,6 +21,7 @@ from ringlmp.physics.ring import kinetic_energy_per_mass
 
 MAX_OVERLAP_DIAMETERS = 0.25  # a pair pushed a quarter diameter into each other is no longer a contact
 RUNAWAY_FACTOR = 1.0e4  # kinetic energy per mass above this times the reference energy is a runaway
+EQUILIBRIUM_MIN_FRAMES = 10  # frames before an equilibrium start is trusted (MSER's two shortest tails)
 
 
 class BlowUp(RuntimeError):
@@ -50,3 +55,30 @@ def check_frame(state, config: Config, reference: float) -> None:
             i, j = pairs[worst] + 1
             raise BlowUp(f"particles {i} and {j} overlap by {overlap[worst]:.3g} m ({relative[worst]:.2f} of a "
                          f"diameter, bound {MAX_OVERLAP_DIAMETERS:g})")
+
+
+class EquilibriumStop:
+    """Decides when a run has run `margin_orbits` orbits past the start of its kinetic-energy equilibrium.
+
+    The start is the analysis' own (ringlmp.analysis.equilibrium.EquilibriumDetector: MSER truncation, no drift)
+    applied to the frames' total kinetic energy per mass, so `ringlmp analyze` of the finished run finds the same
+    start; no decision before EQUILIBRIUM_MIN_FRAMES frames. omega_orbit [s^-1]; times [s] and energies [J kg^-1] of the frames so far (a resumed run's history)."""
+
+    def __init__(self, margin_orbits: float, omega_orbit: float, times=(), energies=()):
+        self.margin_time = float(margin_orbits) * 2.0 * math.pi / omega_orbit
+        self.orbit_period = 2.0 * math.pi / omega_orbit
+        self.times, self.energies = [float(t) for t in times], [float(e) for e in energies]
+
+    def add(self, time: float, energy: float) -> dict | None:
+        """Record a frame (time [s], energy [J kg^-1]); return the stop record if the run should end now, else None:
+        {"equilibrium_orbits", "orbits"} (the detected start and this frame, in orbits)."""
+        self.times.append(float(time))
+        self.energies.append(float(energy))
+        finite = np.isfinite(self.energies)
+        times, energies = np.asarray(self.times)[finite], np.asarray(self.energies)[finite]
+        if len(times) < EQUILIBRIUM_MIN_FRAMES:
+            return None
+        start = EquilibriumDetector(times, energies).run().results
+        if not start.equilibrated or times[-1] - start.time < self.margin_time:
+            return None
+        return {"equilibrium_orbits": start.time / self.orbit_period, "orbits": times[-1] / self.orbit_period}

@@ -138,6 +138,9 @@ def directory_state(directory: Path, statepoint: Statepoint) -> RunState:
         wanted_steps = round(total * float(status.get("steps_per_orbit") or 0.0))
         if int(status.get("step", 0)) >= wanted_steps:
             return make("done")
+        stopped = status.get("stopped_at_equilibrium")  # ended early, run.stop_after_equilibrium after equilibrium
+        if stopped and total <= float(stopped.get("orbits_asked", 0.0)):
+            return make("done")
         return make("running" if alive else "killed")  # the campaign asks for more orbits: extend the run
     if state == "running" and pid_alive(status.get("pid")):
         return make("running")  # a live process owns it (e.g. resumed by hand after a failed launch)
@@ -219,10 +222,13 @@ def clear_launch(directory: Path) -> None:
 
 
 def run_command(python: str, directory: Path, run: RunState | None) -> list[str]:
-    """`ringlmp run` for a fresh run, `ringlmp run --resume` (to the campaign's orbits) for a killed one."""
+    """`ringlmp run` for a fresh run, `ringlmp run --resume` (to the campaign's orbits and early stop) for a killed
+    one."""
     if run is not None and run.state == "killed" and (directory / STATUS_NAME).is_file():
-        return [python, "-m", "ringlmp.cli", "run", "--resume", str(directory),
-                "--orbits", repr(run.statepoint.config.run.orbits)]
+        control = run.statepoint.config.run
+        return [python, "-m", "ringlmp.cli", "run", "--resume", str(directory), "--orbits", repr(control.orbits),
+                "--stop-after-equilibrium", "false" if control.stop_after_equilibrium is False
+                else repr(control.stop_after_equilibrium)]
     # a fresh start of a campaign's run: the campaign owns the folder, so leftovers of a failed start are replaced
     return [python, "-m", "ringlmp.cli", "run", str(directory / CONFIG_NAME), "--out", str(directory), "--force"]
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import signal
 import sys
 from pathlib import Path
@@ -12,12 +13,30 @@ from ringlmp.config import DEFAULT_CONFIG_PATH
 DEFAULT_OUT = "ringlmp-run"
 
 
-def _config(path: str | None, orbits: float | None):
+def _run_overrides(args) -> dict:
+    """The [run] fields given on the command line (--orbits, --stop-after-equilibrium)."""
+    overrides = {}
+    if getattr(args, "orbits", None) is not None:
+        overrides["orbits"] = args.orbits
+    if getattr(args, "stop_after_equilibrium", None) is not None:
+        overrides["stop_after_equilibrium"] = args.stop_after_equilibrium
+    return overrides
+
+
+def _config(path: str | None, overrides: dict):
     import ringlmp
     config = ringlmp.load(path if path else DEFAULT_CONFIG_PATH)
-    if orbits is not None:
-        config = config.replace(run={"orbits": orbits})
-    return config
+    return config.replace(run=overrides) if overrides else config
+
+
+def _orbits_or_false(text: str) -> float | bool:
+    """--stop-after-equilibrium's value: a number of orbits or "false" (no early stop)."""
+    if text.strip().lower() in ("false", "no", "off"):
+        return False
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a number of orbits or false") from None
 
 
 def _cmd_run(args) -> int:
@@ -30,11 +49,11 @@ def _cmd_run(args) -> int:
             raise ConfigError("--resume needs the run directory: ringlmp run --resume DIR")
         out = Path(args.out or args.config or DEFAULT_OUT)
         requested = None
-        if args.orbits is not None and (out / CONFIG_NAME).is_file():
-            requested = ringlmp.load(out / CONFIG_NAME).replace(run={"orbits": args.orbits})
+        if _run_overrides(args) and (out / CONFIG_NAME).is_file():
+            requested = ringlmp.load(out / CONFIG_NAME).replace(run=_run_overrides(args))
         simulation = Simulation(requested, out, resume=True)
     else:
-        config = _config(args.config, args.orbits)
+        config = _config(args.config, _run_overrides(args))
         out = Path(args.out or DEFAULT_OUT)
         simulation = Simulation(config, out, force=args.force)
         steps = simulation.plan.schedule
@@ -58,7 +77,7 @@ def _cmd_render(args) -> int:
     from ringlmp.plan import make_plan
     from ringlmp.run_folder import refuse_overwrite
     from ringlmp.simulation import render_folder
-    config = _config(args.config, None)
+    config = _config(args.config, {})
     if not args.force:
         refuse_overwrite(Path(args.out), config.to_toml())
     deck_path = render_folder(make_plan(config), Path(args.out))
@@ -87,6 +106,9 @@ def _configure_run(parser) -> None:
                         "the run directory")
     parser.add_argument("--out", "-o", help=f"run directory (default: ./{DEFAULT_OUT})")
     parser.add_argument("--orbits", type=float, help="override run.orbits (with --resume: extend the run to this)")
+    parser.add_argument("--stop-after-equilibrium", type=_orbits_or_false, metavar="ORBITS",
+                        help="override run.stop_after_equilibrium: end the run this many orbits after its kinetic "
+                        "energy's equilibrium start (false: run to run.orbits)")
     parser.add_argument("--resume", action="store_true", help="continue a killed run from its last checkpoint")
     parser.add_argument("--force", action="store_true", help="replace a run already in the directory")
     parser.set_defaults(func=_cmd_run)

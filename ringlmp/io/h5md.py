@@ -195,6 +195,20 @@ def last_step(path: Path) -> int | None:
         return int(h5file[f"{PARTICLE_GROUP}/position/step"][count - 1]) if count else None
 
 
+def energy_history(path: Path, up_to_step: int) -> tuple[np.ndarray, np.ndarray]:
+    """Times [s] and total kinetic energies per mass [J kg^-1] of the published frames with step <= up_to_step
+    (empty arrays if the file or its observable cannot be read)."""
+    try:
+        with open_file(path) as h5file:
+            count = published_frames(h5file)
+            group = h5file["observables/kinetic_energy_per_mass"]
+            steps, times, values = (np.asarray(group[name][:count]) for name in ("step", "time", "value"))
+    except (OSError, KeyError, ValueError):
+        return np.empty(0), np.empty(0)
+    keep = steps <= up_to_step
+    return times[keep].astype(float), values[keep].astype(float)
+
+
 def truncate_after(path: Path, step: int) -> int:
     """Drop every frame (and any partly written one) with step > `step`; return the number of frames kept."""
     with open_file(path, "a") as h5file:

@@ -46,3 +46,32 @@ def test_a_failed_launch_resumed_by_hand_is_running_while_its_process_lives(tmp_
         process.kill()
         process.wait()
     assert directory_state(run_dir, campaign.statepoints[0]).state == "failed"  # its process gone: the failure shows
+
+
+def test_a_run_stopped_at_equilibrium_is_done_until_the_campaign_asks_for_more_orbits(tmp_path):
+    data = {"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False},
+                                               "run": {"orbits": 5.0, "stop_after_equilibrium": 1.0}},
+            "sweep": {"cohesion.strength": [0.0]}}
+    statepoint = from_mapping(data, directory=tmp_path).statepoints[0]
+    plan = schedule(statepoint.config, respa_inner=1)
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    step = plan.lammps_steps_per_orbit * 3  # stopped at 3 of 5 orbits
+    (run_dir / "status.json").write_text(json.dumps({
+        "state": "done", "step": step, "steps_per_orbit": plan.lammps_steps_per_orbit, "orbits_done": 3.0,
+        "stopped_at_equilibrium": {"equilibrium_orbits": 2.0, "orbits": 3.0, "orbits_asked": 5.0}}))
+    assert directory_state(run_dir, statepoint).state == "done"
+    longer = from_mapping({**data, "base": {**data["base"], "run": {"orbits": 8.0}}}, directory=tmp_path)
+    assert directory_state(run_dir, longer.statepoints[0]).state == "killed"  # asked for more: extend it
+
+
+def test_a_campaign_resume_passes_its_early_stop_on(tmp_path):
+    from ringlmp.campaign.store import RunState, run_command
+    data = {"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False},
+                                               "run": {"orbits": 5.0, "stop_after_equilibrium": 1.5}},
+            "sweep": {"cohesion.strength": [0.0]}}
+    statepoint = from_mapping(data, directory=tmp_path).statepoints[0]
+    (tmp_path / "status.json").write_text("{}")
+    command = run_command("python", tmp_path, RunState(statepoint, tmp_path, "killed", 1.0, 5.0))
+    assert command[command.index("--stop-after-equilibrium") + 1] == "1.5"
+    assert command[command.index("--orbits") + 1] == "5.0"
