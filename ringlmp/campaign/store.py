@@ -144,6 +144,8 @@ def directory_state(directory: Path, statepoint: Statepoint) -> RunState:
         return make("running" if alive else "killed")  # the campaign asks for more orbits: extend the run
     if state == "running" and pid_alive(status.get("pid")):
         return make("running")  # a live process owns it (e.g. resumed by hand after a failed launch)
+    if state == "killed":  # the run itself wrote it on SIGTERM/Ctrl-C (exit code 130): resumable, not failed
+        return make("running" if alive else "killed")
     if state == "failed" or (isinstance(code, int) and code > 0):
         return make("failed", _error_text(directory, status, launch))
     if alive:

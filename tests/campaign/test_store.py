@@ -75,3 +75,19 @@ def test_a_campaign_resume_passes_its_early_stop_on(tmp_path):
     command = run_command("python", tmp_path, RunState(statepoint, tmp_path, "killed", 1.0, 5.0))
     assert command[command.index("--stop-after-equilibrium") + 1] == "1.5"
     assert command[command.index("--orbits") + 1] == "5.0"
+
+
+def test_a_run_stopped_by_a_signal_is_killed_not_failed_though_its_launch_exited_nonzero(tmp_path):
+    campaign = from_mapping({"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]},
+                                                                "gravity": {"enabled": False}},
+                             "sweep": {"cohesion.strength": [0.0]}}, directory=tmp_path)
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "launch.json").write_text(json.dumps({"pid": 999999999, "returncode": 130}))  # ringlmp's interrupt
+    (run_dir / "status.json").write_text(json.dumps({"state": "killed", "step": 10, "pid": 999999999,
+                                                     "checkpoint": "checkpoint.10.restart",
+                                                     "error": "terminated by signal 15"}))
+    (run_dir / "checkpoint.10.restart").write_text("")
+    assert directory_state(run_dir, campaign.statepoints[0]).state == "killed"  # the next sweep resumes it
+    (run_dir / "status.json").write_text(json.dumps({"state": "running", "step": 10, "pid": 999999999}))
+    assert directory_state(run_dir, campaign.statepoints[0]).state == "failed"  # died without a word: a failure
