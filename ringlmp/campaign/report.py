@@ -1,4 +1,5 @@
-"""`ringlmp sweep report`: analyse finished runs, write summary.csv and the paper's sweep figures (Figs. 3-6, 8).
+"""`ringlmp sweep report`: analyse finished runs, write summary.csv, report.md (a table per run) and the paper's
+sweep figures (Figs. 3-6, 8).
 
 Per run, the equilibrium-averaged values of its analysis.json (written by ringlmp.analysis.pipeline.analyze if
 missing) become one CSV row. With partial=True (`sweep report --partial`) runs still running, paused, killed or
@@ -20,12 +21,14 @@ from matplotlib.figure import Figure
 from matplotlib.image import imread
 
 from ringlmp.campaign import store
+from ringlmp.campaign.report_tables import write_report_tables
 from ringlmp.campaign.spec import Campaign
 from ringlmp.physics.cohesion import escape_speed as physics_escape_speed
 
 PAPER_K_N = 4.2e3  # kg s^-2, the paper's normal spring constant (DESIGN §2)
 PAPER_TRANSITION_PA = 2.0  # Lu et al. 2018: wakes give way to structureless clumps near 2 Pa (tau_dyn 1.4, eps 0.8)
 SPAN_FRACTION = 0.25  # the clump finder's branch limit, fraction of the smaller patch side
+MAX_ENERGY_CURVES = 6  # Fig. 8 draws every run of a group up to this many, else the lowest and highest cohesion
 GROUP_KEYS = ("particles.density", "contact.restitution_n")  # one figure line / snapshot grid per combination
 
 
@@ -66,6 +69,8 @@ def row_for(run: store.RunState, analysis: dict) -> dict:
         "toomre_wavelength_m": config.toomre_wavelength, "orbits_done": run.orbits_done,
         "equilibrated": analysis.get("equilibrium", {}).get("equilibrated"),
         "equilibrium_time_s": analysis.get("equilibrium", {}).get("time", {}).get("value")})
+    if row["equilibrium_time_s"] is not None:
+        row["equilibrium_orbits"] = row["equilibrium_time_s"] * config.omega_orbit / (2 * math.pi)
     if config.particles.polydisperse:  # the size fields (identical-particle reports keep their columns)
         row.update({f"particles.{name}": getattr(config.particles, name)
                     for name in ("radius_min", "radius_max", "size_index")})
@@ -177,13 +182,15 @@ def _kinetic_energy_figure(rows, runs_by_id, path) -> Path:
     figure = Figure(figsize=(6, 4), layout="constrained")
     ax = figure.subplots()
     for key, group in _groups(rows).items():
-        for r, style in ((group[0], "-"), (group[-1], "--")) if len(group) > 1 else ((group[0], "-"),):
+        shown = group if len(group) <= MAX_ENERGY_CURVES else (group[0], group[-1])
+        for r in shown:
             trajectory = Trajectory(runs_by_id[r["id"]].directory / "trajectory.h5")
             energy = KineticEnergy(trajectory).run().results
             orbits = np.asarray(energy.time) * trajectory.omega_orbit / (2 * np.pi)
-            ax.plot(orbits, energy.total, style, label=f"{_label(key)}, c={r['cohesion.strength']:.3g} Pa")
+            ax.plot(orbits, energy.total, label=f"{_label(key)}, c={r['cohesion.strength']:.3g} Pa")
     ax.set(xlabel="time [orbits]", ylabel="kinetic energy per mass [J kg$^{-1}$]", yscale="log",
-           title="kinetic energy, lowest (solid) and highest (dashed) cohesion")
+           title="kinetic energy" + ("" if all(len(g) <= MAX_ENERGY_CURVES for g in _groups(rows).values())
+                                     else ", lowest and highest cohesion"))
     ax.legend(fontsize=7)
     return _save(figure, path)
 
@@ -229,4 +236,7 @@ def report(campaign: Campaign, n_rays: int = 200_000, partial: bool = False, log
         figures.extend(_snapshot_grids(rows, {key: analysis_directory(run, campaign) for key, run in by_id.items()},
                                        campaign.directory))
         figures.append(_kinetic_energy_figure(rows, by_id, campaign.directory / "fig8_kinetic_energy.png"))
-    return {"summary": summary, "figures": figures, "rows": rows}
+    tables = write_report_tables([(row, run.statepoint.config) for row, run in zip(rows, done)],
+                                 campaign.directory / "report.md",
+                                 f"Campaign {campaign.name}" + (" (interim: runs not done included)" if partial else ""))
+    return {"summary": summary, "figures": figures, "rows": rows, "tables": tables}

@@ -50,7 +50,8 @@ def _cmd_sweep(args) -> int:
     if action == "report":
         from ringlmp.campaign.report import report
         paths = report(campaign, partial=args.partial)
-        print(f"ringlmp sweep: wrote {paths['summary']} and {len(paths['figures'])} figures in {campaign.directory}")
+        print(f"ringlmp sweep: wrote {paths['summary']}, {paths['tables'].name} and {len(paths['figures'])} figures in "
+              f"{campaign.directory}")
         return 0
     print(presets.describe_estimate(campaign, presets.estimate_cost(campaign)))
     if args.executor == "slurm":

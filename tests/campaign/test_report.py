@@ -40,6 +40,14 @@ def test_report_summary_and_figures(tiny_campaign, figure_has_content):
         assert row["spans_patch"] == str(spans)
         assert float(row["v_esc_over_omega_r"]) == pytest.approx(
             escape_speed(sp.config) / (sp.config.omega_orbit * sp.config.particles.radius))
+    tables = result["tables"].read_text()
+    for row, sp in zip(rows, campaign.statepoints):  # a table per run, in the units ring papers quote
+        section = tables.split(f"### {sp.id}:")[1].split("###")[0]
+        omega_r = sp.config.omega_orbit * sp.config.particles.radius
+        sigma = ", ".join(f"{float(row[f'sigma_{axis}_m_s']) / omega_r:.3g}" for axis in "xyz")
+        assert f"| σ_x, σ_y, σ_z | {sigma} ΩR" in section
+        assert f"| τ_phys (photometric) | {float(row['tau_phys']):.3g} ± {float(row['tau_phys_err']):.2g} |" in section
+        assert f"{sp.config.n_particles} particles" in section
     names = sorted(path.name for path in result["figures"])
     assert names == ["fig5_clumps_vs_cohesion.png", "fig6_tau_phys_vs_cohesion.png", "fig8_kinetic_energy.png",
                      "snapshots_rho1000_eps0.8.png"]
