@@ -7,6 +7,14 @@ taper or cut-out is needed. The dominant mode (excluding k = 0 and wavelengths s
 ``min_wavelength_cells`` grid cells) is refined by the power-weighted mean wavevector over its 3 x 3 mode
 neighbourhood. Wavelength = 2 pi / |k|; pitch angle = angle of the crests from +y, positive trailing, in
 [-90, 90) deg (crests are perpendicular to k, so pitch = atan2(k_y, k_x) folded).
+
+How strong the structure is: the peak mode's power over the Poisson level sum m_i^2 (``strength``), and the
+relative surface-density amplitude of that wave, A = 2 sqrt((strength - 1) / N) (``amplitude``; a layer
+n0 (1 + A cos k.r) of N particles has power (A N / 2)^2 + N; unequal masses: N = (sum m)^2 / sum m^2). ``structure_label`` names what the paper calls the
+states: "wakes" (A >= STRUCTURE_AMPLITUDE, strength >= STRUCTURE_STRENGTH, trailing pitch within
+WAKE_PITCH_DEG), "aggregates" (as strong, another orientation) and "structureless" (neither: the paper's uniform
+layer of small clumps). Calibration (docs/analysis.md): structureless layers and 7 Pa clumps A = 0.02-0.11,
+strength 1-24; self-gravity wakes A = 0.3-1.3, strength 500-12 000.
 """
 from __future__ import annotations
 
@@ -15,6 +23,10 @@ import numpy as np
 from .base import AnalysisBase, quantity
 from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.ring import toomre_wavelength
+
+STRUCTURE_AMPLITUDE = 0.3  # relative surface-density amplitude of a real structure
+STRUCTURE_STRENGTH = 50.0  # ... and power over Poisson, far above the ~10 of the strongest noise mode
+WAKE_PITCH_DEG = (5.0, 60.0)  # trailing pitch of self-gravity wakes (~20-30 deg in the wake regime)
 
 
 def surface_density_spectrum(positions_hill, mass, lattice: ShearLattice, n_grid: int):
@@ -31,9 +43,27 @@ def surface_density_spectrum(positions_hill, mass, lattice: ShearLattice, n_grid
     return power, k_x, k_y
 
 
+def wave_amplitude(strength, n_effective: float):
+    """Relative amplitude A of a surface-density wave whose power over the Poisson level is `strength` (0 at the
+    noise level); n_effective = (sum m)^2 / sum m^2, the particle number for equal masses."""
+    return 2.0 * np.sqrt(np.maximum(np.asarray(strength, dtype=float) - 1.0, 0.0) / n_effective)
+
+
+def structure_label(amplitude: float, strength: float, pitch_deg: float) -> str:
+    """ "wakes", "aggregates" or "structureless" (see the module docstring)."""
+    if not (amplitude >= STRUCTURE_AMPLITUDE and strength >= STRUCTURE_STRENGTH):
+        return "structureless"
+    return "wakes" if WAKE_PITCH_DEG[0] <= pitch_deg <= WAKE_PITCH_DEG[1] else "aggregates"
+
+
 def dominant_wave(positions_hill, mass, lattice: ShearLattice, n_grid: int = 64, min_wavelength_cells: float = 4.0):
     """(wavelength [m], pitch angle [deg]) of the strongest surface-density wave."""
     power, k_x, k_y = surface_density_spectrum(positions_hill, mass, lattice, n_grid)
+    return spectrum_peak(power, k_x, k_y, lattice, n_grid, min_wavelength_cells)[:2]
+
+
+def spectrum_peak(power, k_x, k_y, lattice: ShearLattice, n_grid: int, min_wavelength_cells: float):
+    """(wavelength [m], pitch angle [deg], peak power [kg^2]) of the strongest mode of a surface_density_spectrum."""
     k = np.hypot(k_x, k_y)
     cell = max(lattice.length_radial, lattice.length_azimuthal) / n_grid
     allowed = (k > 0) & (k < 2 * np.pi / (min_wavelength_cells * cell))
@@ -46,7 +76,7 @@ def dominant_wave(positions_hill, mass, lattice: ShearLattice, n_grid: int = 64,
     mean_kx = np.sum(weights * sign * k_x[rows, cols]) / weights.sum()
     mean_ky = np.sum(weights * sign * k_y[rows, cols]) / weights.sum()
     pitch = (np.degrees(np.arctan2(mean_ky, mean_kx)) + 90.0) % 180.0 - 90.0
-    return float(2 * np.pi / np.hypot(mean_kx, mean_ky)), float(pitch)
+    return float(2 * np.pi / np.hypot(mean_kx, mean_ky)), float(pitch), float(power[peak_m, peak_n])
 
 
 class WakeSpectrum(AnalysisBase):
@@ -58,13 +88,18 @@ class WakeSpectrum(AnalysisBase):
     n_grid : lattice grid cells per axis (default 64)
     min_wavelength_cells : shortest wavelength considered, in grid cells (default 4)
 
-    Results, each (F,): ``time`` [s], ``wavelength`` [m], ``pitch_angle_deg`` [deg], and when masses are known
+    Results, each (F,): ``time`` [s], ``wavelength`` [m], ``pitch_angle_deg`` [deg], ``strength`` (the peak
+    mode's power over its expectation for randomly placed particles, sum of m_i^2: ~ln(modes) ~ 10 for a
+    structureless layer, A^2 N / 4 for a density wave of relative amplitude A), ``amplitude`` (that A), and when
+    masses are known
     ``toomre_wavelength`` lambda_c [m] and ``wavelength_over_toomre`` = wavelength / lambda_c.
     """
 
     key = "wakes"
     order = 70
-    columns = {"wake_wavelength_m": ("wavelength", "value"), "wake_pitch_angle_deg": ("pitch_angle_deg", "value")}
+    columns = {"wake_wavelength_m": ("wavelength", "value"), "wake_pitch_angle_deg": ("pitch_angle_deg", "value"),
+               "wake_strength": ("strength", "value"), "wake_amplitude": ("amplitude", "value"),
+               "structure": ("structure", "value")}
 
     def __init__(self, trajectory, frames=None, n_grid=64, min_wavelength_cells=4.0):
         super().__init__(trajectory, frames)
@@ -74,24 +109,32 @@ class WakeSpectrum(AnalysisBase):
         self._rows = []
 
     def _single_frame(self, frame):
-        wavelength, pitch = dominant_wave(frame.positions_hill, self.trajectory.mass, frame.lattice, self.n_grid,
-                                          self.min_wavelength_cells)
+        mass = self.trajectory.mass
+        power, k_x, k_y = surface_density_spectrum(frame.positions_hill, mass, frame.lattice, self.n_grid)
+        wavelength, pitch, peak = spectrum_peak(power, k_x, k_y, frame.lattice, self.n_grid, self.min_wavelength_cells)
         lambda_c = np.nan
         if self.trajectory.has_mass:
             lambda_c = toomre_wavelength(self.trajectory.surface_density(frame), self.trajectory.omega_orbit,
                                          self.trajectory.gravitational_constant)
-        self._rows.append((wavelength, pitch, lambda_c))
+        self._rows.append((wavelength, pitch, peak / np.sum(mass**2), lambda_c))
 
     def _conclude(self):
-        wavelength, pitch, lambda_c = np.array(self._rows).T
-        self.results.wavelength, self.results.pitch_angle_deg = wavelength, pitch
+        wavelength, pitch, strength, lambda_c = np.array(self._rows).T
+        self.results.wavelength, self.results.pitch_angle_deg, self.results.strength = wavelength, pitch, strength
+        mass = np.asarray(self.trajectory.mass, dtype=float)
+        self.results.amplitude = wave_amplitude(strength, mass.sum() ** 2 / np.sum(mass**2))
         if self.trajectory.has_mass:
             self.results.toomre_wavelength = lambda_c
             self.results.wavelength_over_toomre = wavelength / lambda_c
 
     def summary(self) -> dict:
         summary = {"wavelength": quantity(self.results.wavelength, "m"),
-                   "pitch_angle_deg": quantity(self.results.pitch_angle_deg, "deg")}
+                   "pitch_angle_deg": quantity(self.results.pitch_angle_deg, "deg"),
+                   "strength": quantity(self.results.strength, ""),
+                   "amplitude": quantity(self.results.amplitude, "")}
+        summary["structure"] = {"value": structure_label(summary["amplitude"]["value"], summary["strength"]["value"],
+                                                         summary["pitch_angle_deg"]["value"]),
+                                "unit": "", "from": "means over the frames of amplitude, strength and pitch"}
         if self.trajectory.has_mass:
             summary["wavelength_over_toomre"] = quantity(self.results.wavelength_over_toomre, "")
         return summary

@@ -46,6 +46,8 @@ def run_table(row: dict, config) -> list[str]:
         f"| patch | {lx:.0f} m × {ly:.0f} m ({lx / lambda_c:.2g} × {ly / lambda_c:.2g} λ_c, λ_c = {lambda_c:.0f} m), "
         f"{config.n_particles} particles |",
         f"| k_n, v_esc | {_number(config.k_n)} kg s⁻², {_number(row.get('v_esc_over_omega_r'))} ΩR |",
+        f"| structure (strongest wave: relative amplitude, power / Poisson) | {row.get('structure') or '—'} "
+        f"(A = {_number(row.get('wake_amplitude'), 2)}, {_number(row.get('wake_strength'), 2)}) |",
         f"| largest clump: semi-major axis | {_with_error(row.get('clump_semi_major_axis_m'), row.get('clump_semi_major_axis_err_m'))} m"
         + (" (spans the patch)" if str(row.get("spans_patch")) == "True" else "") + " |",
         f"| max projected number density | {_with_error(row.get('clump_max_number_density_m2'), row.get('clump_max_number_density_err_m2'))} m⁻² |",

@@ -35,3 +35,34 @@ def test_sinusoidal_wave_recovered(write_trajectory, mode):
     assert result.pitch_angle_deg[0] == pytest.approx(pitch_deg, rel=0.05)
     lambda_c = 4 * np.pi**2 * 6.674e-11 * (30000 * mass / (length_x * length_y)) / OMEGA**2
     assert result.wavelength_over_toomre[0] == pytest.approx(result.wavelength[0] / lambda_c, rel=1e-12)
+    # the density wave's Fourier amplitude is A N / 2 particles: power over the Poisson level N is A^2 N / 4 (+1)
+    assert result.strength[0] == pytest.approx(0.9**2 * 30000 / 4 + 1, rel=0.06)
+    assert result.amplitude[0] == pytest.approx(0.9, rel=0.03)
+
+
+def test_a_structureless_layer_has_wake_strength_near_the_largest_of_its_noise_modes(write_trajectory):
+    """Randomly placed particles: each mode's power over N is exponential with mean 1, so the strongest of the
+    ~2000 allowed modes lies near ln(2000) = 7.6 and above 20 with probability 2000 e^-20 = 4e-6."""
+    rng = np.random.default_rng(5)
+    length = 300.0
+    positions = np.column_stack([(rng.random((20000, 2)) - 0.5) * length, np.zeros(20000)])
+    path = write_trajectory(positions, 1.0, box_edges(length, length, 0.2 * length), mass=500.0)
+    spectrum = WakeSpectrum(Trajectory(path))
+    strength = spectrum.run().results.strength[0]
+    assert 3.0 < strength < 20.0
+    assert spectrum.results.amplitude[0] < 2 * np.sqrt(20.0 / 20000)
+    assert spectrum.summary()["structure"]["value"] == "structureless"
+
+
+@pytest.mark.parametrize("mode, label", [((3, 1), "wakes"), ((1, -3), "aggregates")])
+def test_a_strong_wave_is_named_by_its_pitch(write_trajectory, mode, label):
+    """A 50 % density wave of 20 000 particles: trailing (pitch ~20 deg) is "wakes", leading is "aggregates"."""
+    rng = np.random.default_rng(8)
+    length = 300.0
+    lattice = ShearLattice(length, length, 0.0)
+    k_x, k_y = 2 * np.pi * mode[0] / length, 2 * np.pi * mode[1] / length
+    positions = sample_wave(rng, 20000, lattice, k_x, k_y, amplitude=0.5)
+    path = write_trajectory(positions, 1.0, box_edges(length, length, 0.0), mass=500.0)
+    spectrum = WakeSpectrum(Trajectory(path)).run()
+    assert spectrum.results.amplitude[0] == pytest.approx(0.5, rel=0.05)
+    assert spectrum.summary()["structure"]["value"] == label
