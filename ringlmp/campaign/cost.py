@@ -122,5 +122,16 @@ def run_core_hours(n_particles: int, contact_steps: int, model_us: float, logged
     return spent + n_particles * remaining * logged.recent_us / 3.6e9, spent
 
 
-__all__ = ["LoggedCost", "STRUCTURE_FACTORS", "escape_ratio", "logged_cost", "regime", "run_core_hours",
+def hours_left(run, plan) -> float | None:
+    """Wall hours a started run (store.RunState) still needs on free cores: its remaining orbits at the cost its
+    log shows for the last half orbit, over its ranks; None before its first chunk. plan: its RunPlan."""
+    schedule = plan.schedule
+    logged = logged_cost(run.directory, plan.respa_inner, schedule.lammps_steps_per_orbit)
+    if logged is None:
+        return None
+    remaining = max(run.orbits_total - run.orbits_done, 0.0) * schedule.lammps_steps_per_orbit * plan.respa_inner
+    return plan.config.n_particles * remaining * logged.recent_us / 3.6e9 / plan.config.run.ranks
+
+
+__all__ = ["LoggedCost", "STRUCTURE_FACTORS", "escape_ratio", "hours_left", "logged_cost", "regime", "run_core_hours",
            "structure_factor"]

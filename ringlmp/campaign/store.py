@@ -251,12 +251,14 @@ def launch(run: RunState, python: str, executor: str, **extra) -> subprocess.Pop
     return process
 
 
-def summary_lines(runs: list[RunState]) -> list[str]:
-    """A status table: id, state, progress, swept values; then counts and the errors of failed runs."""
+def summary_lines(runs: list[RunState], notes: dict[str, str] | None = None) -> list[str]:
+    """A status table: id, state, progress, swept values (and a note per run id, e.g. the time left); then counts
+    and the errors of failed runs."""
     lines = []
     for run in runs:
         values = ", ".join(f"{key}={value}" for key, value in run.statepoint.values.items())
-        lines.append(f"{run.statepoint.id}  {run.state:8s} {run.progress:>22s}  {values}")
+        note = (notes or {}).get(run.statepoint.id)
+        lines.append(f"{run.statepoint.id}  {run.state:8s} {run.progress:>22s}  {values}" + (f"  ({note})" if note else ""))
     counts = {state: sum(run.state == state for run in runs) for state in STATES}
     lines.append(", ".join(f"{count} {state}" for state, count in counts.items() if count) + f" of {len(runs)} runs")
     failed = [run for run in runs if run.state == "failed"]

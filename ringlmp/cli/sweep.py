@@ -31,8 +31,22 @@ def _status(campaign, executor) -> int:
     runs = scheduler_states(campaign) if executor == "slurm" or \
         (campaign.directory / "slurm" / "jobs.json").is_file() else store.states(campaign)
     print(f"campaign {campaign.name}: {campaign.directory}")
-    print("\n".join(store.summary_lines(runs)))
+    print("\n".join(store.summary_lines(runs, _time_left(campaign, runs))))
     return 1 if any(run.state == "failed" for run in runs) else 0
+
+
+def _time_left(campaign, runs) -> dict[str, str]:
+    """Per started, unfinished run: the wall time it still needs on free cores, from its own log."""
+    from ringlmp.campaign.cost import hours_left
+    from ringlmp.plan import make_plan
+    notes = {}
+    for run in runs:
+        if run.state in ("running", "killed", "paused"):
+            hours = hours_left(run, make_plan(run.statepoint.config))
+            if hours is not None:
+                notes[run.statepoint.id] = (f"~{hours:.2g} h left at its recent speed, free core" if hours >= 1
+                                            else f"~{60 * hours:.2g} min left at its recent speed, free core")
+    return notes
 
 
 def _cmd_sweep(args) -> int:

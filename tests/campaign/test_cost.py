@@ -133,3 +133,23 @@ def test_estimate_uses_the_structure_and_a_started_runs_own_log(tmp_path, monkey
     assert started["runs_from_log"] == 1 and started["runs"][1] == fresh["runs"][1]
     line = presets.describe_estimate(campaign, started)
     assert "1 run from its own log" in line and "1 from the dilute cost (test value)" in line
+
+
+def test_time_left_is_the_remaining_orbits_at_the_recent_cost_over_the_ranks(tmp_path):
+    from ringlmp.campaign import cost
+    from ringlmp.campaign.store import RunState
+    from ringlmp.plan import make_plan
+    path = tmp_path / "transition.toml"
+    path.write_text(TRANSITION)
+    campaign = load_campaign(path, directory=tmp_path / "transition")
+    sp = campaign.statepoints[0]
+    plan = make_plan(sp.config)
+    directory = campaign.run_directory(sp)
+    directory.mkdir(parents=True)
+    atoms = sp.config.n_particles
+    (directory / "log.lammps").write_text(_loop_lines([50.0, 20.0, 20.0], 100, atoms))
+    run = RunState(sp, directory, "killed", 1.5, 5.0)
+    per_contact_step = 20.0 / (100 * plan.respa_inner)  # s, the fastest recent chunk
+    contact_steps_left = 3.5 * plan.schedule.lammps_steps_per_orbit * plan.respa_inner
+    assert cost.hours_left(run, plan) == pytest.approx(contact_steps_left * per_contact_step / 3600, rel=1e-9)
+    assert cost.hours_left(RunState(sp, tmp_path / "none", "killed", 0.0, 5.0), plan) is None
