@@ -34,7 +34,7 @@ from ringlmp.progress import Progress
 from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,
                                 RunFolderError, checkpoint_step, clear_run_files, newest_checkpoint, read_status,
                                 refuse_overwrite, resumed_config, write_json_atomic)
-from ringlmp.watch import BlowUp, EquilibriumStop, check_frame, reference_energy
+from ringlmp.watch import BlowUp, EquilibriumStop, check_frame, reference_energy, still_stopped
 
 WORKER_ENV = "RINGLMP_MPI_WORKER"
 PLAN_NAME = ".plan.pickle"
@@ -88,6 +88,7 @@ class Simulation:
         self._stop_reason: str | None = None
         self._equilibrium: EquilibriumStop | None = None  # run.stop_after_equilibrium's watch, set at start
         self._equilibrium_stop: dict | None = None  # its stop record once it says stop
+        self._past_stop = False  # this run goes on past an earlier early stop: no watch
         self._mpiexec: subprocess.Popen | None = None
         if plan is not None:  # an MPI worker: the parent checked the folder and owns its lock
             self.plan, self.config, self.resume = plan, plan.config, True
@@ -218,13 +219,15 @@ class Simulation:
         steps = self.plan.schedule
         done = self.lammps_step
         stopped = self._stopped_at_equilibrium()
-        if orbits is None and stopped and self.config.run.orbits <= stopped["orbits_asked"]:
+        if orbits is None and still_stopped(stopped, self.config.run):
             if self.rank == 0:
                 print(f"ringlmp: {self.out_dir} stopped at {stopped['orbits']:.4g} orbits, "
-                      f"{self.config.run.stop_after_equilibrium} after its equilibrium start at "
+                      f"{stopped['margin_orbits']:g} after its equilibrium start at "
                       f"{stopped['equilibrium_orbits']:.4g} (run.stop_after_equilibrium); nothing to do, nothing "
                       f"changed (ask for more than {stopped['orbits_asked']:g} orbits to extend it)", file=sys.stderr)
             return self
+        if stopped and (orbits is not None or self.config.run.orbits > float(stopped.get("orbits_asked", 0.0))):
+            self._past_stop = True  # extending a run that stopped early: it runs to its new end
         target = steps.n_lammps_steps if orbits is None else done + steps.steps_for(orbits)
         if target <= done:
             if self.rank == 0:
@@ -271,7 +274,6 @@ class Simulation:
             if self.rank == 0:
                 self.render()
                 self._set_aside_trajectory()
-        self._equilibrium = self._equilibrium_watch(checkpoint)  # before LAMMPS starts: rank 0 edits the file after
         self._start_lammps(checkpoint)
         self._segment_start = int(self.lmp.extract_global("ntimestep"))
         self._status = {**read_status(self.out_dir), "pid": os.getpid()}  # every rank: the same reference energy
@@ -282,6 +284,7 @@ class Simulation:
             if self.rank == 0:
                 h5md.create(self.trajectory_path, state.radii, state.masses, self._parameters(),
                             self.config.to_toml(), creator_version=__version__)
+            self._equilibrium = self._equilibrium_watch(((), ()))
             try:
                 self._write_frame(state)
             except BlowUp as err:
@@ -291,18 +294,29 @@ class Simulation:
             self._status.setdefault("reference_energy", reference_energy(state, self.config))
             if self.rank == 0:
                 self._prepare_trajectory(state)
+            if self.config.run.stop_after_equilibrium is not False and not self._past_stop:
+                self._equilibrium = self._equilibrium_watch(self._kept_energy_history(state.step))
         if self.rank == 0:
             (self.out_dir / CONFIG_NAME).write_text(self.config.to_toml())
 
-    def _equilibrium_watch(self, checkpoint: str | None) -> EquilibriumStop | None:
-        """run.stop_after_equilibrium's watch, holding the frames up to the checkpoint; None if off, or if the run
-        stopped at equilibrium before (a resume past that stop extends the run to run.orbits)."""
+    def _equilibrium_watch(self, history) -> EquilibriumStop | None:
+        """run.stop_after_equilibrium's watch holding `history` ((times [s], energies [J kg^-1]) of the frames so
+        far); None if off or if the run goes on past an earlier early stop."""
         margin = self.config.run.stop_after_equilibrium
-        if margin is False or self._stopped_at_equilibrium():
+        if margin is False or self._past_stop:
             return None
-        history = ((), ()) if checkpoint is None else h5md.energy_history(self.trajectory_path,
-                                                                          checkpoint_step(Path(checkpoint)))
         return EquilibriumStop(margin, self.config.omega_orbit, *history)
+
+    def _kept_energy_history(self, step: int):
+        """(times [s], energies [J kg^-1]) of the frames up to `step` the resumed trajectory kept (or was rebuilt
+        with), read by every rank after rank 0 has kept it: the collective gather is the barrier (rank 0 enters it
+        only after _prepare_trajectory). Every rank then decides alike, as for check_frame: same frames, same code."""
+        self._gather("id", 1)
+        times, energies = h5md.energy_history(self.trajectory_path, step)
+        if len(times) == 0 and self.rank == 0:
+            print(f"ringlmp: {self.trajectory_path} holds no kinetic energies before step {step}: the equilibrium "
+                  "watch starts from the resumed frames only", file=sys.stderr)
+        return times, energies
 
     def _set_aside_trajectory(self) -> None:
         """A run that starts from step 0 keeps a trajectory already there (a resume that found no checkpoint) as
@@ -403,6 +417,7 @@ class Simulation:
             if equilibrated:
                 self._status["stopped_at_equilibrium"] = {**self._equilibrium_stop,
                                                           "orbits_asked": self.config.run.orbits}
+                self._past_stop = True  # a further run(orbits=x) of this instance extends the run
             self._write_status()
             progress.update(steps.orbits(step))
             if equilibrated:
@@ -410,8 +425,8 @@ class Simulation:
                     print(f"\nringlmp: kinetic energy in equilibrium since "
                           f"{self._equilibrium_stop['equilibrium_orbits']:.4g} orbits: stopped at "
                           f"{steps.orbits(step):.4g} orbits (run.stop_after_equilibrium = "
-                          f"{self.config.run.stop_after_equilibrium:g})", file=sys.stderr)
-                self._equilibrium = self._equilibrium_stop = None  # a further run(orbits=x) extends the run
+                          f"{self._equilibrium_stop['margin_orbits']:g})", file=sys.stderr)
+                self._equilibrium = self._equilibrium_stop = None
                 break
             if self._stop_reason is not None:
                 progress.close()

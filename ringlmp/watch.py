@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 
-from ringlmp.analysis.equilibrium import EquilibriumDetector
 from ringlmp.config import Config
 from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.overlaps import contact_pairs
@@ -60,25 +59,41 @@ def check_frame(state, config: Config, reference: float) -> None:
 class EquilibriumStop:
     """Decides when a run has run `margin_orbits` orbits past the start of its kinetic-energy equilibrium.
 
-    The start is the analysis' own (ringlmp.analysis.equilibrium.EquilibriumDetector: MSER truncation, no drift)
-    applied to the frames' total kinetic energy per mass, so `ringlmp analyze` of the finished run finds the same
-    start; no decision before EQUILIBRIUM_MIN_FRAMES frames. omega_orbit [s^-1]; times [s] and energies [J kg^-1] of the frames so far (a resumed run's history)."""
+    The start is the analysis' own (ringlmp.analysis.equilibrium.EquilibriumDetector: MSER truncation, no drift
+    after it) on the frames' total kinetic energy per mass, so `ringlmp analyze` of the stopped run finds the same
+    start. That detector wants its start in the first half of the frames, so the stop comes at
+    max(t_eq + margin, ~2 t_eq); a transient that decays more slowly than the noise shows within the margin fools it
+    as it fools the analysis. No decision before EQUILIBRIUM_MIN_FRAMES frames. omega_orbit [s^-1]; times [s] and
+    energies [J kg^-1]: the frames so far (a resumed run's history)."""
 
     def __init__(self, margin_orbits: float, omega_orbit: float, times=(), energies=()):
-        self.margin_time = float(margin_orbits) * 2.0 * math.pi / omega_orbit
+        from ringlmp.analysis.equilibrium import EquilibriumDetector  # here: only runs that stop early pay for it
+        self._detector = EquilibriumDetector
+        self.margin_orbits = float(margin_orbits)
         self.orbit_period = 2.0 * math.pi / omega_orbit
         self.times, self.energies = [float(t) for t in times], [float(e) for e in energies]
 
     def add(self, time: float, energy: float) -> dict | None:
         """Record a frame (time [s], energy [J kg^-1]); return the stop record if the run should end now, else None:
-        {"equilibrium_orbits", "orbits"} (the detected start and this frame, in orbits)."""
+        {"equilibrium_orbits", "orbits", "margin_orbits"} (the detected start, this frame, the margin; orbits)."""
         self.times.append(float(time))
         self.energies.append(float(energy))
         finite = np.isfinite(self.energies)
         times, energies = np.asarray(self.times)[finite], np.asarray(self.energies)[finite]
         if len(times) < EQUILIBRIUM_MIN_FRAMES:
             return None
-        start = EquilibriumDetector(times, energies).run().results
-        if not start.equilibrated or times[-1] - start.time < self.margin_time:
+        start = self._detector(times, energies).run().results
+        if not start.equilibrated or times[-1] - start.time < self.margin_orbits * self.orbit_period:
             return None
-        return {"equilibrium_orbits": start.time / self.orbit_period, "orbits": times[-1] / self.orbit_period}
+        return {"equilibrium_orbits": start.time / self.orbit_period, "orbits": times[-1] / self.orbit_period,
+                "margin_orbits": self.margin_orbits}
+
+
+def still_stopped(record: dict | None, run) -> bool:
+    """Whether a run that stopped early (status.json's stopped_at_equilibrium record) has nothing left to do under
+    the run control `run` (config.Run): the early stop is still asked for with no larger margin, and no more orbits
+    than when it stopped."""
+    if not record or run.stop_after_equilibrium is False:
+        return False
+    return (run.stop_after_equilibrium <= float(record.get("margin_orbits", -1.0))
+            and run.orbits <= float(record.get("orbits_asked", -1.0)))

@@ -8,15 +8,23 @@ taper or cut-out is needed. The dominant mode (excluding k = 0 and wavelengths s
 neighbourhood. Wavelength = 2 pi / |k|; pitch angle = angle of the crests from +y, positive trailing, in
 [-90, 90) deg (crests are perpendicular to k, so pitch = atan2(k_y, k_x) folded).
 
-How strong the structure is: the peak mode's power over the Poisson level sum m_i^2 (``strength``), and the
-relative surface-density amplitude of that wave, A = 2 sqrt((strength - 1) / N) (``amplitude``; a layer
-n0 (1 + A cos k.r) of N particles has power (A N / 2)^2 + N; unequal masses: N = (sum m)^2 / sum m^2). ``structure_label`` names what the paper calls the
-states: "wakes" (A >= STRUCTURE_AMPLITUDE, strength >= STRUCTURE_STRENGTH, trailing pitch within
-WAKE_PITCH_DEG), "aggregates" (as strong, another orientation) and "structureless" (neither: the paper's uniform
-layer of small clumps). Calibration (docs/analysis.md): structureless layers and 7 Pa clumps A = 0.02-0.11,
-strength 1-24; self-gravity wakes A = 0.3-1.3, strength 500-12 000.
+How strong the structure is (``strength``): the power of the peak's 3 x 3 neighbourhood over the Poisson level
+sum m_i^2 (flat for nearest-cell binning), less the noise of the 8 neighbours, so one clean mode gives its own
+power over Poisson and an irregular wake spread over neighbouring modes is counted whole. ``amplitude``: the
+relative surface-density amplitude of that wave, A = 2 sqrt((strength - 1) / N) / W: a layer n0 (1 + A cos k.r)
+of N particles has power (A N / 2)^2 + N, W = sinc(m / n_grid) sinc(n / n_grid) undoes the cells' smoothing of
+mode (m, n) (0.81 at the shortest allowed wavelength), and unequal masses count N = (sum m)^2 / sum m^2. A
+structureless layer's strongest mode is noise: strength ~ ln(modes) ~ 7, A ~ 2 sqrt(7 / N).
+``structure_label`` names each frame's state as the paper does: "wakes" (A >= STRUCTURE_AMPLITUDE, strength >=
+STRUCTURE_STRENGTH, trailing pitch within WAKE_PITCH_DEG), "aggregates" (as strong, another orientation) and
+"structureless" (neither: the paper's uniform layer of small clumps); the run's label is its frames' commonest.
+Calibration (docs/analysis.md): structureless layers and 7 Pa clumps A = 0.02-0.11, strength 1-24; self-gravity
+wakes A = 0.3-1.3, strength 500-12 000.
 """
 from __future__ import annotations
+
+from collections import Counter
+from typing import NamedTuple
 
 import numpy as np
 
@@ -43,10 +51,12 @@ def surface_density_spectrum(positions_hill, mass, lattice: ShearLattice, n_grid
     return power, k_x, k_y
 
 
-def wave_amplitude(strength, n_effective: float):
-    """Relative amplitude A of a surface-density wave whose power over the Poisson level is `strength` (0 at the
-    noise level); n_effective = (sum m)^2 / sum m^2, the particle number for equal masses."""
-    return 2.0 * np.sqrt(np.maximum(np.asarray(strength, dtype=float) - 1.0, 0.0) / n_effective)
+def wave_amplitude(strength, n_effective: float, window=1.0):
+    """Relative amplitude A of a surface-density wave whose power over the Poisson level is `strength`;
+    n_effective = (sum m)^2 / sum m^2 (the particle number for equal masses), window: the binning's attenuation W of
+    the mode's amplitude (see the module docstring)."""
+    excess = np.maximum(np.asarray(strength, dtype=float) - 1.0, 0.0)
+    return 2.0 * np.sqrt(excess / n_effective) / np.asarray(window, dtype=float)
 
 
 def structure_label(amplitude: float, strength: float, pitch_deg: float) -> str:
@@ -59,11 +69,22 @@ def structure_label(amplitude: float, strength: float, pitch_deg: float) -> str:
 def dominant_wave(positions_hill, mass, lattice: ShearLattice, n_grid: int = 64, min_wavelength_cells: float = 4.0):
     """(wavelength [m], pitch angle [deg]) of the strongest surface-density wave."""
     power, k_x, k_y = surface_density_spectrum(positions_hill, mass, lattice, n_grid)
-    return spectrum_peak(power, k_x, k_y, lattice, n_grid, min_wavelength_cells)[:2]
+    peak = spectrum_peak(power, k_x, k_y, lattice, n_grid, min_wavelength_cells)
+    return peak.wavelength, peak.pitch_deg
 
 
-def spectrum_peak(power, k_x, k_y, lattice: ShearLattice, n_grid: int, min_wavelength_cells: float):
-    """(wavelength [m], pitch angle [deg], peak power [kg^2]) of the strongest mode of a surface_density_spectrum."""
+class SpectrumPeak(NamedTuple):
+    """The strongest wave of a surface_density_spectrum."""
+
+    wavelength: float  # m
+    pitch_deg: float  # crest angle from +y, positive trailing
+    power: float  # kg^2: summed over the allowed modes of the peak's 3 x 3 neighbourhood
+    modes: int  # how many modes that sum holds
+    window: float  # W = sinc(m / n_grid) sinc(n / n_grid) of the peak mode (m, n): the cells' smoothing
+
+
+def spectrum_peak(power, k_x, k_y, lattice: ShearLattice, n_grid: int, min_wavelength_cells: float) -> SpectrumPeak:
+    """The strongest mode of a surface_density_spectrum, refined over its 3 x 3 mode neighbourhood."""
     k = np.hypot(k_x, k_y)
     cell = max(lattice.length_radial, lattice.length_azimuthal) / n_grid
     allowed = (k > 0) & (k < 2 * np.pi / (min_wavelength_cells * cell))
@@ -76,7 +97,10 @@ def spectrum_peak(power, k_x, k_y, lattice: ShearLattice, n_grid: int, min_wavel
     mean_kx = np.sum(weights * sign * k_x[rows, cols]) / weights.sum()
     mean_ky = np.sum(weights * sign * k_y[rows, cols]) / weights.sum()
     pitch = (np.degrees(np.arctan2(mean_ky, mean_kx)) + 90.0) % 180.0 - 90.0
-    return float(2 * np.pi / np.hypot(mean_kx, mean_ky)), float(pitch), float(power[peak_m, peak_n])
+    modes = np.fft.fftfreq(n_grid, 1.0 / n_grid)
+    window = float(np.sinc(modes[peak_m] / n_grid) * np.sinc(modes[peak_n] / n_grid))
+    return SpectrumPeak(float(2 * np.pi / np.hypot(mean_kx, mean_ky)), float(pitch), float(weights.sum()),
+                        int(np.count_nonzero(allowed[rows, cols])), window)
 
 
 class WakeSpectrum(AnalysisBase):
@@ -88,11 +112,10 @@ class WakeSpectrum(AnalysisBase):
     n_grid : lattice grid cells per axis (default 64)
     min_wavelength_cells : shortest wavelength considered, in grid cells (default 4)
 
-    Results, each (F,): ``time`` [s], ``wavelength`` [m], ``pitch_angle_deg`` [deg], ``strength`` (the peak
-    mode's power over its expectation for randomly placed particles, sum of m_i^2: ~ln(modes) ~ 10 for a
-    structureless layer, A^2 N / 4 for a density wave of relative amplitude A), ``amplitude`` (that A), and when
-    masses are known
-    ``toomre_wavelength`` lambda_c [m] and ``wavelength_over_toomre`` = wavelength / lambda_c.
+    Results, each (F,): ``time`` [s], ``wavelength`` [m], ``pitch_angle_deg`` [deg], ``strength`` (power over
+    Poisson, ~7 for a structureless layer, A^2 N / 4 + 1 for a wave of relative amplitude A), ``amplitude`` (A),
+    ``structure`` (label), and when masses are known ``toomre_wavelength`` lambda_c [m] and
+    ``wavelength_over_toomre`` = wavelength / lambda_c (see the module docstring).
     """
 
     key = "wakes"
@@ -111,18 +134,21 @@ class WakeSpectrum(AnalysisBase):
     def _single_frame(self, frame):
         mass = self.trajectory.mass
         power, k_x, k_y = surface_density_spectrum(frame.positions_hill, mass, frame.lattice, self.n_grid)
-        wavelength, pitch, peak = spectrum_peak(power, k_x, k_y, frame.lattice, self.n_grid, self.min_wavelength_cells)
+        peak = spectrum_peak(power, k_x, k_y, frame.lattice, self.n_grid, self.min_wavelength_cells)
+        strength = peak.power / np.sum(mass**2) - (peak.modes - 1)
         lambda_c = np.nan
         if self.trajectory.has_mass:
             lambda_c = toomre_wavelength(self.trajectory.surface_density(frame), self.trajectory.omega_orbit,
                                          self.trajectory.gravitational_constant)
-        self._rows.append((wavelength, pitch, peak / np.sum(mass**2), lambda_c))
+        self._rows.append((peak.wavelength, peak.pitch_deg, strength, peak.window, lambda_c))
 
     def _conclude(self):
-        wavelength, pitch, strength, lambda_c = np.array(self._rows).T
+        wavelength, pitch, strength, window, lambda_c = np.array(self._rows).T
         self.results.wavelength, self.results.pitch_angle_deg, self.results.strength = wavelength, pitch, strength
         mass = np.asarray(self.trajectory.mass, dtype=float)
-        self.results.amplitude = wave_amplitude(strength, mass.sum() ** 2 / np.sum(mass**2))
+        self.results.amplitude = wave_amplitude(strength, mass.sum() ** 2 / np.sum(mass**2), window)
+        self.results.structure = [structure_label(a, s, p)
+                                  for a, s, p in zip(self.results.amplitude, strength, pitch)]
         if self.trajectory.has_mass:
             self.results.toomre_wavelength = lambda_c
             self.results.wavelength_over_toomre = wavelength / lambda_c
@@ -132,9 +158,8 @@ class WakeSpectrum(AnalysisBase):
                    "pitch_angle_deg": quantity(self.results.pitch_angle_deg, "deg"),
                    "strength": quantity(self.results.strength, ""),
                    "amplitude": quantity(self.results.amplitude, "")}
-        summary["structure"] = {"value": structure_label(summary["amplitude"]["value"], summary["strength"]["value"],
-                                                         summary["pitch_angle_deg"]["value"]),
-                                "unit": "", "from": "means over the frames of amplitude, strength and pitch"}
+        counts = Counter(self.results.structure)
+        summary["structure"] = {"value": counts.most_common(1)[0][0], "unit": "", "frames": dict(counts)}
         if self.trajectory.has_mass:
             summary["wavelength_over_toomre"] = quantity(self.results.wavelength_over_toomre, "")
         return summary

@@ -123,8 +123,9 @@ def run_core_hours(n_particles: int, contact_steps: int, model_us: float, logged
 
 
 def hours_left(run, plan) -> float | None:
-    """Wall hours a started run (store.RunState) still needs on free cores: its remaining orbits at the cost its
-    log shows for the last half orbit, over its ranks; None before its first chunk. plan: its RunPlan."""
+    """Wall hours a started run (store.RunState) still needs on free cores: its remaining orbits (to run.orbits: at
+    most, with run.stop_after_equilibrium) at the cost its log shows for the last half orbit, over the ranks it is
+    configured with; None before its first chunk. plan: its RunPlan."""
     schedule = plan.schedule
     logged = logged_cost(run.directory, plan.respa_inner, schedule.lammps_steps_per_orbit)
     if logged is None:

@@ -1,13 +1,13 @@
-"""report.md of `ringlmp sweep report`: one table per run of its summary.csv row, in the units ring papers use.
-
-Lengths in m and in the Toomre wavelength lambda_c, speeds in Omega R, energies per mass in J kg^-1, viscosities
-in m^2 s^-1 and R^2 Omega; "±" is the standard error the analysis gives (NaN/None: not measured).
-"""
+"""report.md of `ringlmp sweep report`: one table per run of its summary.csv row, in the units ring papers use."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+
+
+UNITS_NOTE = ("Lengths in m and in the Toomre wavelength λ_c, speeds in ΩR, energies per mass in J kg⁻¹, "
+              "viscosities in m² s⁻¹ and R²Ω; ± is the analysis' error (over frames); — marks what was not measured.")
 
 
 def _number(value, digits: int = 3) -> str:
@@ -32,6 +32,10 @@ def run_table(row: dict, config) -> list[str]:
     wave_text = _number(wavelength)
     if wave_text != "—":
         wave_text += f" m ({float(wavelength) / lambda_c:.2g} λ_c), pitch {_number(row.get('wake_pitch_angle_deg'))}°"
+    clump = _with_error(row.get("clump_semi_major_axis_m"), row.get("clump_semi_major_axis_err_m"))
+    density = _with_error(row.get("clump_max_number_density_m2"), row.get("clump_max_number_density_err_m2"))
+    spans = str(row.get("spans_patch")) == "True"
+    energies = [_number(row.get(f"kinetic_energy_{part}_j_kg")) for part in ("total", "translational", "rotational")]
     equilibrium = (f"from {_number(row.get('equilibrium_orbits'))} orbits" if row.get("equilibrated")
                    else "not detected (averages over the second half)")
     lines = [
@@ -43,23 +47,24 @@ def run_table(row: dict, config) -> list[str]:
         "|---|---|",
         f"| state, orbits run | {row.get('state')}, {_number(row.get('orbits_done'))} |",
         f"| equilibrium (MSER on the kinetic energy) | {equilibrium} |",
-        f"| patch | {lx:.0f} m × {ly:.0f} m ({lx / lambda_c:.2g} × {ly / lambda_c:.2g} λ_c, λ_c = {lambda_c:.0f} m), "
+        f"| patch | {lx:.0f} m × {ly:.0f} m ({lx / lambda_c:.2g} × {ly / lambda_c:.2g} λ_c, "
+        f"λ_c = {lambda_c:.0f} m), "
         f"{config.n_particles} particles |",
         f"| k_n, v_esc | {_number(config.k_n)} kg s⁻², {_number(row.get('v_esc_over_omega_r'))} ΩR |",
         f"| structure (strongest wave: relative amplitude, power / Poisson) | {row.get('structure') or '—'} "
         f"(A = {_number(row.get('wake_amplitude'), 2)}, {_number(row.get('wake_strength'), 2)}) |",
-        f"| largest clump: semi-major axis | {_with_error(row.get('clump_semi_major_axis_m'), row.get('clump_semi_major_axis_err_m'))} m"
-        + (" (spans the patch)" if str(row.get("spans_patch")) == "True" else "") + " |",
-        f"| max projected number density | {_with_error(row.get('clump_max_number_density_m2'), row.get('clump_max_number_density_err_m2'))} m⁻² |",
+        f"| largest clump: semi-major axis | {clump} m" + (" (spans the patch)" if spans else "") + " |",
+        f"| max projected number density | {density} m⁻² |",
         f"| τ_phys (photometric) | {_with_error(row.get('tau_phys'), row.get('tau_phys_err'))} |",
         f"| σ_x, σ_y, σ_z | {sigma_text} ΩR (ΩR = {omega_r * 1e3:.3g} mm s⁻¹) |",
-        f"| kinetic energy per mass: total (translational, rotational) | {_number(row.get('kinetic_energy_total_j_kg'))} "
-        f"({_number(row.get('kinetic_energy_translational_j_kg'))}, {_number(row.get('kinetic_energy_rotational_j_kg'))}) J kg⁻¹ |",
+        f"| kinetic energy per mass: total (translational, rotational) | {energies[0]} ({energies[1]}, "
+        f"{energies[2]}) J kg⁻¹ |",
         f"| wake wavelength, pitch | {wave_text} |",
         f"| ν translational, collisional, gravitational | {_number(row.get('nu_translational_m2_s'))}, "
         f"{_number(row.get('nu_collisional_m2_s'))}, {_number(row.get('nu_gravitational_m2_s'))} m² s⁻¹ |",
         f"| ν total | {_with_error(row.get('nu_total_m2_s'), row.get('nu_total_error_m2_s'))} m² s⁻¹ = "
-        f"{_number(row.get('nu_total_r2_omega'))} R²Ω = {_number(row.get('nu_total_g2_sigma2_omega3'))} G²Σ²/Ω³ |",
+        f"{_number(row.get('nu_total_r2_omega'))} R²Ω = "
+        f"{_number(row.get('nu_total_g2_sigma2_omega3'))} G²Σ²/Ω³ |",
         f"| scale height, filling factor, Toomre Q | {_number(row.get('scale_height_m'))} m, "
         f"{_number(row.get('filling_factor'))}, {_number(row.get('toomre_q'))} |",
         f"| largest overlap, particles overlapping > 1 % | {_number(row.get('max_overlap_diameters'))} diameters, "
@@ -71,7 +76,7 @@ def run_table(row: dict, config) -> list[str]:
 
 def write_report_tables(rows_and_configs, path: Path, title: str) -> Path:
     """report.md with a table per run; rows_and_configs: (summary.csv row, Config) pairs."""
-    lines = [f"# {title}", "", __doc__.split("\n\n")[1].replace("\n", " "), ""]
+    lines = [f"# {title}", "", UNITS_NOTE, ""]
     for row, config in rows_and_configs:
         lines.extend(run_table(row, config))
     Path(path).write_text("\n".join(lines))

@@ -30,6 +30,7 @@ from pathlib import Path
 
 from ringlmp.campaign.spec import Campaign, Statepoint, legacy_statepoint_id, same_physics
 from ringlmp.run_folder import CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, read_status
+from ringlmp.watch import still_stopped
 
 STATEPOINT_NAME = "statepoint.json"
 LAUNCH_NAME = "launch.json"
@@ -72,7 +73,7 @@ def pid_alive(pid, host: str | None = None) -> bool:
             text = cmdline.read_bytes().replace(b"\0", b" ")
         except OSError:
             return True
-        if b"ringlmp" not in text:
+        if text.strip() and b"ringlmp" not in text:  # empty while the process is between fork and exec
             return False
         stat = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[-1].split()
         return stat[0] != "Z"  # a zombie has exited
@@ -114,6 +115,9 @@ def run_state(campaign: Campaign, statepoint: Statepoint) -> RunState:
     return directory_state(campaign.run_directory(statepoint), statepoint)
 
 
+INTERRUPTED_CODES = (130, 143, -2, -15)  # ringlmp's exit on an interrupt; killed by SIGINT/SIGTERM
+
+
 def directory_state(directory: Path, statepoint: Statepoint) -> RunState:
     """Classify the run in `directory` (whose campaign config is statepoint.config)."""
     directory = Path(directory)
@@ -138,13 +142,14 @@ def directory_state(directory: Path, statepoint: Statepoint) -> RunState:
         wanted_steps = round(total * float(status.get("steps_per_orbit") or 0.0))
         if int(status.get("step", 0)) >= wanted_steps:
             return make("done")
-        stopped = status.get("stopped_at_equilibrium")  # ended early, run.stop_after_equilibrium after equilibrium
-        if stopped and total <= float(stopped.get("orbits_asked", 0.0)):
+        if still_stopped(status.get("stopped_at_equilibrium"), config.run):  # ended early at equilibrium
             return make("done")
         return make("running" if alive else "killed")  # the campaign asks for more orbits: extend the run
     if state == "running" and pid_alive(status.get("pid")):
         return make("running")  # a live process owns it (e.g. resumed by hand after a failed launch)
-    if state == "killed":  # the run itself wrote it on SIGTERM/Ctrl-C (exit code 130): resumable, not failed
+    if state == "killed" and (code is None or code in INTERRUPTED_CODES
+                              or float(status.get("updated") or 0.0) > float(launch.get("started") or 0.0)):
+        # the run itself wrote it on SIGTERM/Ctrl-C, in this launch or in a later one by hand: resumable
         return make("running" if alive else "killed")
     if state == "failed" or (isinstance(code, int) and code > 0):
         return make("failed", _error_text(directory, status, launch))
@@ -258,7 +263,8 @@ def summary_lines(runs: list[RunState], notes: dict[str, str] | None = None) -> 
     for run in runs:
         values = ", ".join(f"{key}={value}" for key, value in run.statepoint.values.items())
         note = (notes or {}).get(run.statepoint.id)
-        lines.append(f"{run.statepoint.id}  {run.state:8s} {run.progress:>22s}  {values}" + (f"  ({note})" if note else ""))
+        line = f"{run.statepoint.id}  {run.state:8s} {run.progress:>22s}  {values}"
+        lines.append(line + (f"  ({note})" if note else ""))
     counts = {state: sum(run.state == state for run in runs) for state in STATES}
     lines.append(", ".join(f"{count} {state}" for state, count in counts.items() if count) + f" of {len(runs)} runs")
     failed = [run for run in runs if run.state == "failed"]

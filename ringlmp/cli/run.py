@@ -48,9 +48,9 @@ def _cmd_run(args) -> int:
         if args.config and args.out is None and not Path(args.config).is_dir():
             raise ConfigError("--resume needs the run directory: ringlmp run --resume DIR")
         out = Path(args.out or args.config or DEFAULT_OUT)
-        requested = None
-        if _run_overrides(args) and (out / CONFIG_NAME).is_file():
-            requested = ringlmp.load(out / CONFIG_NAME).replace(run=_run_overrides(args))
+        requested, overrides = None, _run_overrides(args)
+        if overrides and (out / CONFIG_NAME).is_file():
+            requested = ringlmp.load(out / CONFIG_NAME).replace(run=overrides)
         simulation = Simulation(requested, out, resume=True)
     else:
         config = _config(args.config, _run_overrides(args))

@@ -44,8 +44,9 @@ def _time_left(campaign, runs) -> dict[str, str]:
         if run.state in ("running", "killed", "paused"):
             hours = hours_left(run, make_plan(run.statepoint.config))
             if hours is not None:
-                notes[run.statepoint.id] = (f"~{hours:.2g} h left at its recent speed, free core" if hours >= 1
-                                            else f"~{60 * hours:.2g} min left at its recent speed, free core")
+                bound = "at most " if run.statepoint.config.run.stop_after_equilibrium is not False else ""
+                left = f"{hours:.2g} h" if hours >= 1 else f"{60 * hours:.2g} min"
+                notes[run.statepoint.id] = f"{bound}~{left} left at its recent speed on free cores"
     return notes
 
 

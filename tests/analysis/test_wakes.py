@@ -54,6 +54,17 @@ def test_a_structureless_layer_has_wake_strength_near_the_largest_of_its_noise_m
     assert spectrum.summary()["structure"]["value"] == "structureless"
 
 
+def test_the_amplitude_of_a_short_wave_is_corrected_for_the_cells_smoothing(write_trajectory):
+    """Mode (12, 4) of a 64-cell grid: the cells shrink its amplitude by sinc(12/64) sinc(4/64) = 0.937."""
+    rng = np.random.default_rng(9)
+    length = 300.0
+    lattice = ShearLattice(length, length, 0.0)
+    k_x, k_y = 2 * np.pi * 12 / length, 2 * np.pi * 4 / length
+    positions = sample_wave(rng, 30000, lattice, k_x, k_y, amplitude=0.9)
+    path = write_trajectory(positions, 1.0, box_edges(length, length, 0.0), mass=500.0)
+    assert WakeSpectrum(Trajectory(path)).run().results.amplitude[0] == pytest.approx(0.9, rel=0.03)
+
+
 @pytest.mark.parametrize("mode, label", [((3, 1), "wakes"), ((1, -3), "aggregates")])
 def test_a_strong_wave_is_named_by_its_pitch(write_trajectory, mode, label):
     """A 50 % density wave of 20 000 particles: trailing (pitch ~20 deg) is "wakes", leading is "aggregates"."""

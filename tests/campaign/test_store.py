@@ -59,10 +59,18 @@ def test_a_run_stopped_at_equilibrium_is_done_until_the_campaign_asks_for_more_o
     step = plan.lammps_steps_per_orbit * 3  # stopped at 3 of 5 orbits
     (run_dir / "status.json").write_text(json.dumps({
         "state": "done", "step": step, "steps_per_orbit": plan.lammps_steps_per_orbit, "orbits_done": 3.0,
-        "stopped_at_equilibrium": {"equilibrium_orbits": 2.0, "orbits": 3.0, "orbits_asked": 5.0}}))
+        "stopped_at_equilibrium": {"equilibrium_orbits": 2.0, "orbits": 3.0, "orbits_asked": 5.0,
+                                   "margin_orbits": 1.0}}))
     assert directory_state(run_dir, statepoint).state == "done"
-    longer = from_mapping({**data, "base": {**data["base"], "run": {"orbits": 8.0}}}, directory=tmp_path)
-    assert directory_state(run_dir, longer.statepoints[0]).state == "killed"  # asked for more: extend it
+
+    def with_run(**run):
+        changed = {**data, "base": {**data["base"], "run": {**data["base"]["run"], **run}}}
+        return from_mapping(changed, directory=tmp_path).statepoints[0]
+
+    assert directory_state(run_dir, with_run(orbits=8.0)).state == "killed"  # asked for more orbits: extend it
+    assert directory_state(run_dir, with_run(stop_after_equilibrium=2.0)).state == "killed"  # a longer margin
+    assert directory_state(run_dir, with_run(stop_after_equilibrium=False)).state == "killed"  # to run.orbits
+    assert directory_state(run_dir, with_run(stop_after_equilibrium=0.5)).state == "done"  # already past it
 
 
 def test_a_campaign_resume_passes_its_early_stop_on(tmp_path):
@@ -91,3 +99,10 @@ def test_a_run_stopped_by_a_signal_is_killed_not_failed_though_its_launch_exited
     assert directory_state(run_dir, campaign.statepoints[0]).state == "killed"  # the next sweep resumes it
     (run_dir / "status.json").write_text(json.dumps({"state": "running", "step": 10, "pid": 999999999}))
     assert directory_state(run_dir, campaign.statepoints[0]).state == "failed"  # died without a word: a failure
+    # a later launch (a resume) that failed before it wrote a word: the old "killed" must not hide its failure
+    (run_dir / "status.json").write_text(json.dumps({"state": "killed", "step": 10, "updated": 1000.0,
+                                                     "checkpoint": "checkpoint.10.restart"}))
+    (run_dir / "launch.json").write_text(json.dumps({"pid": 999999999, "started": 2000.0, "returncode": 1}))
+    assert directory_state(run_dir, campaign.statepoints[0]).state == "failed"
+    (run_dir / "launch.json").write_text(json.dumps({"pid": 999999999, "started": 500.0, "returncode": 1}))
+    assert directory_state(run_dir, campaign.statepoints[0]).state == "killed"  # resumed by hand after it

@@ -117,7 +117,7 @@ def assert_stopped_where_the_reference_says(out, reference):
     assert status["checkpoint"] == f"checkpoint.{steps[-1]}.restart" and (out / status["checkpoint"]).is_file()
     record = status["stopped_at_equilibrium"]
     assert record["equilibrium_orbits"] == pytest.approx(reference["start_orbits"], rel=1e-9)
-    assert record["orbits_asked"] == 0.02
+    assert record["orbits_asked"] == 0.02 and record["margin_orbits"] == MARGIN
     return status
 
 
@@ -157,3 +157,14 @@ def test_a_stopped_run_resumes_to_nothing_and_extends_past_its_orbits_without_st
     ran_on = reference["steps"][:-1]  # every frame of the reference but its end-of-run one: on past the old stop
     np.testing.assert_array_equal(steps[: len(ran_on)], ran_on)
     assert json.loads((out / "status.json").read_text())["orbits_done"] == pytest.approx(0.025, abs=1e-3)
+
+
+def test_a_stopped_run_resumed_without_the_early_stop_runs_to_its_orbits(tmp_path, reference):
+    out = tmp_path / "run"
+    with Simulation(patch(stop_after_equilibrium=MARGIN), out, progress=False) as sim:
+        sim.run()
+    assert_stopped_where_the_reference_says(out, reference)
+    off = cli("run", "--resume", str(out), "--stop-after-equilibrium", "false")
+    assert off.returncode == 0, off.stderr
+    steps, *_ = energy_series(out / "trajectory.h5")
+    np.testing.assert_array_equal(steps, reference["steps"])  # the whole reference run, to run.orbits
