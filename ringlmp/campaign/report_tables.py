@@ -40,7 +40,7 @@ def run_table(row: dict, config) -> list[str]:
                    else "not detected (averages over the second half)")
     lines = [
         f"### {row['id']}: c = {_number(config.cohesion.strength)} Pa, τ_dyn {_number(config.patch.tau_dyn)}, "
-        f"ρ {_number(config.particles.density)} kg m⁻³, ε {_number(config.contact.restitution_n)}, "
+        f"ρ {_number(config.particles.density, 4)} kg m⁻³, ε {_number(config.contact.restitution_n)}, "
         f"softening {_number(config.contact.softening)}",
         "",
         "| quantity | value |",
