@@ -57,6 +57,8 @@ def run_table(row: dict, config) -> list[str]:
         f"| max projected number density | {density} m⁻² |",
         f"| τ_phys (photometric) | {_with_error(row.get('tau_phys'), row.get('tau_phys_err'))} |",
         f"| σ_x, σ_y, σ_z | {sigma_text} ΩR (ΩR = {omega_r * 1e3:.3g} mm s⁻¹) |",
+        f"| particles faster than 5 mm s⁻¹ (peculiar; the paper's Fig. 10: none at low cohesion) | "
+        f"{_number(row.get('fraction_faster_5mm_s'), 2)} |",
         f"| kinetic energy per mass: total (translational, rotational) | {energies[0]} ({energies[1]}, "
         f"{energies[2]}) J kg⁻¹ |",
         f"| wake wavelength, pitch | {wave_text} |",

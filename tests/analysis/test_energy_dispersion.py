@@ -53,3 +53,14 @@ def test_peculiar_dispersion_matches_numpy_covariance(write_trajectory, position
     energy = KineticEnergy(Trajectory(path)).run().results
     np.testing.assert_allclose(energy.translational, 0.5 * np.mean(np.sum(v_peculiar**2, axis=2), axis=1),
                                rtol=1e-12)
+
+
+def test_fast_fraction_counts_peculiar_speeds_above_the_papers_half_centimetre_per_second(write_trajectory, positions):
+    rng = np.random.default_rng(8)
+    directions = rng.normal(size=(2, 400, 3))
+    directions /= np.linalg.norm(directions, axis=2)[:, :, None]
+    speeds = np.where(np.arange(400) < 100, 8e-3, 2e-3) * np.ones((2, 1))  # a quarter above 5 mm/s
+    speeds[1, :300] = 6e-3  # three quarters in the second frame
+    velocities = keplerian_velocities(positions, OMEGA) + directions * speeds[:, :, None]
+    path = write_trajectory(positions, 1.0, box_edges(300.0, 200.0), velocities=velocities)
+    np.testing.assert_allclose(VelocityDispersion(Trajectory(path)).run().results.fast_fraction, [0.25, 0.75])
