@@ -4,7 +4,9 @@ Each run uses `run.ranks` cores (its MPI ranks, launched by the run itself throu
 campaign order whenever their ranks fit into the cores left free by the running ones (later, smaller runs may fill a
 gap), so the sum of ranks of concurrently running runs never exceeds the budget. A run's failure is recorded in its
 launch.json and never stops the others. Killing the executor leaves its runs "killed"; the next `sweep run` resumes
-them from their checkpoints and skips the finished ones.
+them from their checkpoints and skips the finished ones. Several executors may share a campaign (one per core, or
+one per campaign on a shared budget): each looks at a run again just before it launches it and skips it if another
+took it meanwhile (the run folder's lock refuses a second writer in any case).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import time
 from ringlmp.campaign import store
 from ringlmp.campaign.spec import Campaign, CampaignError
 
+TO_DO_STATES = {"pending", "killed"}
 POLL_SECONDS = 1.0  # s between checks of the running processes (each check reads every run's status.json)
 
 
@@ -31,7 +34,7 @@ def core_budget(max_cores: int | None) -> int:
 
 def runs_to_do(campaign: Campaign, retry_failed: bool = False) -> list[store.RunState]:
     """Pending and killed runs (and failed ones if asked), in campaign order; done and running ones are skipped."""
-    wanted = {"pending", "killed"} | ({"failed"} if retry_failed else set())
+    wanted = TO_DO_STATES | ({"failed"} if retry_failed else set())
     return [run for run in store.states(campaign) if run.state in wanted]
 
 
@@ -44,6 +47,7 @@ def run_local(campaign: Campaign, max_cores: int | None = None, retry_failed: bo
         raise CampaignError(f"run.ranks = {too_big[0].config.run.ranks} exceeds the core budget of {budget} "
                             "(--max-cores or os.cpu_count()); lower [base.run] ranks")
     store.prepare(campaign)
+    wanted = TO_DO_STATES | ({"failed"} if retry_failed else set())
     queue = runs_to_do(campaign, retry_failed)
     skipped = len(campaign.statepoints) - len(queue)
     log(f"ringlmp sweep: {len(queue)} runs to do ({skipped} done, running or failed skipped), "
@@ -63,6 +67,10 @@ def run_local(campaign: Campaign, max_cores: int | None = None, retry_failed: bo
                 ranks = run.statepoint.config.run.ranks
                 if used + ranks <= budget:
                     queue.remove(run)
+                    run = store.run_state(campaign, run.statepoint)  # another executor may have taken it since
+                    if run.state not in wanted:
+                        log(f"ringlmp sweep: {run.statepoint.id} is {run.state} now, skipped")
+                        continue
                     verb = "resuming" if run.state == "killed" else "starting"
                     log(f"ringlmp sweep: {verb} {run.statepoint.id} ({run.statepoint.values}, {ranks} ranks)")
                     running[store.launch(run, python, "local")] = run

@@ -121,3 +121,22 @@ def test_kill_campaign_and_resume(tiny_campaign):
     assert list(steps) == sorted(set(steps))  # no duplicated frames after the resume
     with h5py.File(runs[0].directory / "trajectory.h5") as h5:
         assert len(h5["particles/ring/position/step"][:]) == len(steps)
+
+
+def test_two_executors_on_one_campaign_start_each_run_once(tiny_campaign):
+    """Two `sweep run` processes on one campaign (e.g. one per core, or a second started by hand): a run the other
+    executor took after this one made its queue is skipped, not launched into a folder another process holds."""
+    path = tiny_campaign('[sweep]\n"cohesion.strength" = [0.05, 0.2, 0.5, 2.0]', orbits=0.004)
+    command = [sys.executable, "-m", "ringlmp.cli", "sweep", "run", str(path), "--max-cores", "1"]
+    executors = []
+    for _ in range(2):  # the second starts once the first has launched its first run (as one started by hand)
+        executors.append(subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
+        deadline = time.monotonic() + 60
+        while not list(path.parent.glob("tiny/runs/*/launch.json")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+    logs = [process.communicate(timeout=300)[0] for process in executors]
+    campaign = load_campaign(path)
+    assert [run.state for run in states(campaign)] == ["done"] * 4
+    started = [line.split()[3] for log in logs for line in log.splitlines() if "sweep: starting" in line]
+    assert sorted(started) == sorted(sp.id for sp in campaign.statepoints)  # each run launched exactly once
+    assert all(process.returncode == 0 for process in executors), logs
