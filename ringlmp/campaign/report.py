@@ -1,5 +1,5 @@
 """`ringlmp sweep report`: analyse finished runs, write summary.csv, report.md (a table per run) and the paper's
-sweep figures (Figs. 3-6, 8).
+sweep figures (Figs. 3-6, 8, 10).
 
 Per run, the equilibrium-averaged values of its analysis.json (written by ringlmp.analysis.pipeline.analyze if
 missing) become one CSV row. With partial=True (`sweep report --partial`) runs still running, paused, killed or
@@ -164,7 +164,8 @@ def _snapshot_grids(rows, snapshot_dirs, out_dir) -> list[Path]:
             if snapshot.is_file():
                 ax.imshow(imread(snapshot))
             done = "" if r["state"] == "done" else f", {r['orbits_done']:.2g} orb. so far"
-            ax.set_title(f"c={r['cohesion.strength']:.3g} Pa, tau={r['patch.tau_dyn']:g}{done}", fontsize=7)
+            structure = f"\n{r['structure']}" if r.get("structure") else ""
+            ax.set_title(f"c={r['cohesion.strength']:.3g} Pa, tau={r['patch.tau_dyn']:g}{done}{structure}", fontsize=7)
             if r["spans_patch"]:
                 ax.set_axis_on()
                 ax.set(xticks=[], yticks=[])
@@ -192,6 +193,32 @@ def _kinetic_energy_figure(rows, runs_by_id, path) -> Path:
            title="kinetic energy" + ("" if all(len(g) <= MAX_ENERGY_CURVES for g in _groups(rows).values())
                                      else ", lowest and highest cohesion"))
     ax.legend(fontsize=7)
+    return _save(figure, path)
+
+
+def _speed_figure(rows, runs_by_id, path) -> Path:
+    """Fig. 10: the distribution of peculiar speeds |v - v_shear| in each run's last frame, with the paper's
+    observation that no particle of a low-cohesion run is faster than 0.5 cm s^-1."""
+    from ringlmp.analysis.dispersion import PAPER_FAST_SPEED
+    from ringlmp.io.h5md import Trajectory
+    from ringlmp.physics.hill import peculiar_velocities
+    figure = Figure(figsize=(6, 4), layout="constrained")
+    ax = figure.subplots()
+    bins = np.logspace(-5, -1, 81)  # m s^-1
+    for key, group in _groups(rows).items():
+        for r in group:
+            trajectory = Trajectory(runs_by_id[r["id"]].directory / "trajectory.h5")
+            last = trajectory[trajectory.n_frames - 1]
+            speed = np.linalg.norm(peculiar_velocities(last.positions_hill, last.velocities_hill,
+                                                       trajectory.omega_orbit), axis=1)
+            orbits = last.time * trajectory.omega_orbit / (2 * np.pi)
+            ax.hist(speed, bins=bins, histtype="step", density=True,
+                    label=f"{_label(key)}, c={r['cohesion.strength']:.3g} Pa, {orbits:.2g} orbits")
+    ax.axvline(PAPER_FAST_SPEED, color="grey", linestyle="--", linewidth=1,
+               label="paper: no particle faster at low cohesion")
+    ax.set(xscale="log", xlabel="peculiar speed |v - v_shear| [m s$^{-1}$]", ylabel="probability density",
+           title="Fig. 10: particle speeds in the last frame")
+    ax.legend(fontsize=6)
     return _save(figure, path)
 
 
@@ -236,6 +263,7 @@ def report(campaign: Campaign, n_rays: int = 200_000, partial: bool = False, log
         figures.extend(_snapshot_grids(rows, {key: analysis_directory(run, campaign) for key, run in by_id.items()},
                                        campaign.directory))
         figures.append(_kinetic_energy_figure(rows, by_id, campaign.directory / "fig8_kinetic_energy.png"))
+        figures.append(_speed_figure(rows, by_id, campaign.directory / "fig10_speeds.png"))
     tables = write_report_tables([(row, run.statepoint.config) for row, run in zip(rows, done)],
                                  campaign.directory / "report.md",
                                  f"Campaign {campaign.name}" + (" (interim: runs not done included)" if partial else ""))

@@ -49,8 +49,8 @@ def test_report_summary_and_figures(tiny_campaign, figure_has_content):
         assert f"| τ_phys (photometric) | {float(row['tau_phys']):.3g} ± {float(row['tau_phys_err']):.2g} |" in section
         assert f"{sp.config.n_particles} particles" in section
     names = sorted(path.name for path in result["figures"])
-    assert names == ["fig5_clumps_vs_cohesion.png", "fig6_tau_phys_vs_cohesion.png", "fig8_kinetic_energy.png",
-                     "snapshots_rho1000_eps0.8.png"]
+    assert names == ["fig10_speeds.png", "fig5_clumps_vs_cohesion.png", "fig6_tau_phys_vs_cohesion.png",
+                     "fig8_kinetic_energy.png", "snapshots_rho1000_eps0.8.png"]
     for path in result["figures"]:
         figure_has_content(path)
 
