@@ -212,11 +212,12 @@ def _speed_figure(rows, runs_by_id, path) -> Path:
             speed = np.linalg.norm(peculiar_velocities(last.positions_hill, last.velocities_hill,
                                                        trajectory.omega_orbit), axis=1)
             orbits = last.time * trajectory.omega_orbit / (2 * np.pi)
-            ax.hist(speed, bins=bins, histtype="step", density=True,
+            ax.hist(speed, bins=bins, histtype="step", weights=np.full(len(speed), 1.0 / len(speed)),
                     label=f"{_label(key)}, c={r['cohesion.strength']:.3g} Pa, {orbits:.2g} orbits")
     ax.axvline(PAPER_FAST_SPEED, color="grey", linestyle="--", linewidth=1,
                label="paper: no particle faster at low cohesion")
-    ax.set(xscale="log", xlabel="peculiar speed |v - v_shear| [m s$^{-1}$]", ylabel="probability density",
+    ax.set(xscale="log", xlabel="peculiar speed |v - v_shear| [m s$^{-1}$]",
+           ylabel="fraction of particles per bin (20 per decade)",
            title="Fig. 10: particle speeds in the last frame")
     ax.legend(fontsize=6)
     return _save(figure, path)
