@@ -1,6 +1,7 @@
 /* fix hill: Hill's equations with an exact epicyclic drift; see fix_hill.h for the equations, units and syntax. */
 
 #include "fix_hill.h"
+#include "respa_keyword.h"
 #include "ringlmp_physics.h"
 
 #include "atom.h"
@@ -41,14 +42,10 @@ FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
       background = true;
       iarg += 2;
     } else if (strcmp(arg[iarg], "respa") == 0) {
-      iarg++;
-      while (iarg < narg && strcmp(arg[iarg], "background") != 0 && strcmp(arg[iarg], "reneighbor") != 0) {
-        int factor = utils::inumeric(FLERR, arg[iarg], false, lmp);
-        if (factor < 1) error->all(FLERR, "Fix hill: respa loop factors must be >= 1, got {}", arg[iarg]);
-        respa_loop.push_back(factor);
-        iarg++;
-      }
-      if (respa_loop.empty()) error->all(FLERR, "Fix hill: keyword respa needs loop factors n1 n2 ...");
+      auto is_keyword = [](const char *word) {
+        return strcmp(word, "background") == 0 || strcmp(word, "reneighbor") == 0;
+      };
+      iarg = ringlmp::read_respa_loop(lmp, "Fix hill", narg, arg, iarg + 1, is_keyword, respa_loop);
     } else if (strcmp(arg[iarg], "reneighbor") == 0) {
       if (iarg + 2 > narg || strcmp(arg[iarg + 1], "flow") != 0)
         error->all(FLERR, "Fix hill: keyword reneighbor takes the value 'flow'");
@@ -79,11 +76,7 @@ int FixHill::setmask()
 
 void FixHill::init()
 {
-  use_respa = utils::strmatch(update->integrate_style, "^respa");
-  if (use_respa && respa_loop.empty())
-    error->all(FLERR, "Fix hill under run_style respa needs the keyword 'respa n1 n2 ...' with the same loop factors");
-  if (!use_respa && !respa_loop.empty())
-    error->all(FLERR, "Fix hill: keyword respa given but run_style is not respa");
+  use_respa = ringlmp::uses_respa(lmp, "Fix hill", respa_loop);
   set_level_steps();
   if (flow_reneighbor && !neighbor->build_once)
     error->all(FLERR, "Fix hill reneighbor flow decides the neighbor rebuilds itself: use 'neigh_modify once yes'");

@@ -2,6 +2,7 @@
  * fix_ring_stress.h for the definitions, units and syntax. */
 
 #include "fix_ring_stress.h"
+#include "respa_keyword.h"
 #include "ringlmp_physics.h"
 
 #include "atom.h"
@@ -49,14 +50,7 @@ FixRingStress::FixRingStress(LAMMPS *lmp, int narg, char **arg) :
       if (gravity_every < 1) error->all(FLERR, "Fix ring/stress: gravity_every must be >= 1, got {}", arg[iarg + 1]);
       iarg += 2;
     } else if (strcmp(arg[iarg], "respa") == 0) {
-      iarg++;
-      while (iarg < narg && !is_keyword(arg[iarg])) {
-        const int factor = utils::inumeric(FLERR, arg[iarg], false, lmp);
-        if (factor < 1) error->all(FLERR, "Fix ring/stress: respa loop factors must be >= 1, got {}", arg[iarg]);
-        respa_loop.push_back(factor);
-        iarg++;
-      }
-      if (respa_loop.empty()) error->all(FLERR, "Fix ring/stress: keyword respa needs loop factors n1 n2 ...");
+      iarg = ringlmp::read_respa_loop(lmp, "Fix ring/stress", narg, arg, iarg + 1, is_keyword, respa_loop);
     } else {
       error->all(FLERR, "Fix ring/stress: unknown keyword {} (allowed: contact, gravity, gravity_every, respa)",
                  arg[iarg]);
@@ -97,11 +91,7 @@ int FixRingStress::setmask()
 
 void FixRingStress::init()
 {
-  use_respa = utils::strmatch(update->integrate_style, "^respa");
-  if (use_respa && respa_loop.empty())
-    error->all(FLERR, "Fix ring/stress under run_style respa needs the keyword 'respa n1 n2 ...'");
-  if (!use_respa && !respa_loop.empty())
-    error->all(FLERR, "Fix ring/stress: keyword respa given but run_style is not respa");
+  use_respa = ringlmp::uses_respa(lmp, "Fix ring/stress", respa_loop);
   outer_level = (int) respa_loop.size();
 
   contact_pairs.clear();
