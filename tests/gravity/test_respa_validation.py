@@ -1,11 +1,14 @@
 """Validation (slow): gravity on the outer rRESPA level leaves a self-gravitating patch's physics unchanged.
 
 A 40 m x 40 m patch (713 particles, tau 1.4, the paper's contacts at full stiffness, gravity at 1e-3) runs half an
-orbit through ringlmp's own driver twice: with `[gravity] respa_inner = 1` (run_style verlet, gravity on every
-contact step) and with the automatic M. Kinetic energy per unit mass (peculiar + spin) and the three velocity
-dispersions, averaged over the second half of the run, must agree within their fluctuations.
-Run: python -m pytest -m slow tests/gravity/test_respa_validation.py (about 15 minutes on one core), or one
-integrator by hand: python tests/gravity/test_respa_validation.py verlet|respa [orbits] [out_dir]
+orbit through ringlmp's own driver with `[gravity] respa_inner = 1` (run_style verlet, gravity on every contact
+step) and with the automatic M, from SEEDS initial states each. Kinetic energy per unit mass (peculiar + spin) and
+the three velocity dispersions, averaged over the second half of each run, must agree between the two ensembles
+within their seed-to-seed scatter. One pair of runs is not enough: the two integrators give chaotic copies, and a
+half-orbit mean of one copy scatters by ~4 % (seed 1 alone once differed by 12 %, while copies of the same rRESPA
+run that differ only in round-off, newton on or a 1 R skin, came within 3 % of Verlet; docs/gravity.md).
+Run: python -m pytest -m slow tests/gravity/test_respa_validation.py (about 45 minutes on one core), or one
+integrator by hand: python tests/gravity/test_respa_validation.py verlet|respa [orbits] [out_dir] [seed]
 """
 
 from __future__ import annotations
@@ -22,18 +25,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the source check
 
 SIDE = 40.0  # m
 ORBITS = 0.5
+SEEDS = (1, 2, 3)
 
 
-def run_patch(integrator: str, orbits: float = ORBITS, out_dir: Path | None = None) -> dict[str, np.ndarray]:
+def run_patch(integrator: str, orbits: float = ORBITS, out_dir: Path | None = None, seed: int = 1
+              ) -> dict[str, np.ndarray]:
     """Observables (time s, kinetic energy per mass J/kg, dispersions m/s) of the patch under 'verlet' or 'respa'."""
     from ringlmp import Simulation
     from ringlmp.config import Config
 
     inner = 1 if integrator == "verlet" else "auto"
-    config = Config().replace(patch={"size_m": [SIDE, SIDE]}, gravity={"respa_inner": inner},
+    config = Config().replace(patch={"size_m": [SIDE, SIDE], "seed": seed}, gravity={"respa_inner": inner},
                               run={"orbits": orbits, "output_interval": "0.005 orbits",
                                    "checkpoint_interval": "0.1 orbits"})
-    out_dir = Path(out_dir or tempfile.mkdtemp()) / integrator
+    out_dir = Path(out_dir or tempfile.mkdtemp()) / f"{integrator}_{seed}"
     result = Simulation(config, out_dir, progress=False).run()
     with h5py.File(result.trajectory_path, "r") as h5file:
         obs = h5file["observables"]
@@ -49,36 +54,28 @@ def mean_and_error(series: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return half.mean(axis=0), means.std(axis=0, ddof=1) / np.sqrt(len(means))
 
 
-def compare(verlet: dict, respa: dict) -> list[str]:
-    """One line per observable: both means, their errors and the difference in combined standard errors."""
-    lines = []
-    for name in ("energy", "dispersion"):
-        mean_v, err_v = mean_and_error(verlet[name])
-        mean_r, err_r = mean_and_error(respa[name])
-        z = np.abs(mean_v - mean_r) / np.hypot(err_v, err_r)
-        lines.append(f"{name}: verlet {np.round(mean_v, 12)} +- {np.round(err_v, 12)}, respa {np.round(mean_r, 12)} "
-                     f"+- {np.round(err_r, 12)}, relative difference {np.round(mean_r / mean_v - 1.0, 4)}, "
-                     f"{np.round(z, 2)} combined sigma")
-    return lines
+def ensemble(integrator: str, out_dir: Path) -> dict[str, np.ndarray]:
+    """Per observable, the second-half means of the SEEDS runs, shape (seeds, ...)."""
+    runs = [run_patch(integrator, out_dir=out_dir, seed=seed) for seed in SEEDS]
+    return {name: np.array([mean_and_error(run[name])[0] for run in runs]) for name in ("energy", "dispersion")}
 
 
 @pytest.mark.slow
 def test_respa_keeps_energy_and_dispersion(tmp_path):
-    verlet = run_patch("verlet", out_dir=tmp_path)
-    respa = run_patch("respa", out_dir=tmp_path)
+    verlet, respa = ensemble("verlet", tmp_path), ensemble("respa", tmp_path)
     for name in ("energy", "dispersion"):
-        mean_v, err_v = mean_and_error(verlet[name])
-        mean_r, err_r = mean_and_error(respa[name])
-        combined = np.hypot(err_v, err_r)
-        # 3 sigma of the block-average error, or 3 % (the runs are chaotic copies, not the same trajectory)
-        assert np.all(np.abs(mean_v - mean_r) < np.maximum(3.0 * combined, 0.03 * mean_v)), compare(verlet, respa)
+        mean_v, mean_r = verlet[name].mean(axis=0), respa[name].mean(axis=0)
+        scatter = np.hypot(verlet[name].std(axis=0, ddof=1), respa[name].std(axis=0, ddof=1)) / np.sqrt(len(SEEDS))
+        # 3 standard errors of the ensemble means, or 3 %
+        assert np.all(np.abs(mean_v - mean_r) < np.maximum(3.0 * scatter, 0.03 * mean_v)), (name, verlet, respa)
 
 
 if __name__ == "__main__":
     which = sys.argv[1]
     orbits = float(sys.argv[2]) if len(sys.argv) > 2 else ORBITS
     out = Path(sys.argv[3]) if len(sys.argv) > 3 else Path(tempfile.mkdtemp())
+    seed = int(sys.argv[4]) if len(sys.argv) > 4 else 1
     out.mkdir(parents=True, exist_ok=True)
-    series = run_patch(which, orbits, out)
+    series = run_patch(which, orbits, out, seed)
     np.savez(out / f"series_{which}.npz", **series)
     print(which, {name: mean_and_error(series[name]) for name in ("energy", "dispersion")})
