@@ -72,10 +72,13 @@ def pid_alive(pid, host: str | None = None) -> bool:
         try:
             text = cmdline.read_bytes().replace(b"\0", b" ")
         except OSError:
-            return True
+            return Path(f"/proc/{pid}").exists()  # unreadable: alive unless it exited meanwhile
         if text.strip() and b"ringlmp" not in text:  # empty while the process is between fork and exec
             return False
-        stat = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[-1].split()
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[-1].split()
+        except OSError:
+            return False  # it exited while we looked
         return stat[0] != "Z"  # a zombie has exited
     return True
 

@@ -106,3 +106,20 @@ def test_a_run_stopped_by_a_signal_is_killed_not_failed_though_its_launch_exited
     assert directory_state(run_dir, campaign.statepoints[0]).state == "failed"
     (run_dir / "launch.json").write_text(json.dumps({"pid": 999999999, "started": 500.0, "returncode": 1}))
     assert directory_state(run_dir, campaign.statepoints[0]).state == "killed"  # resumed by hand after it
+
+
+def test_an_exited_unreaped_ringlmp_process_is_not_alive():
+    """A zombie (exited, not yet waited for) has an empty command line: pid_alive must look at its state."""
+    import subprocess
+    import sys
+    import time
+    from ringlmp.campaign.store import pid_alive
+    process = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(0.5)", "ringlmp-run-resume"])
+    deadline = time.monotonic() + 10
+    while not pid_alive(process.pid) and time.monotonic() < deadline:  # until its exec shows
+        time.sleep(0.01)
+    assert pid_alive(process.pid)
+    time.sleep(1.5)  # it has exited; not reaped yet, so a zombie
+    assert not pid_alive(process.pid)
+    process.wait()
+    assert not pid_alive(process.pid)
