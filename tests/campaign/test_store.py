@@ -9,6 +9,16 @@ from ringlmp.campaign.store import directory_state
 from ringlmp.plan import schedule
 
 
+def one_run_campaign(tmp_path):
+    """A one-statepoint campaign without gravity in tmp_path, and an empty run folder for its run."""
+    campaign = from_mapping({"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]},
+                                                                "gravity": {"enabled": False}},
+                             "sweep": {"cohesion.strength": [0.0]}}, directory=tmp_path)
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    return campaign, run_dir
+
+
 def test_finished_respa_run_is_done_and_a_longer_campaign_extends_it(tmp_path):
     data = {"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]},
                                                "gravity": {"enabled": False, "respa_inner": 8},
@@ -31,11 +41,7 @@ def test_finished_respa_run_is_done_and_a_longer_campaign_extends_it(tmp_path):
 def test_a_failed_launch_resumed_by_hand_is_running_while_its_process_lives(tmp_path):
     import subprocess
     import sys
-    campaign = from_mapping({"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]},
-                                                                "gravity": {"enabled": False}},
-                             "sweep": {"cohesion.strength": [0.0]}}, directory=tmp_path)
-    run_dir = tmp_path / "run"
-    run_dir.mkdir()
+    campaign, run_dir = one_run_campaign(tmp_path)
     (run_dir / "launch.json").write_text(json.dumps({"pid": 999999999, "returncode": 1}))  # the launch that failed
     # a stand-in for `ringlmp run --resume run` (pid_alive wants a ringlmp command line)
     process = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)", "ringlmp-run-resume"])
@@ -86,11 +92,7 @@ def test_a_campaign_resume_passes_its_early_stop_on(tmp_path):
 
 
 def test_a_run_stopped_by_a_signal_is_killed_not_failed_though_its_launch_exited_nonzero(tmp_path):
-    campaign = from_mapping({"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]},
-                                                                "gravity": {"enabled": False}},
-                             "sweep": {"cohesion.strength": [0.0]}}, directory=tmp_path)
-    run_dir = tmp_path / "run"
-    run_dir.mkdir()
+    campaign, run_dir = one_run_campaign(tmp_path)
     (run_dir / "launch.json").write_text(json.dumps({"pid": 999999999, "returncode": 130}))  # ringlmp's interrupt
     (run_dir / "status.json").write_text(json.dumps({"state": "killed", "step": 10, "pid": 999999999,
                                                      "checkpoint": "checkpoint.10.restart",
