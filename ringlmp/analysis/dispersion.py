@@ -25,7 +25,8 @@ class VelocityDispersion(AnalysisBase):
     frames_used = "equilibrated"
     order = 20
     columns = {"sigma_x_m_s": ("sigma", "value", 0), "sigma_y_m_s": ("sigma", "value", 1),
-               "sigma_z_m_s": ("sigma", "value", 2), "fraction_faster_5mm_s": ("fast_fraction", "value")}
+               "sigma_z_m_s": ("sigma", "value", 2), "sigma_z_err_m_s": ("sigma", "error", 2),
+               "fraction_faster_5mm_s": ("fast_fraction", "value")}
 
     def _prepare(self):
         self._tensors, self._fast = [], []

@@ -23,6 +23,7 @@ class KineticEnergy(AnalysisBase):
     frames_used = "all"
     order = 10
     columns = {"kinetic_energy_total_j_kg": ("total", "value"),
+               "kinetic_energy_total_err_j_kg": ("total", "error"),
                "kinetic_energy_translational_j_kg": ("translational", "value"),
                "kinetic_energy_rotational_j_kg": ("rotational", "value")}
 

@@ -122,6 +122,7 @@ class WakeSpectrum(AnalysisBase):
     order = 70
     columns = {"wake_wavelength_m": ("wavelength", "value"), "wake_pitch_angle_deg": ("pitch_angle_deg", "value"),
                "wake_strength": ("strength", "value"), "wake_amplitude": ("amplitude", "value"),
+               "wake_amplitude_err": ("amplitude", "error"),
                "structure": ("structure", "value")}
 
     def __init__(self, trajectory, frames=None, n_grid=64, min_wavelength_cells=4.0):

@@ -106,30 +106,46 @@ def _save(figure: Figure, path: Path) -> Path:
     return path
 
 
-def _groups(rows):
+def group_columns(rows, sweep_keys) -> tuple[str, ...]:
+    """The columns that split runs into figure lines and snapshot-grid rows: tau_dyn, GROUP_KEYS, then every other
+    swept key (but cohesion, the x axis) that does split them -- a softening or seed sweep gets a line each, a key
+    walked together with another (restitution_t zipped with restitution_n) adds nothing."""
+    columns = ("patch.tau_dyn",) + GROUP_KEYS
+    for key in sweep_keys:
+        if key in columns or key == "cohesion.strength":
+            continue
+        if len({tuple(r.get(c) for c in columns + (key,)) for r in rows}) > \
+                len({tuple(r.get(c) for c in columns) for r in rows}):
+            columns += (key,)
+    return columns
+
+
+def _groups(rows, columns):
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
-        groups.setdefault(tuple(row[key] for key in ("patch.tau_dyn",) + GROUP_KEYS), []).append(row)
+        groups.setdefault(tuple(row[key] for key in columns), []).append(row)
     return {key: sorted(value, key=lambda r: r["cohesion_paper_equivalent_pa"]) for key, value in sorted(groups.items())}
 
 
-def _label(key):
-    return f"tau={key[0]:g}, rho={key[1]:g}, eps={key[2]:g}"
+def _label(key, columns):
+    extra = "".join(f", {name.split('.')[-1]}={value:g}" if isinstance(value, (int, float)) else
+                    f", {name.split('.')[-1]}={value}" for name, value in zip(columns[3:], key[3:]))
+    return f"tau={key[0]:g}, rho={key[1]:g}, eps={key[2]:g}{extra}"
 
 
-def _versus_cohesion(rows, panels, path, title, tau_plateau=False):
+def _versus_cohesion(rows, columns, panels, path, title, tau_plateau=False):
     """Columns against the paper-equivalent cohesion, one line per (tau, rho, eps) group, with what the paper's
     text gives: the transition near 2 Pa, and (tau_plateau) tau_phys levelling off near tau_dyn above it."""
     figure = Figure(figsize=(6, 3.2 * len(panels)), layout="constrained")
     axes = figure.subplots(len(panels), 1, squeeze=False)[:, 0]
     for ax, (column, label) in zip(axes, panels):
-        for key, group in _groups(rows).items():
+        for key, group in _groups(rows, columns).items():
             x = [r["cohesion_paper_equivalent_pa"] for r in group]
             y = [np.nan if r[column] is None else r[column] for r in group]
             err_column = column.replace("_m2", "_err_m2").replace("_axis_m", "_axis_err_m") \
                 if column != "tau_phys" else "tau_phys_err"
             err = [np.nan if r.get(err_column) is None else r[err_column] for r in group]
-            ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=_label(key))
+            ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=_label(key, columns))
             flagged = [(xi, yi) for xi, yi, r in zip(x, y, group) if r["spans_patch"]]
             if flagged:
                 ax.plot(*zip(*flagged), "s", mfc="none", mec="red", ms=11)
@@ -146,57 +162,92 @@ def _versus_cohesion(rows, panels, path, title, tau_plateau=False):
     return _save(figure, path)
 
 
-def _snapshot_grids(rows, snapshot_dirs, out_dir) -> list[Path]:
+def _snapshot_grids(rows, columns, snapshot_dirs, out_dir) -> list[Path]:
+    """One grid per (rho, eps): cohesion across, tau_dyn (and any further group column, e.g. softening) down."""
     paths = []
     by_group: dict[tuple, list[dict]] = {}
     for row in rows:
         by_group.setdefault(tuple(row[key] for key in GROUP_KEYS), []).append(row)
+    down_columns = ("patch.tau_dyn",) + columns[3:]
     for key, group in sorted(by_group.items()):
         cohesions = sorted({r["cohesion_paper_equivalent_pa"] for r in group})
-        taus = sorted({r["patch.tau_dyn"] for r in group})
-        figure = Figure(figsize=(max(6.5, 3.4 * len(cohesions)), 3.2 * len(taus) + 0.6), layout="constrained")
-        axes = figure.subplots(len(taus), len(cohesions), squeeze=False)
+        downs = sorted({tuple(r[c] for c in down_columns) for r in group})
+        figure = Figure(figsize=(max(6.5, 3.4 * len(cohesions)), 3.2 * len(downs) + 0.6), layout="constrained")
+        axes = figure.subplots(len(downs), len(cohesions), squeeze=False)
         for ax in axes.flat:
             ax.set_axis_off()
         for r in group:
-            ax = axes[taus.index(r["patch.tau_dyn"]), cohesions.index(r["cohesion_paper_equivalent_pa"])]
+            ax = axes[downs.index(tuple(r[c] for c in down_columns)), cohesions.index(r["cohesion_paper_equivalent_pa"])]
             snapshot = snapshot_dirs[r["id"]] / "snapshot.png"
             if snapshot.is_file():
                 ax.imshow(imread(snapshot))
             done = "" if r["state"] == "done" else f", {r['orbits_done']:.2g} orb. so far"
             structure = f"\n{r['structure']}" if r.get("structure") else ""
-            ax.set_title(f"c={r['cohesion.strength']:.3g} Pa, tau={r['patch.tau_dyn']:g}{done}{structure}", fontsize=7)
+            extra = "".join(f", {c.split('.')[-1]}={r[c]:g}" for c in down_columns[1:])
+            ax.set_title(f"c={r['cohesion.strength']:.3g} Pa, tau={r['patch.tau_dyn']:g}{extra}{done}{structure}",
+                         fontsize=7)
             if r["spans_patch"]:
                 ax.set_axis_on()
                 ax.set(xticks=[], yticks=[])
                 for spine in ax.spines.values():
                     spine.set(color="red", linewidth=3)
-        figure.suptitle(f"rho = {key[0]:g} kg m$^{{-3}}$, eps = {key[1]:g}\n(cohesion across, tau_dyn down; "
+        down = ", ".join(c.split(".")[-1] for c in down_columns)
+        figure.suptitle(f"rho = {key[0]:g} kg m$^{{-3}}$, eps = {key[1]:g}\n(cohesion across, {down} down; "
                         "red: structure spans the patch)", fontsize=9)
         paths.append(_save(figure, out_dir / f"snapshots_rho{key[0]:g}_eps{key[1]:g}.png"))
     return paths
 
 
-def _kinetic_energy_figure(rows, runs_by_id, path) -> Path:
+TREND_PANELS = (("wake_amplitude", "wake_amplitude_err", "strongest wave: relative amplitude A"),
+                ("kinetic_energy_total_j_kg", "kinetic_energy_total_err_j_kg", "kinetic energy per mass [J kg$^{-1}$]"),
+                ("sigma_z_m_s", "sigma_z_err_m_s", "sigma_z [m s$^{-1}$]"),
+                ("tau_phys", "tau_phys_err", "tau_phys"),
+                ("clump_semi_major_axis_m", "clump_semi_major_axis_err_m", "clump semi-major axis [m]"))
+
+
+def _trend_figure(rows, columns, key, path) -> Path:
+    """The results against a swept numeric key other than cohesion (e.g. contact.softening): one line per
+    cohesion and group, error bars = the standard deviation over the averaged frames."""
+    others = tuple(c for c in columns if c != key)
+    lines: dict[tuple, list[dict]] = {}
+    for row in rows:
+        lines.setdefault(tuple(row[c] for c in others) + (row["cohesion.strength"],), []).append(row)
+    figure = Figure(figsize=(6, 2.6 * len(TREND_PANELS)), layout="constrained")
+    axes = figure.subplots(len(TREND_PANELS), 1, squeeze=False)[:, 0]
+    for ax, (column, err_column, label) in zip(axes, TREND_PANELS):
+        for line_key, line in sorted(lines.items()):
+            line = sorted(line, key=lambda r: r[key])
+            y = [np.nan if r.get(column) is None else r[column] for r in line]
+            err = [np.nan if r.get(err_column) is None else r[err_column] for r in line]
+            ax.errorbar([r[key] for r in line], y, yerr=err, marker="o", capsize=3,
+                        label=f"c={line_key[-1]:.3g} Pa, " + _label(line_key[:-1], others))
+        ax.set(ylabel=label, xscale="log")
+    axes[-1].set_xlabel(key)
+    axes[0].set_title(f"results against {key}")
+    axes[0].legend(fontsize=6)
+    return _save(figure, path)
+
+
+def _kinetic_energy_figure(rows, columns, runs_by_id, path) -> Path:
     from ringlmp.analysis.energy import KineticEnergy
     from ringlmp.io.h5md import Trajectory
     figure = Figure(figsize=(6, 4), layout="constrained")
     ax = figure.subplots()
-    for key, group in _groups(rows).items():
+    for key, group in _groups(rows, columns).items():
         shown = group if len(group) <= MAX_ENERGY_CURVES else (group[0], group[-1])
         for r in shown:
             trajectory = Trajectory(runs_by_id[r["id"]].directory / "trajectory.h5")
             energy = KineticEnergy(trajectory).run().results
             orbits = np.asarray(energy.time) * trajectory.omega_orbit / (2 * np.pi)
-            ax.plot(orbits, energy.total, label=f"{_label(key)}, c={r['cohesion.strength']:.3g} Pa")
+            ax.plot(orbits, energy.total, label=f"{_label(key, columns)}, c={r['cohesion.strength']:.3g} Pa")
     ax.set(xlabel="time [orbits]", ylabel="kinetic energy per mass [J kg$^{-1}$]", yscale="log",
-           title="kinetic energy" + ("" if all(len(g) <= MAX_ENERGY_CURVES for g in _groups(rows).values())
+           title="kinetic energy" + ("" if all(len(g) <= MAX_ENERGY_CURVES for g in _groups(rows, columns).values())
                                      else ", lowest and highest cohesion"))
     ax.legend(fontsize=7)
     return _save(figure, path)
 
 
-def _speed_figure(rows, runs_by_id, path) -> Path:
+def _speed_figure(rows, columns, runs_by_id, path) -> Path:
     """Fig. 10: the distribution of peculiar speeds |v - v_shear| in each run's last frame, with the paper's
     observation that no particle of a low-cohesion run is faster than 0.5 cm s^-1."""
     from ringlmp.analysis.dispersion import PAPER_FAST_SPEED
@@ -205,7 +256,7 @@ def _speed_figure(rows, runs_by_id, path) -> Path:
     figure = Figure(figsize=(6, 4), layout="constrained")
     ax = figure.subplots()
     bins = np.logspace(-5, -1, 81)  # m s^-1
-    for key, group in _groups(rows).items():
+    for key, group in _groups(rows, columns).items():
         for r in group:
             trajectory = Trajectory(runs_by_id[r["id"]].directory / "trajectory.h5")
             last = trajectory[trajectory.n_frames - 1]
@@ -213,7 +264,7 @@ def _speed_figure(rows, runs_by_id, path) -> Path:
                                                        trajectory.omega_orbit), axis=1)
             orbits = last.time * trajectory.omega_orbit / (2 * np.pi)
             ax.hist(speed, bins=bins, histtype="step", weights=np.full(len(speed), 1.0 / len(speed)),
-                    label=f"{_label(key)}, c={r['cohesion.strength']:.3g} Pa, {orbits:.2g} orbits")
+                    label=f"{_label(key, columns)}, c={r['cohesion.strength']:.3g} Pa, {orbits:.2g} orbits")
     ax.axvline(PAPER_FAST_SPEED, color="grey", linestyle="--", linewidth=1,
                label="paper: no particle faster at low cohesion")
     ax.set(xscale="log", xlabel="peculiar speed |v - v_shear| [m s$^{-1}$]",
@@ -255,16 +306,20 @@ def report(campaign: Campaign, n_rays: int = 200_000, partial: bool = False, log
     figures = []
     if rows:
         by_id = {run.statepoint.id: run for run in done}
-        figures.append(_versus_cohesion(rows, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
-                                               ("clump_max_number_density_m2", "max number density [m$^{-2}$]")],
+        columns = group_columns(rows, campaign.sweep_keys)
+        figures.append(_versus_cohesion(rows, columns, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
+                                                        ("clump_max_number_density_m2", "max number density [m$^{-2}$]")],
                                         campaign.directory / "fig5_clumps_vs_cohesion.png", "Fig. 5"))
-        figures.append(_versus_cohesion(rows, [("tau_phys", "photometric optical depth tau_phys")],
+        figures.append(_versus_cohesion(rows, columns, [("tau_phys", "photometric optical depth tau_phys")],
                                         campaign.directory / "fig6_tau_phys_vs_cohesion.png", "Fig. 6",
                                         tau_plateau=True))
-        figures.extend(_snapshot_grids(rows, {key: analysis_directory(run, campaign) for key, run in by_id.items()},
-                                       campaign.directory))
-        figures.append(_kinetic_energy_figure(rows, by_id, campaign.directory / "fig8_kinetic_energy.png"))
-        figures.append(_speed_figure(rows, by_id, campaign.directory / "fig10_speeds.png"))
+        figures.extend(_snapshot_grids(rows, columns, {key: analysis_directory(run, campaign)
+                                                       for key, run in by_id.items()}, campaign.directory))
+        figures.append(_kinetic_energy_figure(rows, columns, by_id, campaign.directory / "fig8_kinetic_energy.png"))
+        figures.append(_speed_figure(rows, columns, by_id, campaign.directory / "fig10_speeds.png"))
+        for key in columns[3:]:
+            if all(isinstance(row[key], (int, float)) and row[key] > 0 for row in rows):
+                figures.append(_trend_figure(rows, columns, key, campaign.directory / f"trend_{key}.png"))
     tables = write_report_tables([(row, run.statepoint.config) for row, run in zip(rows, done)],
                                  campaign.directory / "report.md",
                                  f"Campaign {campaign.name}" + (" (interim: runs not done included)" if partial else ""))

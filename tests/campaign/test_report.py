@@ -83,3 +83,32 @@ def test_partial_report_covers_unfinished_runs_without_writing_into_their_folder
     assert not (directory / "analysis.json").exists()
     for path in result["figures"]:
         figure_has_content(path)
+
+
+def test_group_columns_split_on_swept_keys_that_split_runs():
+    """A softening sweep gets a figure line per softening; a key zipped with a group key adds nothing."""
+    from ringlmp.campaign.report import group_columns
+    base = {"patch.tau_dyn": 1.4, "particles.density": 1000.0, "cohesion.strength": 1.0}
+    zipped = [dict(base, **{"contact.restitution_n": e, "contact.restitution_t": e}) for e in (0.8, 0.55)]
+    assert group_columns(zipped, ("cohesion.strength", "contact.restitution_n", "contact.restitution_t")) == \
+        ("patch.tau_dyn", "particles.density", "contact.restitution_n")
+    softened = [dict(base, **{"contact.restitution_n": 0.8, "contact.softening": s}) for s in (2.0, 4.0)]
+    assert group_columns(softened, ("cohesion.strength", "contact.softening"))[-1] == "contact.softening"
+
+
+def test_softening_sweep_report_keeps_softenings_apart(tiny_campaign, figure_has_content):
+    """Two softenings at each cohesion: two rows of snapshots (not one drawn over the other), a trend figure."""
+    from matplotlib.image import imread
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.05, 2.0]\n'
+                                           '"contact.softening" = [1.0, 2.0]'))
+    assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)] == ["done"] * 4
+    result = report(campaign, n_rays=20_000, **QUIET)
+    names = {path.name: path for path in result["figures"]}
+    assert "trend_contact.softening.png" in names
+    grid = imread(names["snapshots_rho1000_eps0.8.png"])
+    one_row = 3.2 + 0.6
+    assert grid.shape[0] / grid.shape[1] == pytest.approx((2 * 3.2 + 0.6) / 6.8, rel=0.05) != one_row / 6.8
+    for path in result["figures"]:
+        figure_has_content(path)
+    assert {(row["cohesion.strength"], row["contact.softening"]) for row in result["rows"]} == \
+        {(c, s) for c in (0.05, 2.0) for s in (1.0, 2.0)}
