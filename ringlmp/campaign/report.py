@@ -1,5 +1,6 @@
-"""`ringlmp sweep report`: analyse finished runs, write summary.csv, report.md (a table per run) and the paper's
-sweep figures (Figs. 3-6, 8, 10).
+"""`ringlmp sweep report`: analyse finished runs, write summary.csv, report.md (a table per run), the paper's
+sweep figures (Figs. 3-6, 8, 10), a trend figure against any further swept number (softening), and each run's
+evolution with the runs side by side at equal times (report_evolution: evolution.csv, equal_time.md, evolution.png).
 
 Per run, the equilibrium-averaged values of its analysis.json (written by ringlmp.analysis.pipeline.analyze if
 missing) become one CSV row. With partial=True (`sweep report --partial`) runs still running, paused, killed or
@@ -21,6 +22,7 @@ from matplotlib.figure import Figure
 from matplotlib.image import imread
 
 from ringlmp.campaign import store
+from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS, RunEvolution, run_evolution, write_evolution
 from ringlmp.campaign.report_tables import write_report_tables
 from ringlmp.campaign.spec import Campaign
 from ringlmp.physics.cohesion import escape_speed as physics_escape_speed
@@ -281,7 +283,16 @@ def _reportable(run: store.RunState, partial: bool) -> bool:
         (run.directory / "trajectory.h5").is_file()
 
 
-def report(campaign: Campaign, n_rays: int = 200_000, partial: bool = False, log=print) -> dict:
+def _run_label(run: store.RunState) -> str:
+    """A run's short name in tables and legends: its id's first 6 digits and swept values (c for cohesion)."""
+    names = {"cohesion.strength": "c"}
+    values = ", ".join(f"{names.get(key, key.split('.')[-1])}={value:g}" if isinstance(value, (int, float)) else
+                       f"{names.get(key, key.split('.')[-1])}={value}" for key, value in run.statepoint.values.items())
+    return f"{run.statepoint.id[:6]} {values}".strip()
+
+
+def report(campaign: Campaign, n_rays: int = 200_000, partial: bool = False, log=print,
+           times_orbits=DEFAULT_TIMES_ORBITS) -> dict:
     """Analyse every done run lacking analysis.json; write CAMPAIGN_DIR/summary.csv and figures; return their paths.
 
     Runs not done are left out (and listed) unless partial=True, which reports running, paused, killed and failed
@@ -320,7 +331,14 @@ def report(campaign: Campaign, n_rays: int = 200_000, partial: bool = False, log
         for key in columns[3:]:
             if all(isinstance(row[key], (int, float)) and row[key] > 0 for row in rows):
                 figures.append(_trend_figure(rows, columns, key, campaign.directory / f"trend_{key}.png"))
+        evolutions = [RunEvolution(_run_label(run), {"id": run.statepoint.id, **run.statepoint.values},
+                                   run_evolution(run.directory / "trajectory.h5"),
+                                   run.statepoint.config.omega_orbit * run.statepoint.config.reference_radius)
+                      for run in done]
+        evolution = write_evolution(evolutions, campaign.directory, times_orbits)
+        figures.append(evolution["figure"])
     tables = write_report_tables([(row, run.statepoint.config) for row, run in zip(rows, done)],
                                  campaign.directory / "report.md",
                                  f"Campaign {campaign.name}" + (" (interim: runs not done included)" if partial else ""))
-    return {"summary": summary, "figures": figures, "rows": rows, "tables": tables}
+    return {"summary": summary, "figures": figures, "rows": rows, "tables": tables,
+            "equal_time": campaign.directory / "equal_time.md" if rows else None}

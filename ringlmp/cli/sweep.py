@@ -64,7 +64,8 @@ def _cmd_sweep(args) -> int:
         return _status(campaign, args.executor)
     if action == "report":
         from ringlmp.campaign.report import report
-        paths = report(campaign, partial=args.partial)
+        from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS
+        paths = report(campaign, partial=args.partial, times_orbits=args.at_orbits or DEFAULT_TIMES_ORBITS)
         print(f"ringlmp sweep: wrote {paths['summary']}, {paths['tables'].name} and {len(paths['figures'])} figures in "
               f"{campaign.directory}")
         return 0
@@ -101,4 +102,17 @@ def _configure_sweep(sweep) -> None:
     sweep.add_argument("--retry-failed", action="store_true", help="also start failed runs again, from scratch")
     sweep.add_argument("--partial", action="store_true",
                        help="report: also runs still running, paused, killed or failed, from the frames written so far")
+    sweep.add_argument("--at-orbits", type=_orbit_list, metavar="T1,T2,...",
+                       help="report: the times of equal_time.md (default 0.5,1,1.5,2,3,4,5)")
     sweep.set_defaults(func=_cmd_sweep)
+
+
+def _orbit_list(text: str) -> tuple[float, ...]:
+    """--at-orbits: comma-separated times in orbits, each >= 0."""
+    try:
+        times = tuple(float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--at-orbits {text!r}: comma-separated numbers of orbits, e.g. 0.5,1,2")
+    if any(not t >= 0 for t in times):
+        raise argparse.ArgumentTypeError(f"--at-orbits {text!r}: times must be >= 0 orbits")
+    return times

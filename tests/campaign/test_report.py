@@ -49,8 +49,14 @@ def test_report_summary_and_figures(tiny_campaign, figure_has_content):
         assert f"| τ_phys (photometric) | {float(row['tau_phys']):.3g} ± {float(row['tau_phys_err']):.2g} |" in section
         assert f"{sp.config.n_particles} particles" in section
     names = sorted(path.name for path in result["figures"])
-    assert names == ["fig10_speeds.png", "fig5_clumps_vs_cohesion.png", "fig6_tau_phys_vs_cohesion.png",
-                     "fig8_kinetic_energy.png", "snapshots_rho1000_eps0.8.png"]
+    assert names == ["evolution.png", "fig10_speeds.png", "fig5_clumps_vs_cohesion.png",
+                     "fig6_tau_phys_vs_cohesion.png", "fig8_kinetic_energy.png", "snapshots_rho1000_eps0.8.png"]
+    with open(campaign.directory / "evolution.csv") as handle:  # every run's frames, its last one included
+        evolution = list(csv.DictReader(handle))
+    for row, sp in zip(rows, campaign.statepoints):
+        last = max((r for r in evolution if r["id"] == sp.id), key=lambda r: float(r["orbits"]))
+        assert float(last["orbits"]) == pytest.approx(sp.config.run.orbits, rel=1e-3)
+    assert result["equal_time"].read_text().startswith("# Runs at equal times")
     for path in result["figures"]:
         figure_has_content(path)
 

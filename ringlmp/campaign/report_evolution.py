@@ -1,0 +1,129 @@
+"""How each run of a campaign evolves, frame by frame, and the runs compared at equal times (`sweep report`).
+
+A campaign's runs are rarely at the same time: a cheap wake run has done 5 orbits while a clumpy one is at 1.3, so
+their averages over "the second half of the frames" compare different epochs. Per run, every k-th frame gives one
+row of single-frame quantities: kinetic energy per mass [J kg-1], the peculiar-velocity dispersion sigma_x, y, z
+[m s-1], the rms height z_rms about the mean [m], the fraction of particles faster than the paper's 5 mm s-1 and the
+fastest peculiar speed [m s-1], and the strongest wave of the surface density (relative amplitude A and the
+structure label, ringlmp.analysis.wakes). Written as evolution.csv, equal_time.md (the runs side by side at chosen
+times, each at its nearest frame) and evolution.png (A, sigma_z, E/M and the fast fraction against time).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+MAX_FRAMES = 60  # frames analysed per run (every k-th of its frames, the last always among them)
+DEFAULT_TIMES_ORBITS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0)  # equal_time.md rows, where runs have frames near them
+
+COLUMNS = ("orbits", "kinetic_energy_j_kg", "sigma_x_m_s", "sigma_y_m_s", "sigma_z_m_s", "z_rms_m",
+           "fraction_faster_5mm_s", "fastest_m_s", "wake_amplitude", "structure")
+
+
+@dataclass
+class RunEvolution:
+    """One run's evolution: its label, its identifying csv columns (id, swept values), rows, speed unit [m s-1]."""
+
+    label: str
+    columns: dict
+    rows: list[dict]
+    omega_r: float
+
+
+def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[dict]:
+    """Rows of single-frame quantities (COLUMNS) for up to max_frames evenly spaced frames of one trajectory."""
+    from ringlmp.analysis.dispersion import PAPER_FAST_SPEED, VelocityDispersion
+    from ringlmp.analysis.energy import KineticEnergy
+    from ringlmp.analysis.vertical import scale_height
+    from ringlmp.analysis.wakes import WakeSpectrum
+    from ringlmp.io.h5md import Trajectory
+    from ringlmp.physics.hill import peculiar_velocities
+
+    trajectory = Trajectory(trajectory_path)
+    n = trajectory.n_frames
+    every = max(1, math.ceil(n / max_frames))
+    indices = sorted(set(range(n - 1, -1, -every)))
+    selected = trajectory.select(indices)
+    energy = KineticEnergy(selected).run().results.total
+    dispersion = VelocityDispersion(selected).run().results
+    wakes = WakeSpectrum(selected).run().results
+    rows = []
+    for i, frame in enumerate(selected):
+        speed = np.linalg.norm(peculiar_velocities(frame.positions_hill, frame.velocities_hill,
+                                                   trajectory.omega_orbit), axis=1)
+        rows.append({"orbits": frame.time * trajectory.omega_orbit / (2 * math.pi),
+                     "kinetic_energy_j_kg": float(energy[i]),
+                     **{f"sigma_{axis}_m_s": float(dispersion.sigma[i][k]) for k, axis in enumerate("xyz")},
+                     "z_rms_m": scale_height(frame.positions_hill[:, 2], trajectory.mass),
+                     "fraction_faster_5mm_s": float(np.mean(speed > PAPER_FAST_SPEED)),
+                     "fastest_m_s": float(speed.max()),
+                     "wake_amplitude": float(wakes.amplitude[i]), "structure": wakes.structure[i]})
+    return rows
+
+
+def nearest(rows: list[dict], orbits: float, spacing: float) -> dict | None:
+    """The row nearest in time to `orbits`, if within half the rows' spacing [orbits] of it."""
+    if not rows:
+        return None
+    row = min(rows, key=lambda r: abs(r["orbits"] - orbits))
+    return row if abs(row["orbits"] - orbits) <= 0.5 * spacing + 1e-9 else None
+
+
+def _spacing(rows: list[dict]) -> float:
+    times = [r["orbits"] for r in rows]
+    return float(np.median(np.diff(times))) if len(times) > 1 else 0.0
+
+
+def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAULT_TIMES_ORBITS) -> dict[str, Path]:
+    """evolution.csv, equal_time.md and evolution.png of the runs; times_orbits: the equal-time table's times."""
+    paths = {"csv": out_dir / "evolution.csv", "table": out_dir / "equal_time.md", "figure": out_dir / "evolution.png"}
+    run_columns = list(dict.fromkeys(key for run in runs for key in run.columns))
+    with open(paths["csv"], "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=run_columns + list(COLUMNS))
+        writer.writeheader()
+        for run in runs:
+            writer.writerows({**run.columns, **row} for row in run.rows)
+    lines = ["# Runs at equal times", "",
+             "Each run at its frame nearest to the time (single frames: no average). σ in ΩR (each run's own; "
+             f"{runs[0].omega_r * 1e3:.3g} mm s⁻¹ for the first), z_rms about the mean height, A the relative "
+             "amplitude of the strongest "
+             "surface-density wave and the frame's structure label (docs/analysis.md \"Wakes\").", ""]
+    for orbits in times_orbits:
+        present = [(run, nearest(run.rows, orbits, _spacing(run.rows))) for run in runs]
+        present = [(run, row) for run, row in present if row is not None]
+        if not present:
+            continue
+        lines += [f"## {orbits:g} orbits", "",
+                  "| run | orbits | E/M (J/kg) | σ_x, σ_y, σ_z (ΩR) | z_rms (m) | > 5 mm/s | fastest (mm/s) | structure (A) |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for run, row in present:
+            sigma = ", ".join(f"{row[f'sigma_{axis}_m_s'] / run.omega_r:.3g}" for axis in "xyz")
+            lines.append(f"| {run.label} | {row['orbits']:.3g} | {row['kinetic_energy_j_kg']:.3g} | {sigma} | "
+                         f"{row['z_rms_m']:.3g} | {row['fraction_faster_5mm_s']:.2g} | {row['fastest_m_s'] * 1e3:.3g} | "
+                         f"{row['structure']} ({row['wake_amplitude']:.2g}) |")
+        lines.append("")
+    paths["table"].write_text("\n".join(lines))
+    figure = Figure(figsize=(7, 10), layout="constrained")
+    axes = figure.subplots(4, 1, sharex=True)
+    panels = (("wake_amplitude", "strongest wave: relative amplitude A", "linear"),
+              ("sigma_z_m_s", "sigma_z [m s$^{-1}$]", "log"),
+              ("kinetic_energy_j_kg", "kinetic energy per mass [J kg$^{-1}$]", "log"),
+              ("fraction_faster_5mm_s", "fraction faster than 5 mm s$^{-1}$", "linear"))
+    for ax, (column, label, scale) in zip(axes, panels):
+        for run in runs:
+            ax.plot([r["orbits"] for r in run.rows], [r[column] for r in run.rows], marker=".", label=run.label)
+        ax.set(ylabel=label, yscale=scale)
+    axes[0].set_title("evolution of each run (single frames)")
+    axes[0].legend(fontsize=6)
+    axes[-1].set_xlabel("time [orbits]")
+    FigureCanvasAgg(figure)
+    figure.savefig(paths["figure"], dpi=110)
+    return paths

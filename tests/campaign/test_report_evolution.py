@@ -1,0 +1,72 @@
+"""Per-frame evolution and the equal-time table against values planted in synthetic frames."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ring_synthetic import OMEGA, box_edges, keplerian_velocities
+from ringlmp.campaign.report_evolution import MAX_FRAMES, RunEvolution, nearest, run_evolution, write_evolution
+
+
+def _planted(n_frames=5, n=400, seed=3):
+    """Frames with peculiar vertical velocities +-a_f, heights +-h_f and a share of fast particles, per frame f."""
+    rng = np.random.default_rng(seed)
+    positions = (rng.random((n_frames, n, 3)) - 0.5) * [300.0, 200.0, 0.0]
+    sign = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    a = 1e-4 * (1 + np.arange(n_frames))  # m s-1
+    h = 0.5 * (1 + np.arange(n_frames))  # m
+    positions[..., 2] = h[:, None] * sign
+    velocities = keplerian_velocities(positions, OMEGA)
+    velocities[..., 2] = a[:, None] * sign
+    fast = np.arange(n) < 40 * np.arange(1, n_frames + 1)[:, None] // 4  # 10, 20, ... particles
+    velocities[..., 0] += np.where(fast, 0.01, 0.0)  # 1 cm s-1 radially: faster than 5 mm s-1
+    return positions, velocities, a, h, fast
+
+
+def test_rows_hold_each_frames_planted_values(write_trajectory):
+    positions, velocities, a, h, fast = _planted()
+    times = np.arange(5) * 0.25 * 2 * math.pi / OMEGA  # every quarter orbit
+    path = write_trajectory(positions, 1.0, box_edges(300.0, 200.0), velocities=velocities, times=times)
+    rows = run_evolution(path)
+    assert [r["orbits"] for r in rows] == pytest.approx([0.0, 0.25, 0.5, 0.75, 1.0])
+    for f, row in enumerate(rows):
+        assert row["sigma_z_m_s"] == pytest.approx(a[f], rel=1e-9)
+        assert row["z_rms_m"] == pytest.approx(h[f], rel=1e-9)
+        assert row["fraction_faster_5mm_s"] == pytest.approx(fast[f].mean())
+        v_pec = np.hypot(np.where(fast[f], 0.01, 0.0), a[f])
+        assert row["fastest_m_s"] == pytest.approx(v_pec.max(), rel=1e-9)
+        v_x = np.where(fast[f], 0.01, 0.0)
+        translational = 0.5 * np.mean(v_x**2 + a[f] ** 2)
+        assert row["kinetic_energy_j_kg"] == pytest.approx(translational, rel=1e-9)
+        assert row["structure"] in ("wakes", "aggregates", "structureless")
+
+
+def test_long_runs_are_thinned_keeping_the_last_frame(write_trajectory):
+    n_frames = 2 * MAX_FRAMES + 5
+    positions = np.zeros((n_frames, 20, 3)) + np.linspace(-50, 50, 20)[None, :, None]
+    path = write_trajectory(positions, 1.0, box_edges(300.0, 200.0), times=np.arange(n_frames) * 10.0)
+    rows = run_evolution(path)
+    assert len(rows) <= MAX_FRAMES
+    assert rows[-1]["orbits"] == pytest.approx((n_frames - 1) * 10.0 * OMEGA / (2 * math.pi))
+
+
+def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure_has_content):
+    def rows(times):
+        return [{"orbits": t, "kinetic_energy_j_kg": 1e-6 * (1 + t), "sigma_x_m_s": 1e-3, "sigma_y_m_s": 1e-3,
+                 "sigma_z_m_s": 4e-4, "z_rms_m": 2.0, "fraction_faster_5mm_s": 0.0, "fastest_m_s": 2e-3,
+                 "wake_amplitude": 0.5, "structure": "wakes"} for t in times]
+    long_run, short_run = rows(np.arange(0, 3.01, 0.05)), rows(np.arange(0, 1.31, 0.05))
+    assert nearest(long_run, 1.02, 0.05)["orbits"] == pytest.approx(1.0)
+    assert nearest(short_run, 2.0, 0.05) is None  # the short run has no frame near 2 orbits
+    runs = [RunEvolution("long", {"id": "a"}, long_run, 2e-4), RunEvolution("short", {"id": "b"}, short_run, 2e-4)]
+    paths = write_evolution(runs, tmp_path, times_orbits=(1.0, 2.0))
+    table = paths["table"].read_text()
+    one, two = table.split("## 1 orbits")[1].split("## 2 orbits")
+    assert "| long |" in one and "| short |" in one
+    assert "| long |" in two and "| short |" not in two
+    assert "| 5, 5, 2 |" in one  # sigma in Omega R = 2e-4 m s-1
+    assert len(paths["csv"].read_text().splitlines()) == 1 + len(long_run) + len(short_run)
+    figure_has_content(paths["figure"])
