@@ -108,6 +108,19 @@ def _save(figure: Figure, path: Path) -> Path:
     return path
 
 
+def _key(row, columns) -> tuple:
+    """The row's values of columns, hashable (a swept list such as patch.size_lambda becomes a tuple)."""
+    return tuple(tuple(v) if isinstance(v, list) else v for v in (row.get(c) for c in columns))
+
+
+def _text(name: str, value) -> str:
+    """`name=value` for legends and titles: the key's last part, numbers in %g."""
+    short = {"cohesion.strength": "c"}.get(name, name.split(".")[-1])
+    if isinstance(value, (list, tuple)):
+        return f"{short}={'x'.join(f'{v:g}' for v in value)}"
+    return f"{short}={value:g}" if isinstance(value, (int, float)) else f"{short}={value}"
+
+
 def group_columns(rows, sweep_keys) -> tuple[str, ...]:
     """The columns that split runs into figure lines and snapshot-grid rows: tau_dyn, GROUP_KEYS, then every other
     swept key (but cohesion, the x axis) that does split them -- a softening or seed sweep gets a line each, a key
@@ -116,8 +129,7 @@ def group_columns(rows, sweep_keys) -> tuple[str, ...]:
     for key in sweep_keys:
         if key in columns or key == "cohesion.strength":
             continue
-        if len({tuple(r.get(c) for c in columns + (key,)) for r in rows}) > \
-                len({tuple(r.get(c) for c in columns) for r in rows}):
+        if len({_key(r, columns + (key,)) for r in rows}) > len({_key(r, columns) for r in rows}):
             columns += (key,)
     return columns
 
@@ -125,13 +137,12 @@ def group_columns(rows, sweep_keys) -> tuple[str, ...]:
 def _groups(rows, columns):
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
-        groups.setdefault(tuple(row[key] for key in columns), []).append(row)
+        groups.setdefault(_key(row, columns), []).append(row)
     return {key: sorted(value, key=lambda r: r["cohesion_paper_equivalent_pa"]) for key, value in sorted(groups.items())}
 
 
 def _label(key, columns):
-    extra = "".join(f", {name.split('.')[-1]}={value:g}" if isinstance(value, (int, float)) else
-                    f", {name.split('.')[-1]}={value}" for name, value in zip(columns[3:], key[3:]))
+    extra = "".join(f", {_text(name, value)}" for name, value in zip(columns[3:], key[3:]))
     return f"tau={key[0]:g}, rho={key[1]:g}, eps={key[2]:g}{extra}"
 
 
@@ -173,19 +184,19 @@ def _snapshot_grids(rows, columns, snapshot_dirs, out_dir) -> list[Path]:
     down_columns = ("patch.tau_dyn",) + columns[3:]
     for key, group in sorted(by_group.items()):
         cohesions = sorted({r["cohesion_paper_equivalent_pa"] for r in group})
-        downs = sorted({tuple(r[c] for c in down_columns) for r in group})
+        downs = sorted({_key(r, down_columns) for r in group})
         figure = Figure(figsize=(max(6.5, 3.4 * len(cohesions)), 3.2 * len(downs) + 0.6), layout="constrained")
         axes = figure.subplots(len(downs), len(cohesions), squeeze=False)
         for ax in axes.flat:
             ax.set_axis_off()
         for r in group:
-            ax = axes[downs.index(tuple(r[c] for c in down_columns)), cohesions.index(r["cohesion_paper_equivalent_pa"])]
+            ax = axes[downs.index(_key(r, down_columns)), cohesions.index(r["cohesion_paper_equivalent_pa"])]
             snapshot = snapshot_dirs[r["id"]] / "snapshot.png"
             if snapshot.is_file():
                 ax.imshow(imread(snapshot))
             done = "" if r["state"] == "done" else f", {r['orbits_done']:.2g} orb. so far"
             structure = f"\n{r['structure']}" if r.get("structure") else ""
-            extra = "".join(f", {c.split('.')[-1]}={r[c]:g}" for c in down_columns[1:])
+            extra = "".join(f", {_text(c, r[c])}" for c in down_columns[1:])
             ax.set_title(f"c={r['cohesion.strength']:.3g} Pa, tau={r['patch.tau_dyn']:g}{extra}{done}{structure}",
                          fontsize=7)
             if r["spans_patch"]:
@@ -213,7 +224,7 @@ def _trend_figure(rows, columns, key, path) -> Path:
     others = tuple(c for c in columns if c != key)
     lines: dict[tuple, list[dict]] = {}
     for row in rows:
-        lines.setdefault(tuple(row[c] for c in others) + (row["cohesion.strength"],), []).append(row)
+        lines.setdefault(_key(row, others) + (row["cohesion.strength"],), []).append(row)
     figure = Figure(figsize=(6, 2.6 * len(TREND_PANELS)), layout="constrained")
     axes = figure.subplots(len(TREND_PANELS), 1, squeeze=False)[:, 0]
     for ax, (column, err_column, label) in zip(axes, TREND_PANELS):
@@ -285,9 +296,7 @@ def _reportable(run: store.RunState, partial: bool) -> bool:
 
 def _run_label(run: store.RunState) -> str:
     """A run's short name in tables and legends: its id's first 6 digits and swept values (c for cohesion)."""
-    names = {"cohesion.strength": "c"}
-    values = ", ".join(f"{names.get(key, key.split('.')[-1])}={value:g}" if isinstance(value, (int, float)) else
-                       f"{names.get(key, key.split('.')[-1])}={value}" for key, value in run.statepoint.values.items())
+    values = ", ".join(_text(key, value) for key, value in run.statepoint.values.items())
     return f"{run.statepoint.id[:6]} {values}".strip()
 
 

@@ -118,3 +118,18 @@ def test_softening_sweep_report_keeps_softenings_apart(tiny_campaign, figure_has
         figure_has_content(path)
     assert {(row["cohesion.strength"], row["contact.softening"]) for row in result["rows"]} == \
         {(c, s) for c in (0.05, 2.0) for s in (1.0, 2.0)}
+
+
+def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
+    """patch.size_lambda zipped with tau_dyn is a list per run: hashable in groups, printed as 2x2."""
+    from ringlmp.campaign.report import _groups, _label, group_columns
+    rows = [{"patch.tau_dyn": tau, "particles.density": 1000.0, "contact.restitution_n": 0.8,
+             "patch.size_lambda": size, "cohesion.strength": c, "cohesion_paper_equivalent_pa": c}
+            for tau, size in ((0.8, [2.0, 2.0]), (1.8, [1.5, 1.5])) for c in (1.11, 2.05)]
+    for row in rows[:2]:  # one more size at tau 0.8: the size now splits a group
+        rows.append(dict(row, **{"patch.size_lambda": [3.0, 3.0]}))
+    columns = group_columns(rows, ("cohesion.strength", "patch.tau_dyn", "patch.size_lambda"))
+    assert columns[-1] == "patch.size_lambda"
+    groups = _groups(rows, columns)
+    assert len(groups) == 3 and all(len(group) == 2 for group in groups.values())
+    assert "size_lambda=3x3" in _label((0.8, 1000.0, 0.8, (3.0, 3.0)), columns)
