@@ -133,3 +133,27 @@ def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
     groups = _groups(rows, columns)
     assert len(groups) == 3 and all(len(group) == 2 for group in groups.values())
     assert "size_lambda=3x3" in _label((0.8, 1000.0, 0.8, (3.0, 3.0)), columns)
+
+
+def test_trend_figure_pools_seeds_into_one_line(tmp_path, figure_has_content, monkeypatch):
+    """Two seeds at softening 4 are two points of one line whose value there is their mean."""
+    from ringlmp.campaign import report as report_module
+    drawn = []
+    rows = [{"patch.tau_dyn": 1.4, "particles.density": 1000.0, "contact.restitution_n": 0.8,
+             "contact.softening": s, "patch.seed": seed, "cohesion.strength": 2.05, "wake_amplitude": a,
+             "wake_amplitude_err": 0.05} for s, seed, a in ((2.0, 1, 0.4), (4.0, 1, 0.2), (4.0, 2, 0.3))]
+    columns = report_module.group_columns(rows, ("cohesion.strength", "contact.softening", "patch.seed"))
+    assert columns[-2:] == ("contact.softening", "patch.seed")
+    original = report_module.Figure.subplots
+
+    def spy(self, *args, **kwargs):  # keep the axes to read the drawn lines back
+        axes = original(self, *args, **kwargs)
+        drawn.append(axes)
+        return axes
+    monkeypatch.setattr(report_module.Figure, "subplots", spy)
+    path = report_module._trend_figure(rows, columns, "contact.softening", tmp_path / "trend.png")
+    amplitude_axis = drawn[0][0, 0]
+    (mean_line,) = [line for line in amplitude_axis.get_lines() if line.get_label().startswith("c=2.05")]
+    assert list(mean_line.get_xdata()) == [2.0, 4.0]
+    assert list(mean_line.get_ydata()) == pytest.approx([0.4, 0.25])
+    figure_has_content(path)
