@@ -17,7 +17,6 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the source checkout
 
-from ringlmp import deck as deck_module  # noqa: E402
 from ringlmp.config import Config, from_dict  # noqa: E402
 from ringlmp.simulation import Simulation  # noqa: E402
 from ringlmp.plan import make_plan  # noqa: E402

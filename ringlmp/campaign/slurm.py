@@ -10,14 +10,12 @@ is enabled, `sacct`; otherwise from each run's status.json.
 from __future__ import annotations
 
 import dataclasses
-import re
 import shlex
 import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 import jinja2
 

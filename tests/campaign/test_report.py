@@ -93,7 +93,7 @@ def test_partial_report_covers_unfinished_runs_without_writing_into_their_folder
 
 def test_group_columns_split_on_swept_keys_that_split_runs():
     """A softening sweep gets a figure line per softening; a key zipped with a group key adds nothing."""
-    from ringlmp.campaign.report import group_columns
+    from ringlmp.campaign.report_figures import group_columns
     base = {"patch.tau_dyn": 1.4, "particles.density": 1000.0, "cohesion.strength": 1.0}
     zipped = [dict(base, **{"contact.restitution_n": e, "contact.restitution_t": e}) for e in (0.8, 0.55)]
     assert group_columns(zipped, ("cohesion.strength", "contact.restitution_n", "contact.restitution_t")) == \
@@ -122,7 +122,7 @@ def test_softening_sweep_report_keeps_softenings_apart(tiny_campaign, figure_has
 
 def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
     """patch.size_lambda zipped with tau_dyn is a list per run: hashable in groups, printed as 2x2."""
-    from ringlmp.campaign.report import _groups, _label, group_columns
+    from ringlmp.campaign.report_figures import _groups, _label, group_columns
     rows = [{"patch.tau_dyn": tau, "particles.density": 1000.0, "contact.restitution_n": 0.8,
              "patch.size_lambda": size, "cohesion.strength": c, "cohesion_paper_equivalent_pa": c}
             for tau, size in ((0.8, [2.0, 2.0]), (1.8, [1.5, 1.5])) for c in (1.11, 2.05)]
@@ -137,7 +137,7 @@ def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
 
 def test_trend_figure_pools_seeds_into_one_line(tmp_path, figure_has_content, monkeypatch):
     """Two seeds at softening 4 are two points of one line whose value there is their mean."""
-    from ringlmp.campaign import report as report_module
+    from ringlmp.campaign import report_figures as report_module
     drawn = []
     rows = [{"patch.tau_dyn": 1.4, "particles.density": 1000.0, "contact.restitution_n": 0.8,
              "contact.softening": s, "patch.seed": seed, "cohesion.strength": 2.05, "wake_amplitude": a,
@@ -151,7 +151,7 @@ def test_trend_figure_pools_seeds_into_one_line(tmp_path, figure_has_content, mo
         drawn.append(axes)
         return axes
     monkeypatch.setattr(report_module.Figure, "subplots", spy)
-    path = report_module._trend_figure(rows, columns, "contact.softening", tmp_path / "trend.png")
+    path = report_module.trend_figure(rows, columns, "contact.softening", tmp_path / "trend.png")
     amplitude_axis = drawn[0][0, 0]
     (mean_line,) = [line for line in amplitude_axis.get_lines() if line.get_label().startswith("c=2.05")]
     assert list(mean_line.get_xdata()) == [2.0, 4.0]

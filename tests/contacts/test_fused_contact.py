@@ -258,7 +258,6 @@ def test_ring_patch_trajectory_equals_granular(tmp_path, gravity, ranks):
     tilts = np.array([f["xy"] for f in granular])
     assert np.any(np.diff(tilts) < 0) and [f["xy"] for f in fused] == list(tilts)    # the box flipped
     v = np.column_stack([granular[-1][c] for c in ("vx", "vy", "vz")])
-    v0 = np.column_stack([granular[0][c] for c in ("vx", "vy", "vz")])
     log = (tmp_path / "fused" / "log.lammps").read_text()
     contacts = [float(row.split()[-1]) for row in re.findall(r"^\s*\d+\s+\S+\s+\d+\s+\S+\s+\S+\s+\S+\s+\S+\s*$",
                                                              log, re.M)]

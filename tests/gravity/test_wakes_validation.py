@@ -21,7 +21,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the source checkout, not a stale installed copy
 
-from ringlmp import Simulation, deck, from_dict  # noqa: E402
+from ringlmp import Simulation, from_dict  # noqa: E402
 from ringlmp.analysis import Trajectory  # noqa: E402
 from ringlmp.analysis.wakes import WakeSpectrum, surface_density_spectrum  # noqa: E402
 from ringlmp.plan import make_plan  # noqa: E402
