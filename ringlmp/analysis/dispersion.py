@@ -17,7 +17,8 @@ class VelocityDispersion(AnalysisBase):
 
     Results: ``time`` (F,) [s]; ``tensor`` (F, 3, 3) [m2 s-2] (mass-weighted, mean removed); ``sigma`` (F, 3)
     [m s-1] = sqrt of its diagonal; ``fast_fraction`` (F,): the fraction of particles with |v_pec| above
-    PAPER_FAST_SPEED (the paper's Fig. 10 threshold); and for the last selected frame ``speed`` (N,) = |v_pec| and
+    PAPER_FAST_SPEED (the paper's Fig. 10 threshold); ``fastest`` (F,) [m s-1]: the largest |v_pec|; and for the last
+    selected frame ``speed`` (N,) = |v_pec| and
     ``v_radial`` (N,) = v_x [m s-1] with ``positions_hill`` (N, 3) [m] for maps.
     """
 
@@ -29,18 +30,21 @@ class VelocityDispersion(AnalysisBase):
                "fraction_faster_5mm_s": ("fast_fraction", "value")}
 
     def _prepare(self):
-        self._tensors, self._fast = [], []
+        self._tensors, self._fast, self._fastest = [], [], []
 
     def _single_frame(self, frame):
         v_peculiar = peculiar_velocities(frame.positions_hill, frame.velocities_hill, self.trajectory.omega_orbit)
         self._tensors.append(dispersion_tensor(v_peculiar, self.trajectory.mass))
-        self._fast.append(np.mean(np.linalg.norm(v_peculiar, axis=1) > PAPER_FAST_SPEED))
+        speed = np.linalg.norm(v_peculiar, axis=1)
+        self._fast.append(np.mean(speed > PAPER_FAST_SPEED))
+        self._fastest.append(speed.max())
         self._last = (frame.positions_hill, v_peculiar)
 
     def _conclude(self):
         self.results.tensor = np.array(self._tensors)
         self.results.sigma = np.sqrt(np.diagonal(self.results.tensor, axis1=1, axis2=2))
         self.results.fast_fraction = np.array(self._fast)
+        self.results.fastest = np.array(self._fastest)
         positions_hill, v_peculiar = self._last
         self.results.positions_hill = positions_hill
         self.results.speed = np.linalg.norm(v_peculiar, axis=1)

@@ -39,34 +39,28 @@ class RunEvolution:
 
 
 def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[dict]:
-    """Rows of single-frame quantities (COLUMNS) for up to max_frames evenly spaced frames of one trajectory."""
-    from ringlmp.analysis.dispersion import PAPER_FAST_SPEED, VelocityDispersion
+    """Rows of single-frame quantities (COLUMNS) for up to max_frames evenly spaced frames of one trajectory, from
+    the analyses that define them (kinetic energy, velocity dispersion, vertical structure, wake spectrum)."""
+    from ringlmp.analysis.dispersion import VelocityDispersion
     from ringlmp.analysis.energy import KineticEnergy
-    from ringlmp.analysis.vertical import scale_height
+    from ringlmp.analysis.vertical import VerticalStructure
     from ringlmp.analysis.wakes import WakeSpectrum
     from ringlmp.io.h5md import Trajectory
-    from ringlmp.physics.hill import peculiar_velocities
 
     trajectory = Trajectory(trajectory_path)
     n = trajectory.n_frames
     every = max(1, math.ceil(n / max_frames))
-    indices = sorted(set(range(n - 1, -1, -every)))
-    selected = trajectory.select(indices)
+    selected = trajectory.select(sorted(set(range(n - 1, -1, -every))))
     energy = KineticEnergy(selected).run().results.total
     dispersion = VelocityDispersion(selected).run().results
+    heights = VerticalStructure(selected).run().results.scale_height
     wakes = WakeSpectrum(selected).run().results
-    rows = []
-    for i, frame in enumerate(selected):
-        speed = np.linalg.norm(peculiar_velocities(frame.positions_hill, frame.velocities_hill,
-                                                   trajectory.omega_orbit), axis=1)
-        rows.append({"orbits": frame.time * trajectory.omega_orbit / (2 * math.pi),
-                     "kinetic_energy_j_kg": float(energy[i]),
-                     **{f"sigma_{axis}_m_s": float(dispersion.sigma[i][k]) for k, axis in enumerate("xyz")},
-                     "z_rms_m": scale_height(frame.positions_hill[:, 2], trajectory.mass),
-                     "fraction_faster_5mm_s": float(np.mean(speed > PAPER_FAST_SPEED)),
-                     "fastest_m_s": float(speed.max()),
-                     "wake_amplitude": float(wakes.amplitude[i]), "structure": wakes.structure[i]})
-    return rows
+    orbits = selected.times * trajectory.omega_orbit / (2 * math.pi)
+    return [{"orbits": float(orbits[i]), "kinetic_energy_j_kg": float(energy[i]),
+             **{f"sigma_{axis}_m_s": float(dispersion.sigma[i][k]) for k, axis in enumerate("xyz")},
+             "z_rms_m": float(heights[i]), "fraction_faster_5mm_s": float(dispersion.fast_fraction[i]),
+             "fastest_m_s": float(dispersion.fastest[i]), "wake_amplitude": float(wakes.amplitude[i]),
+             "structure": wakes.structure[i]} for i in range(len(selected))]
 
 
 def nearest(rows: list[dict], orbits: float, spacing: float) -> dict | None:

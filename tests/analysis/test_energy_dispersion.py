@@ -50,6 +50,7 @@ def test_peculiar_dispersion_matches_numpy_covariance(write_trajectory, position
         np.testing.assert_allclose(result.tensor[f], np.cov(v_peculiar[f].T, bias=True), rtol=1e-10)
     np.testing.assert_allclose(result.speed, np.linalg.norm(v_peculiar[1], axis=1), rtol=1e-10)
     np.testing.assert_allclose(result.v_radial, v_peculiar[1, :, 0], rtol=1e-12)
+    np.testing.assert_allclose(result.fastest, np.linalg.norm(v_peculiar, axis=2).max(axis=1), rtol=1e-10)
     energy = KineticEnergy(Trajectory(path)).run().results
     np.testing.assert_allclose(energy.translational, 0.5 * np.mean(np.sum(v_peculiar**2, axis=2), axis=1),
                                rtol=1e-12)
