@@ -138,26 +138,39 @@ TREND_PANELS = (("wake_amplitude", "wake_amplitude_err", "strongest wave: relati
 ENSEMBLE_KEYS = ("patch.seed",)  # pooled in trend figures: realisations of one statepoint, not a trend
 
 
-def trend_figure(rows, columns, key, path) -> Path:
-    """The results against a swept numeric key other than cohesion (e.g. contact.softening): one line per
-    cohesion and group through the mean over seeds; each run a point with its error bar (the standard deviation
-    over its averaged frames), so the seed-to-seed spread shows beside it."""
+def _trend_groups(rows, columns, key) -> tuple[tuple[str, ...], dict[tuple, list[dict]]]:
+    """The columns that name a trend line (the group columns but `key` and the seeds) and the rows per line, keyed
+    by those columns' values and then the cohesion."""
     others = tuple(c for c in columns if c != key and c not in ENSEMBLE_KEYS)
     lines: dict[tuple, list[dict]] = {}
     for row in rows:
         lines.setdefault(_key(row, others) + (row["cohesion.strength"],), []).append(row)
+    return others, dict(sorted(lines.items()))
+
+
+def trend_means(line: list[dict], key: str, column: str) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct values of `key` in one trend line and the mean of `column` over the runs (seeds) at each."""
+    x = np.array([r[key] for r in line], dtype=float)
+    y = np.array([np.nan if r.get(column) is None else r[column] for r in line], dtype=float)
+    at = np.unique(x)
+    return at, np.array([np.nanmean(y[x == xi]) if np.isfinite(y[x == xi]).any() else np.nan for xi in at])
+
+
+def trend_figure(rows, columns, key, path) -> Path:
+    """The results against a swept numeric key other than cohesion (e.g. contact.softening): one line per
+    cohesion and group through the mean over seeds (trend_means); each run a point with its error bar (the
+    standard deviation over its averaged frames), so the seed-to-seed spread shows beside it."""
+    others, lines = _trend_groups(rows, columns, key)
     figure = Figure(figsize=(6, 2.6 * len(TREND_PANELS)), layout="constrained")
     axes = figure.subplots(len(TREND_PANELS), 1, squeeze=False)[:, 0]
     for ax, (column, err_column, label) in zip(axes, TREND_PANELS):
-        for index, (line_key, line) in enumerate(sorted(lines.items())):
+        for index, (line_key, line) in enumerate(lines.items()):
             color = f"C{index % 10}"
-            x = np.array([r[key] for r in line], dtype=float)
-            y = np.array([np.nan if r.get(column) is None else r[column] for r in line], dtype=float)
+            y = [np.nan if r.get(column) is None else r[column] for r in line]
             err = [np.nan if r.get(err_column) is None else r[err_column] for r in line]
-            ax.errorbar(x, y, yerr=err, fmt="o", color=color, capsize=3, alpha=0.8)
-            at = np.unique(x)
-            ax.plot(at, [np.nanmean(y[x == xi]) if np.isfinite(y[x == xi]).any() else np.nan for xi in at],
-                    "-", color=color, label=f"c={line_key[-1]:.3g} Pa, " + _label(line_key[:-1], others))
+            ax.errorbar([r[key] for r in line], y, yerr=err, fmt="o", color=color, capsize=3, alpha=0.8)
+            ax.plot(*trend_means(line, key, column), "-", color=color,
+                    label=f"c={line_key[-1]:.3g} Pa, " + _label(line_key[:-1], others))
         ax.set(ylabel=label, xscale="log")
     axes[-1].set_xlabel(key + " (points: runs; lines: mean over seeds)")
     axes[0].set_title(f"results against {key}")

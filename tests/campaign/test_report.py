@@ -112,8 +112,7 @@ def test_softening_sweep_report_keeps_softenings_apart(tiny_campaign, figure_has
     names = {path.name: path for path in result["figures"]}
     assert "trend_contact.softening.png" in names
     grid = imread(names["snapshots_rho1000_eps0.8.png"])
-    one_row = 3.2 + 0.6
-    assert grid.shape[0] / grid.shape[1] == pytest.approx((2 * 3.2 + 0.6) / 6.8, rel=0.05) != one_row / 6.8
+    assert grid.shape[0] / grid.shape[1] == pytest.approx((2 * 3.2 + 0.6) / 6.8, rel=0.05)  # one row: 3.8 / 6.8
     for path in result["figures"]:
         figure_has_content(path)
     assert {(row["cohesion.strength"], row["contact.softening"]) for row in result["rows"]} == \
@@ -135,25 +134,16 @@ def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
     assert "size_lambda=3x3" in _label((0.8, 1000.0, 0.8, (3.0, 3.0)), columns)
 
 
-def test_trend_figure_pools_seeds_into_one_line(tmp_path, figure_has_content, monkeypatch):
+def test_trend_figure_pools_seeds_into_one_line(tmp_path, figure_has_content):
     """Two seeds at softening 4 are two points of one line whose value there is their mean."""
-    from ringlmp.campaign import report_figures as report_module
-    drawn = []
+    from ringlmp.campaign import report_figures
     rows = [{"patch.tau_dyn": 1.4, "particles.density": 1000.0, "contact.restitution_n": 0.8,
              "contact.softening": s, "patch.seed": seed, "cohesion.strength": 2.05, "wake_amplitude": a,
              "wake_amplitude_err": 0.05} for s, seed, a in ((2.0, 1, 0.4), (4.0, 1, 0.2), (4.0, 2, 0.3))]
-    columns = report_module.group_columns(rows, ("cohesion.strength", "contact.softening", "patch.seed"))
+    columns = report_figures.group_columns(rows, ("cohesion.strength", "contact.softening", "patch.seed"))
     assert columns[-2:] == ("contact.softening", "patch.seed")
-    original = report_module.Figure.subplots
-
-    def spy(self, *args, **kwargs):  # keep the axes to read the drawn lines back
-        axes = original(self, *args, **kwargs)
-        drawn.append(axes)
-        return axes
-    monkeypatch.setattr(report_module.Figure, "subplots", spy)
-    path = report_module.trend_figure(rows, columns, "contact.softening", tmp_path / "trend.png")
-    amplitude_axis = drawn[0][0, 0]
-    (mean_line,) = [line for line in amplitude_axis.get_lines() if line.get_label().startswith("c=2.05")]
-    assert list(mean_line.get_xdata()) == [2.0, 4.0]
-    assert list(mean_line.get_ydata()) == pytest.approx([0.4, 0.25])
-    figure_has_content(path)
+    (line,) = report_figures._trend_groups(rows, columns, "contact.softening")[1].values()  # seeds share a line
+    softenings, means = report_figures.trend_means(line, "contact.softening", "wake_amplitude")
+    assert list(softenings) == [2.0, 4.0]
+    assert list(means) == pytest.approx([0.4, 0.25])
+    figure_has_content(report_figures.trend_figure(rows, columns, "contact.softening", tmp_path / "trend.png"))
