@@ -10,8 +10,11 @@ import sys
 from pathlib import Path
 
 from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution, write_evolution
+from ringlmp.physics.constants import B_RING_RADIUS, SATURN_GM
+from ringlmp.physics.hill import orbital_frequency
 
-OMEGA_R = 1.953e-4  # m s-1: Omega R of the B-ring patch (a = 1e8 m, R = 1 m) of every run compared here
+RADIUS = 1.0  # m: the particle radius of every run compared here (the B-ring patch of docs/campaigns)
+OMEGA_R = orbital_frequency(SATURN_GM, B_RING_RADIUS) * RADIUS  # m s-1: the speed unit of the tables
 TIMES_ORBITS = (0.5, 1.0, 1.1, 1.3, 1.5, 2.0, 2.5, 3.0)
 
 
