@@ -183,7 +183,8 @@ def kinetic_energy_figure(rows, columns, runs_by_id, path) -> Path:
     from ringlmp.io.h5md import Trajectory
     figure = Figure(figsize=(6, 4), layout="constrained")
     ax = figure.subplots()
-    for key, group in _groups(rows, columns).items():
+    groups = _groups(rows, columns)
+    for key, group in groups.items():
         shown = group if len(group) <= MAX_ENERGY_CURVES else (group[0], group[-1])
         for r in shown:
             trajectory = Trajectory(runs_by_id[r["id"]].directory / "trajectory.h5")
@@ -191,7 +192,7 @@ def kinetic_energy_figure(rows, columns, runs_by_id, path) -> Path:
             orbits = np.asarray(energy.time) * trajectory.omega_orbit / (2 * np.pi)
             ax.plot(orbits, energy.total, label=f"{_label(key, columns)}, c={r['cohesion.strength']:.3g} Pa")
     ax.set(xlabel="time [orbits]", ylabel="kinetic energy per mass [J kg$^{-1}$]", yscale="log",
-           title="kinetic energy" + ("" if all(len(g) <= MAX_ENERGY_CURVES for g in _groups(rows, columns).values())
+           title="kinetic energy" + ("" if all(len(g) <= MAX_ENERGY_CURVES for g in groups.values())
                                      else ", lowest and highest cohesion"))
     ax.legend(fontsize=7)
     return save(figure, path)
