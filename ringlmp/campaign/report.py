@@ -7,6 +7,10 @@ missing) become one CSV row. With partial=True (`sweep report --partial`) runs s
 failed are reported too from the frames written so far (an interim report: column `state`, `orbits_done`); their analysis goes
 to CAMPAIGN_DIR/partial/<id>/, never into a run folder another process owns. Runs whose clump reaches the clump finder's branch limit (a quarter of the patch side:
 the structure spans the patch, the paper's red boxes) are flagged `spans_patch` and outlined red in the snapshot grid.
+
+Several campaigns report together into one directory (`sweep report A.toml B.toml --out DIR`): the runs of all of
+them, grouped by every physics key that differs between any two of them -- a softening-1 campaign reported with a
+softening sweep draws the softenings apart, as if one campaign had swept them all.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from ringlmp.campaign import report_figures as figures_of
 from ringlmp.campaign import store
 from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS, RunEvolution, run_evolution, write_evolution
 from ringlmp.campaign.report_tables import write_report_tables
-from ringlmp.campaign.spec import Campaign
+from ringlmp.campaign.spec import Campaign, CampaignError, physics_dict
 from ringlmp.physics.cohesion import escape_speed as physics_escape_speed
 
 PAPER_K_N = 4.2e3  # kg s^-2, the paper's normal spring constant (DESIGN §2)
@@ -102,30 +106,73 @@ def _reportable(run: store.RunState, partial: bool) -> bool:
         (run.directory / "trajectory.h5").is_file()
 
 
-def _run_label(run: store.RunState) -> str:
-    """A run's short name in tables and legends: its id's first 6 digits and swept values (c for cohesion)."""
-    values = ", ".join(figures_of.label_text(key, value) for key, value in run.statepoint.values.items())
-    return f"{run.statepoint.id[:6]} {values}".strip()
+def _run_label(row: dict, keys: tuple[str, ...]) -> str:
+    """A run's short name in tables and legends: its id's first 6 digits and the values of the varied keys (c for
+    cohesion)."""
+    values = ", ".join(figures_of.label_text(key, row[key]) for key in keys)
+    return f"{row['id'][:6]} {values}".strip()
 
 
-def report(campaign: Campaign, n_rays: int = 200_000, partial: bool = False, log=print,
-           times_orbits=DEFAULT_TIMES_ORBITS) -> dict:
-    """Analyse every done run lacking analysis.json; write CAMPAIGN_DIR/summary.csv and figures; return their paths.
+def varied_keys(campaigns: list[Campaign]) -> tuple[str, ...]:
+    """The swept keys of the campaigns, then every other physics key ("section.field") whose value differs between
+    any two of their statepoints (a base softening of one campaign against another's)."""
+    keys = list(dict.fromkeys(key for campaign in campaigns for key in campaign.sweep_keys))
+    values: dict[str, set] = {}
+    for campaign in campaigns:
+        for statepoint in campaign.statepoints:
+            for section, fields in physics_dict(statepoint.config).items():
+                for name, value in fields.items():
+                    values.setdefault(f"{section}.{name}", set()).add(json.dumps(value, sort_keys=True))
+    return tuple(keys + [key for key, seen in values.items() if len(seen) > 1 and key not in keys])
 
-    Runs not done are left out (and listed) unless partial=True, which reports running, paused, killed and failed
-    runs from the frames written so far (analysis in CAMPAIGN_DIR/partial/<id>); n_rays: Monte-Carlo rays per frame for
-    tau_phys."""
-    runs = store.states(campaign)
-    done = [run for run in runs if _reportable(run, partial)]
-    for run in runs:
-        if run not in done:
+
+def physics_value(run: store.RunState, key: str):
+    """A run's value of the physics key "section.field", as its config file holds it."""
+    section, name = key.split(".")
+    return physics_dict(run.statepoint.config)[section][name]
+
+
+def _unique_runs(campaigns: list[Campaign]) -> list[tuple[store.RunState, Campaign]]:
+    """Each run once (two campaign files may hold the same run folder), with the campaign it was found in."""
+    seen, pairs = set(), []
+    for campaign in campaigns:
+        for run in store.states(campaign):
+            if run.directory.resolve() not in seen:
+                seen.add(run.directory.resolve())
+                pairs.append((run, campaign))
+    return pairs
+
+
+def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial: bool = False, log=print,
+           times_orbits=DEFAULT_TIMES_ORBITS, out_dir: Path | None = None) -> dict:
+    """Analyse every done run lacking analysis.json; write OUT_DIR/summary.csv and figures; return their paths.
+
+    campaigns: one campaign (out_dir defaults to its directory) or several reported together into out_dir. Runs not
+    done are left out (and listed) unless partial=True, which reports running, paused, killed and failed runs from the
+    frames written so far (analysis in CAMPAIGN_DIR/partial/<id> of the run's own campaign); n_rays: Monte-Carlo rays
+    per frame for tau_phys."""
+    campaigns = [campaigns] if isinstance(campaigns, Campaign) else list(campaigns)
+    if out_dir is None:
+        if len(campaigns) != 1:
+            raise CampaignError(f"a report of {len(campaigns)} campaigns needs an output directory (--out DIR)")
+        out_dir = campaigns[0].directory
+    out_dir = Path(out_dir)
+    pairs = _unique_runs(campaigns)
+    done = [(run, campaign) for run, campaign in pairs if _reportable(run, partial)]
+    for run, _ in pairs:
+        if not _reportable(run, partial):
             log(f"ringlmp sweep report: {run.statepoint.id} is {run.state}, left out")
         elif run.state != "done":
             log(f"ringlmp sweep report: {run.statepoint.id} is {run.state} at {run.orbits_done:.3g} orbits: "
                 "reported from the frames so far")
-    rows = [row_for(run, _analysis(run, campaign, n_rays)) for run in done]
-    campaign.directory.mkdir(parents=True, exist_ok=True)
-    summary = campaign.directory / "summary.csv"
+    keys = varied_keys(campaigns)
+    rows = []
+    for run, campaign in done:
+        row = row_for(run, _analysis(run, campaign, n_rays))
+        rows.append({**row, **{key: physics_value(run, key) for key in keys if key not in row}})
+    name = " + ".join(campaign.name for campaign in campaigns)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = out_dir / "summary.csv"
     csv_columns = list(dict.fromkeys(key for row in rows for key in row)) or ["id"]
     with open(summary, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=csv_columns)
@@ -133,30 +180,29 @@ def report(campaign: Campaign, n_rays: int = 200_000, partial: bool = False, log
         writer.writerows(rows)
     figures = []
     if rows:
-        by_id = {run.statepoint.id: run for run in done}
-        out = campaign.directory
-        groups = figures_of.group_columns(rows, campaign.sweep_keys)
+        by_id = {run.statepoint.id: run for run, _ in done}
+        groups = figures_of.group_columns(rows, keys)
         figures.append(figures_of.versus_cohesion(
             rows, groups, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
                            ("clump_max_number_density_m2", "max number density [m$^{-2}$]")],
-            out / "fig5_clumps_vs_cohesion.png", "Fig. 5"))
+            out_dir / "fig5_clumps_vs_cohesion.png", "Fig. 5"))
         figures.append(figures_of.versus_cohesion(
-            rows, groups, [("tau_phys", "photometric optical depth tau_phys")], out / "fig6_tau_phys_vs_cohesion.png",
+            rows, groups, [("tau_phys", "photometric optical depth tau_phys")], out_dir / "fig6_tau_phys_vs_cohesion.png",
             "Fig. 6", tau_plateau=True))
         figures.extend(figures_of.snapshot_grids(
-            rows, groups, {key: analysis_directory(run, campaign) for key, run in by_id.items()}, out))
-        figures.append(figures_of.kinetic_energy_figure(rows, groups, by_id, out / "fig8_kinetic_energy.png"))
-        figures.append(figures_of.speed_figure(rows, groups, by_id, out / "fig10_speeds.png"))
+            rows, groups, {run.statepoint.id: analysis_directory(run, campaign) for run, campaign in done}, out_dir))
+        figures.append(figures_of.kinetic_energy_figure(rows, groups, by_id, out_dir / "fig8_kinetic_energy.png"))
+        figures.append(figures_of.speed_figure(rows, groups, by_id, out_dir / "fig10_speeds.png"))
         for key in groups[3:]:
             if all(isinstance(row[key], (int, float)) and row[key] > 0 for row in rows):
-                figures.append(figures_of.trend_figure(rows, groups, key, out / f"trend_{key}.png"))
-        evolutions = [RunEvolution(_run_label(run), {"id": run.statepoint.id, **run.statepoint.values},
+                figures.append(figures_of.trend_figure(rows, groups, key, out_dir / f"trend_{key}.png"))
+        evolutions = [RunEvolution(_run_label(row, keys), {"id": row["id"], **{key: row[key] for key in keys}},
                                    run_evolution(run.directory / "trajectory.h5"),
                                    run.statepoint.config.omega_orbit * run.statepoint.config.reference_radius)
-                      for run in done]
-        figures.append(write_evolution(evolutions, out, times_orbits)["figure"])
-    tables = write_report_tables([(row, run.statepoint.config) for row, run in zip(rows, done)],
-                                 campaign.directory / "report.md",
-                                 f"Campaign {campaign.name}" + (" (interim: runs not done included)" if partial else ""))
+                      for row, (run, _) in zip(rows, done)]
+        figures.append(write_evolution(evolutions, out_dir, times_orbits)["figure"])
+    tables = write_report_tables([(row, run.statepoint.config) for row, (run, _) in zip(rows, done)],
+                                 out_dir / "report.md",
+                                 f"Campaign {name}" + (" (interim: runs not done included)" if partial else ""))
     return {"summary": summary, "figures": figures, "rows": rows, "tables": tables,
-            "equal_time": campaign.directory / "equal_time.md" if rows else None}
+            "equal_time": out_dir / "equal_time.md" if rows else None}

@@ -1,4 +1,5 @@
-"""`ringlmp sweep [run|status|report] CAMPAIGN.toml | --preset NAME` (status imports neither MDAnalysis nor matplotlib)."""
+"""`ringlmp sweep [run|status|report] CAMPAIGN.toml | --preset NAME`; `sweep report A.toml B.toml --out DIR` reports
+several campaigns together (status imports neither MDAnalysis nor matplotlib)."""
 
 from __future__ import annotations
 
@@ -54,20 +55,17 @@ def _cmd_sweep(args) -> int:
     from ringlmp.campaign.spec import CampaignError
     words = list(args.words)
     action = words.pop(0) if words and words[0] in ACTIONS else "run"
-    if len(words) > 1:
+    if len(words) > 1 and action != "report":
         raise CampaignError(f"unexpected arguments {' '.join(words[1:])!r}: "
-                            "ringlmp sweep [run|status|report] CAMPAIGN.toml")
+                            f"ringlmp sweep {action} takes one CAMPAIGN.toml (report takes several)")
+    if args.out is not None and action != "report":
+        raise CampaignError("--out is an option of `ringlmp sweep report`")
+    if action == "report":
+        return _report(args, words)
     args.campaign = words[0] if words else None
     campaign = _campaign(args)
     if action == "status":
         return _status(campaign, args.executor)
-    if action == "report":
-        from ringlmp.campaign.report import report
-        from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS
-        paths = report(campaign, partial=args.partial, times_orbits=args.at_orbits or DEFAULT_TIMES_ORBITS)
-        print(f"ringlmp sweep: wrote {paths['summary']}, {paths['tables'].name} and {len(paths['figures'])} figures in "
-              f"{campaign.directory}")
-        return 0
     print(presets.describe_estimate(campaign, presets.estimate_cost(campaign)))
     if args.executor == "slurm":
         from ringlmp.campaign.slurm import submit
@@ -84,13 +82,34 @@ def _cmd_sweep(args) -> int:
     return 1 if any(run.state == "failed" for run in runs) else 0
 
 
+def _report(args, words) -> int:
+    """`sweep report A.toml [B.toml ...] [--out DIR]`: one report of the runs of every campaign given."""
+    from ringlmp.campaign.report import report
+    from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS
+    from ringlmp.campaign.spec import CampaignError
+    if len(words) > 1 and (args.preset or args.dir):
+        raise CampaignError("a report of several campaign files takes neither --preset nor --dir")
+    if len(words) > 1 and args.out is None:
+        raise CampaignError(f"a report of {len(words)} campaigns needs --out DIR (where its figures and tables go)")
+    campaigns = []
+    for word in words or [None]:
+        args.campaign = word
+        campaigns.append(_campaign(args))
+    out_dir = Path(args.out).resolve() if args.out else campaigns[0].directory
+    paths = report(campaigns, partial=args.partial, times_orbits=args.at_orbits or DEFAULT_TIMES_ORBITS,
+                   out_dir=out_dir)
+    print(f"ringlmp sweep: wrote {paths['summary']}, {paths['tables'].name} and {len(paths['figures'])} figures in "
+          f"{out_dir}")
+    return 0
+
+
 @subcommand("sweep", help="run a campaign of statepoints (sweep [run|status|report] CAMPAIGN.toml)")
 def _configure_sweep(sweep) -> None:
     sweep.description = ("Expand a campaign file (base config + swept keys) into one run directory per statepoint; run "
                     "them locally or as a Slurm job array; re-running the same command resumes (finished runs are "
                     "skipped, killed ones resumed from their checkpoints). See docs/campaign.md.")
     sweep.add_argument("words", nargs="*", metavar="[run|status|report] CAMPAIGN.toml",
-                       help="action (default run) and the campaign file")
+                       help="action (default run) and the campaign file (report: one or more)")
     sweep.add_argument("--preset", help="a shipped campaign instead of a file: paper or mini")
     sweep.add_argument("--dir", help="campaign directory (default: campaign.directory of the file, or ./PRESET)")
     sweep.add_argument("--executor", choices=("local", "slurm"), default="local",
@@ -101,6 +120,9 @@ def _configure_sweep(sweep) -> None:
     sweep.add_argument("--retry-failed", action="store_true", help="also start failed runs again, from scratch")
     sweep.add_argument("--partial", action="store_true",
                        help="report: also runs still running, paused, killed or failed, from the frames written so far")
+    sweep.add_argument("--out", metavar="DIR",
+                       help="report: where summary, tables and figures go (default: the campaign directory; "
+                            "needed for several campaigns)")
     sweep.add_argument("--at-orbits", type=_orbit_list, metavar="T1,T2,...",
                        help="report: the times of equal_time.md (default 0.5,1,1.5,2,3,4,5)")
     sweep.set_defaults(func=_cmd_sweep)

@@ -119,6 +119,37 @@ def test_softening_sweep_report_keeps_softenings_apart(tiny_campaign, figure_has
         {(c, s) for c in (0.05, 2.0) for s in (1.0, 2.0)}
 
 
+def test_campaigns_reported_together_are_grouped_by_what_differs_between_them(tiny_campaign, tmp_path,
+                                                                              figure_has_content):
+    """A softening-1 campaign and a softening-2 one, reported together: the base softening splits them as if swept,
+    evolution.csv names each run's softening, and a run two campaign files share is reported once."""
+    from matplotlib.image import imread
+    sweep = '[sweep]\n"cohesion.strength" = [0.05, 2.0]'
+    soft1 = tiny_campaign(sweep, name="soft1")
+    soft2 = tiny_campaign(sweep, name="soft2", extra="[base.contact]\nsoftening = 2.0\n")
+    alias = tmp_path / "alias.toml"  # soft1's runs again, e.g. a file that runs one of them on more ranks
+    alias.write_text(soft1.read_text().replace('name = "soft1"', 'name = "soft1"\ndirectory = "soft1"'))
+    campaigns = [load_campaign(path) for path in (soft1, soft2, alias)]
+    for campaign in campaigns[:2]:
+        assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)] == ["done"] * 2
+    with pytest.raises(Exception, match="output directory"):
+        report(campaigns[:2], n_rays=20_000, **QUIET)
+    result = report(campaigns, n_rays=20_000, out_dir=tmp_path / "together", **QUIET)
+    assert sorted((row["cohesion.strength"], row["contact.softening"]) for row in result["rows"]) == \
+        [(0.05, 1.0), (0.05, 2.0), (2.0, 1.0), (2.0, 2.0)]
+    names = {path.name: path for path in result["figures"]}
+    assert "trend_contact.softening.png" in names
+    grid = imread(names["snapshots_rho1000_eps0.8.png"])
+    assert grid.shape[0] / grid.shape[1] == pytest.approx((2 * 3.2 + 0.6) / 6.8, rel=0.05)  # a row per softening
+    for path in result["figures"]:
+        figure_has_content(path)
+    with open(tmp_path / "together" / "evolution.csv") as handle:
+        evolution = list(csv.DictReader(handle))
+    assert {(row["id"], float(row["contact.softening"])) for row in evolution} == \
+        {(row["id"], row["contact.softening"]) for row in result["rows"]}
+    assert not (campaigns[0].directory / "summary.csv").exists()  # nothing written into the campaigns' folders
+
+
 def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
     """patch.size_lambda zipped with tau_dyn is a list per run: hashable in groups, printed as 2x2."""
     from ringlmp.campaign.report_figures import _groups, _label, group_columns

@@ -63,10 +63,15 @@ def test_run_render_and_sweep_on_bad_files(bad_files, tmp_path):
                  ("run", str(tmp_path / "missing.toml")),
                  ("sweep", "status", str(bad_files["bad_toml"])),
                  ("sweep", "run", str(tmp_path / "missing.toml")),
+                 ("sweep", "status", str(tmp_path / "a.toml"), str(tmp_path / "b.toml")),
+                 ("sweep", "status", str(tmp_path / "a.toml"), "--out", str(tmp_path / "o")),
                  ("analyze", str(tmp_path / "missing-dir")),
                  ("run", "--frobnicate")):
         assert_one_line_error(cli(*args, cwd=tmp_path))
     assert not (tmp_path / "o").exists()
+    two_without_out = cli("sweep", "report", str(tmp_path / "a.toml"), str(tmp_path / "b.toml"), cwd=tmp_path)
+    assert_one_line_error(two_without_out)
+    assert "--out" in two_without_out.stderr
 
 
 def test_corrupt_status_is_reported_in_one_line(tmp_path):
