@@ -9,13 +9,16 @@ from ringlmp._version import __version__
 from ringlmp.config import Config, ConfigError
 from ringlmp.config import from_dict as _config_from_dict
 from ringlmp.config import load as _load_config
+from ringlmp.initial_state import check_initial_state
 from ringlmp.plan import make_plan
 
 
 def load(path) -> Config:
-    """Read a TOML config and build its run plan: every ConfigError it can cause is raised here."""
+    """Read a TOML config, build its run plan and check its patch.initial_state file: every ConfigError a fresh run
+    of it can cause is raised here."""
     config = _load_config(path)
     make_plan(config)
+    check_initial_state(config)
     return config
 
 
@@ -23,6 +26,7 @@ def from_dict(data: dict, base_dir=None) -> Config:
     """Validate a nested mapping (as parsed from TOML) into a Config and build its run plan (ConfigError if bad)."""
     config = _config_from_dict(data, base_dir=base_dir)
     make_plan(config)
+    check_initial_state(config)
     return config
 
 

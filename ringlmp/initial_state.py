@@ -182,6 +182,13 @@ def from_rebound(config: Config, path: str | Path) -> ParticleState:
                          radii=frame.radii, masses=frame.masses, image_offset=frame.image_offset)
 
 
+def check_initial_state(config: Config) -> None:
+    """Raise ConfigError if patch.initial_state is set and its file is missing, unreadable or of another patch
+    (or, for REBOUND, another Omega): what a fresh run would find only when it starts. A resume does not read it."""
+    if config.patch.initial_state is not None:
+        initial_particles(config)
+
+
 def initial_particles(config: Config) -> ParticleState:
     """The starting particles of a fresh run of `config`."""
     if config.patch.initial_state is not None:

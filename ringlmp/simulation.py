@@ -90,6 +90,7 @@ class Simulation:
         self._equilibrium_stop: dict | None = None  # its stop record once it says stop
         self._past_stop = False  # this run goes on past an earlier early stop: no watch
         self._mpiexec: subprocess.Popen | None = None
+        self._closed = False  # close() ends the Simulation: its lock is gone, so it may not write again
         if plan is not None:  # an MPI worker: the parent checked the folder and owns its lock
             self.plan, self.config, self.resume = plan, plan.config, True
             return
@@ -119,11 +120,17 @@ class Simulation:
         self.close()
 
     def close(self) -> None:
-        """Close LAMMPS and free the run folder."""
+        """Close LAMMPS and free the run folder; the Simulation cannot run again (open a new one to resume)."""
+        self._closed = True
         if self.lmp is not None:
             self.lmp.close()
             self.lmp = None
         self._lock.release()
+
+    def _refuse_if_closed(self) -> None:
+        if self._closed:
+            raise RuntimeError(f"this Simulation of {self.out_dir} is closed (its folder lock is released): "
+                               f"open Simulation(None, {str(self.out_dir)!r}, resume=True) to go on")
 
     def request_stop(self, reason: str) -> None:
         """Stop after the current chunk (frame, checkpoint and status written), raising Stopped; safe to call from
@@ -190,6 +197,7 @@ class Simulation:
 
     def state(self) -> State:
         """The particles now (collective under MPI); starts LAMMPS (or resumes the folder's run) if needed."""
+        self._refuse_if_closed()
         self._ensure_started()
         boxlo, boxhi, xy, _yz, _xz, _periodicity, _changed = self.lmp.extract_box()
         lengths = [hi - lo for lo, hi in zip(boxlo, boxhi)]
@@ -214,6 +222,7 @@ class Simulation:
 
         A run already at (or past) the target changes nothing and says so on stderr. With run.ranks > 1 the advance
         runs under mpiexec (each call resumes from the checkpoint the previous one wrote)."""
+        self._refuse_if_closed()
         if orbits is not None and not (isinstance(orbits, (int, float)) and math.isfinite(orbits) and orbits > 0):
             raise ConfigError(f"orbits = {orbits!r}: must be a positive number of orbits")
         steps = self.plan.schedule
@@ -254,6 +263,7 @@ class Simulation:
 
     def run_to_step(self, target_step: int) -> "Simulation":
         """Advance until LAMMPS step `target_step` (see run)."""
+        self._refuse_if_closed()
         if self.config.run.ranks > 1 and not self.worker:
             return self._run_under_mpiexec(target_step)
         try:

@@ -19,11 +19,11 @@ from .pipeline import analyze
 from .sizes import SizeResolved
 from .stability import ToomreQ
 from .tremaine import TremaineLimit, max_structure_size
-from .universe import universe
+from .universe import universe, write_trajectory
 from .vertical import VerticalStructure
 from .wakes import WakeSpectrum
 
 __all__ = ["ClumpFinder", "EquilibriumDetector", "Frame", "H5MDWriter", "KineticEnergy", "OpticalDepth", "OverlapStatistics",
            "RayTracer", "ShearLattice", "SizeResolved", "ToomreQ", "Trajectory", "TrajectoryError", "TremaineLimit",
            "VelocityDispersion", "VerticalStructure", "WakeSpectrum", "analyze", "convert_dump", "find_clump",
-           "max_structure_size", "plot_snapshot", "toomre_q", "toomre_wavelength", "universe"]
+           "max_structure_size", "plot_snapshot", "toomre_q", "toomre_wavelength", "universe", "write_trajectory"]

@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from ringlmp.config import PHYSICS_SECTIONS, Config, ConfigError, from_dict, load, read_toml
+from ringlmp.initial_state import check_initial_state
 from ringlmp.plan import make_plan
 
 SWEEP_MODES = ("product", "zip")
@@ -246,15 +247,17 @@ def validate_slurm_table(table: dict[str, Any]) -> dict[str, Any]:
     return checked
 
 
-def _base_data(data: dict, source_dir: Path) -> dict:
+def _base_data(data: dict, source_dir: Path) -> tuple[dict, Path]:
+    """The base config's tables and the folder its relative paths are relative to (the base file's, or the
+    campaign file's for inline tables)."""
     base = data.get("base", {})
     if isinstance(base, str):
         path = (source_dir / base).resolve()
         load(path)  # validate it with the config's own messages
-        return read_toml(path)
+        return read_toml(path), path.parent
     if not isinstance(base, dict):
         raise CampaignError(f"base = {base!r}: must be a config file path or inline tables [base.patch] ...")
-    return json.loads(json.dumps(base))  # a deep copy
+    return json.loads(json.dumps(base)), source_dir  # a deep copy
 
 
 def from_mapping(data: dict, source: Path | None = None, directory: Path | None = None) -> Campaign:
@@ -283,7 +286,7 @@ def from_mapping(data: dict, source: Path | None = None, directory: Path | None 
     if not isinstance(slurm, dict):
         raise CampaignError("[slurm] must be a table")
     try:
-        base = _base_data(data, source_dir)
+        base, base_dir = _base_data(data, source_dir)
     except ConfigError as err:
         raise CampaignError(f"base: {err}") from None
     combos = expand(data.get("sweep", {}))
@@ -291,11 +294,14 @@ def from_mapping(data: dict, source: Path | None = None, directory: Path | None 
     for index, values in enumerate(combos):
         run_data = json.loads(json.dumps(base))
         for key, value in values.items():
+            if key == "patch.initial_state" and isinstance(value, str) and value:
+                value = str((source_dir / value).resolve())  # a swept path is relative to the campaign file
             _set_key(run_data, key, value, "sweep")
         if "size_m" in run_data.get("patch", {}) and "patch.size_lambda" in values:
             del run_data["patch"]["size_m"]  # a swept size in Toomre wavelengths replaces a base size in m
         try:
-            config = from_dict(run_data)
+            config = from_dict(run_data, base_dir=base_dir)
+            check_initial_state(config)
         except ConfigError as err:
             swept = ", ".join(f"{key} = {value!r}" for key, value in values.items()) or "the base config"
             raise CampaignError(f"statepoint {index} ({swept}): {err}") from None

@@ -41,16 +41,17 @@ def _orbits_or_false(text: str) -> float | bool:
 
 def _cmd_run(args) -> int:
     from ringlmp.config import ConfigError
+    from ringlmp.config import load as load_config
     from ringlmp.run_folder import CONFIG_NAME
     from ringlmp.simulation import Simulation
-    import ringlmp
     if args.resume:
         if args.config and args.out is None and not Path(args.config).is_dir():
             raise ConfigError("--resume needs the run directory: ringlmp run --resume DIR")
         out = Path(args.out or args.config or DEFAULT_OUT)
         requested, overrides = None, _run_overrides(args)
         if overrides and (out / CONFIG_NAME).is_file():
-            requested = ringlmp.load(out / CONFIG_NAME).replace(run=overrides)
+            # the folder's own config: a resume starts from its checkpoint, so patch.initial_state is not read
+            requested = load_config(out / CONFIG_NAME).replace(run=overrides)
         simulation = Simulation(requested, out, resume=True)
     else:
         config = _config(args.config, _run_overrides(args))

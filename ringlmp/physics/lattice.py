@@ -68,6 +68,24 @@ class ShearLattice:
         half = 0.5 * self.length_azimuthal
         return np.mod(np.asarray(y_hill) + half, self.length_azimuthal) - half
 
+    def minimum_image(self, dx_hill: np.ndarray, dy_hill: np.ndarray):
+        """The shortest lattice-equivalent in-plane displacement ``(dx, dy)`` [m] of displacements ``(dx, dy)`` [m].
+
+        For a sheared frame MDAnalysis's PBC tools cannot do this (they lay the first box vector along +x).
+        """
+        dx_hill, dy_hill = np.asarray(dx_hill, dtype=float), np.asarray(dy_hill, dtype=float)
+        n_nearest = np.round(dx_hill / self.length_radial)
+        best_dx, best_dy = None, None
+        for n_radial in (n_nearest - 1, n_nearest, n_nearest + 1):  # the shear can make a neighbouring row closer
+            dx = dx_hill - n_radial * self.length_radial
+            dy = self.wrap_azimuthal(dy_hill + n_radial * self.shear_offset)
+            if best_dx is None:
+                best_dx, best_dy = dx, dy
+                continue
+            closer = dx * dx + dy * dy < best_dx * best_dx + best_dy * best_dy
+            best_dx, best_dy = np.where(closer, dx, best_dx), np.where(closer, dy, best_dy)
+        return best_dx, best_dy
+
     def images(self, x_hill: np.ndarray, y_hill: np.ndarray, margin_radial: float, margin_azimuthal: float):
         """All periodic images (including the originals) of in-domain points within a margin of the rectangle.
 

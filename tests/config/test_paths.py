@@ -40,3 +40,47 @@ def test_initial_state_beside_the_config_is_found_from_any_working_directory(tmp
     assert "3 atoms" in (tmp_path / "deck" / "initial.data").read_text()
     resumed = cli("run", "--resume", str(tmp_path / "run-elsewhere"), "--orbits", "0.001", cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
+
+
+CONFIG_WITH_START = ('[patch]\nsize_m = [30.0, 30.0]\ntau_dyn = 0.01\ninitial_state = "init.h5"\n'
+                     '[gravity]\nenabled = false\n')
+
+
+def test_load_refuses_a_missing_or_mismatched_initial_state_before_any_run(tmp_path, state_file):
+    (tmp_path / "nostart").mkdir()
+    (tmp_path / "nostart" / "missing.toml").write_text(CONFIG_WITH_START)
+    with_start = write_start(state_file, tmp_path).parent / "cfg.toml"
+    with_start.write_text(CONFIG_WITH_START.replace("[30.0, 30.0]", "[40.0, 40.0]"))  # init.h5 is 30 m x 30 m
+    for path, message in ((tmp_path / "nostart" / "missing.toml", "no such file"), (with_start, "30 m x 30 m")):
+        try:
+            ringlmp.load(path)
+        except ringlmp.ConfigError as err:
+            assert "patch.initial_state" in str(err) and message in str(err)
+        else:
+            raise AssertionError(f"{path} loaded")
+        rendered = cli("render", str(path), "-o", str(tmp_path / "deck"), cwd=tmp_path)
+        assert rendered.returncode != 0 and "patch.initial_state" in rendered.stderr
+        assert "Traceback" not in rendered.stderr and not (tmp_path / "deck").exists()
+
+
+def test_a_campaign_resolves_initial_state_against_the_file_that_names_it(tmp_path, state_file, monkeypatch):
+    from ringlmp.campaign.spec import load_campaign
+    start = write_start(state_file, tmp_path)
+    project = start.parent / "proj"
+    project.mkdir()
+    start.rename(project / "init.h5")
+    (project / "cfg.toml").write_text(CONFIG_WITH_START)  # a base file: relative to its own folder
+    (tmp_path / "by_file.toml").write_text('base = "proj/cfg.toml"\n[sweep]\n"patch.seed" = [1, 2]\n')
+    (project / "inline.toml").write_text(  # inline base tables: relative to the campaign file
+        '[base.patch]\nsize_m = [30.0, 30.0]\ntau_dyn = 0.01\ninitial_state = "init.h5"\n[base.gravity]\n'
+        'enabled = false\n[sweep]\n"patch.seed" = [1, 2]\n')
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    for campaign_file in (tmp_path / "by_file.toml", project / "inline.toml"):
+        ids = []
+        for cwd in (tmp_path, elsewhere):
+            monkeypatch.chdir(cwd)
+            campaign = load_campaign(campaign_file)
+            assert {sp.config.patch.initial_state for sp in campaign.statepoints} == {str(project / "init.h5")}
+            ids.append([sp.id for sp in campaign.statepoints])
+        assert ids[0] == ids[1]  # the working directory does not change the physics, so not the ids

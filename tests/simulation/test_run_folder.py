@@ -260,3 +260,18 @@ def test_request_stop_ends_the_run_after_its_chunk_with_everything_written(tmp_p
     assert status["state"] == "killed" and status["error"] == "asked to stop"
     assert 0 < step < config.n_contact_steps and status["step"] == step
     assert steps_of(tmp_path / "s" / "trajectory.h5")[-1] == step  # the chunk's frame is there
+
+
+def test_a_closed_simulation_refuses_to_run_and_changes_nothing(tmp_path):
+    with Simulation(patch(), tmp_path / "r", progress=False) as sim:
+        sim.run()
+    before = steps_of(tmp_path / "r" / "trajectory.h5")
+    files = sorted(p.name for p in (tmp_path / "r").iterdir())
+    for call in (lambda: sim.run(orbits=0.002), sim.run, sim.state):
+        with pytest.raises(RuntimeError, match="closed"):
+            call()
+    np.testing.assert_array_equal(steps_of(tmp_path / "r" / "trajectory.h5"), before)
+    assert sorted(p.name for p in (tmp_path / "r").iterdir()) == files
+    with Simulation(None, tmp_path / "r", resume=True, progress=False) as again:  # the way to go on
+        again.run(orbits=0.002)
+    assert steps_of(tmp_path / "r" / "trajectory.h5")[-1] > before[-1]
