@@ -28,8 +28,19 @@ td,th{{border:1px solid #ccc;padding:.2rem .5rem}}img{{max-width:100%}}</style><
 
 
 def markdown_pages() -> list[Path]:
-    """The pages of the site: the guide, then the records in docs/, then examples/README.md."""
-    return sorted((DOCS / "guide").glob("*.md")) + sorted(DOCS.glob("*.md")) + [ROOT / "examples" / "README.md"]
+    """The pages of the site: the guide, the records in docs/, examples/README.md, and every Markdown file of the
+    repository these link to, followed link by link (a record's report.md or a campaign README), so that no
+    link of the built site points to a page it lacks."""
+    pages = sorted((DOCS / "guide").glob("*.md")) + sorted(DOCS.glob("*.md")) + [ROOT / "examples" / "README.md"]
+    seen = set(pages)
+    for page in pages:  # grows while it is walked
+        for _text, target, _anchor in LINK.findall(page.read_text()):
+            linked = (page.parent / target).resolve()
+            if target.endswith(".md") and not re.match(r"[a-z]+:", target) and linked.is_file() \
+                    and linked.is_relative_to(ROOT) and linked not in seen:
+                seen.add(linked)
+                pages.append(linked)
+    return pages
 
 
 def broken_links(page: Path) -> list[str]:

@@ -46,11 +46,10 @@ def lammps_to_hill(vectors_lammps: np.ndarray) -> np.ndarray:
     return out
 
 
-def hill_xy_from_lammps_tensor(tensor_xy_lammps: float) -> float:
-    """Hill-frame xy component of a symmetric tensor (e.g. a pressure) from its LAMMPS XY component.
-
-    x_hill = -Y and y_hill = X, so T_xy(hill) = -T_XY(LAMMPS)."""
-    return -tensor_xy_lammps
+def lammps_to_hill_tensor(tensor_lammps: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) tensor (e.g. a pressure) on LAMMPS axes -> Hill frame: R T R^T with R the map of lammps_to_hill."""
+    rotation = lammps_to_hill(np.eye(3)).T  # column j: the Hill-frame image of LAMMPS axis j
+    return rotation @ np.asarray(tensor_lammps, dtype=float) @ rotation.T
 
 
 def hill_box_edges(length_x_lammps: float, length_y_lammps: float, length_z: float, tilt_xy: float) -> np.ndarray:

@@ -14,15 +14,6 @@ import numpy as np
 
 from ringlmp.physics.constants import SHEAR_RATE
 
-# rows: Hill axes in terms of LAMMPS axes (x_hill = -Y, y_hill = X, z_hill = Z), see ringlmp.physics.hill
-_LAMMPS_TO_HILL = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-
-
-def lammps_to_hill_tensor(tensor_lammps: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) tensors in LAMMPS axes -> Hill axes: T_hill = R T R^T (so T_xy(hill) = -T_YX(LAMMPS))."""
-    return _LAMMPS_TO_HILL @ np.asarray(tensor_lammps, dtype=float) @ _LAMMPS_TO_HILL.T
-
-
 def viscosity_from_pressure(pressure_hill: np.ndarray, omega_orbit: float, surface_density: float) -> np.ndarray:
     """nu = P_xy / (SHEAR_RATE Omega Sigma), m^2 s^-1, of (..., 3, 3) Hill pressure tensors (kg s^-2); omega_orbit
     in s^-1, surface_density in kg m^-2."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -31,6 +32,15 @@ def test_site_builds_without_a_warning_or_a_broken_link(tmp_path):
         "REBOUND's shearing sheet" in (api / "io" / "rebound.html").read_text()
     assert (api / "simulation.html").is_file() and (api / "analysis" / "movie.html").is_file()
     assert 'href="install.html"' in (guide / "index.html").read_text()  # .md links became .html
+    dead = []  # every local link and image of our pages leads to a file of the built site
+    for page in tmp_path.rglob("*.html"):
+        if guide / "api" in page.parents:  # pdoc's own pages (their search script holds templates)
+            continue
+        for target in re.findall(r'(?:href|src)="([^"#]+)', page.read_text()):
+            if not re.match(r"[a-z]+:", target) and not (page.parent / target).exists():
+                dead.append(f"{page.relative_to(tmp_path)} -> {target}")
+    assert not dead, dead
+    assert (tmp_path / "docs" / "campaigns" / "README.html").is_file()  # reached only through links
 
 
 def test_broken_links_are_found(tmp_path):

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from ringlmp.physics.hill import (hill_box_edges, hill_to_lammps, lammps_to_hill, shear_velocity_hill, wrap_azimuthal,
-                            wrap_into_patch)
+from ringlmp.physics.hill import (hill_box_edges, hill_to_lammps, lammps_to_hill, lammps_to_hill_tensor,
+                                  shear_velocity_hill, wrap_azimuthal, wrap_into_patch)
 
 
 def test_round_trip_is_exact_for_positions_velocities_spins():
@@ -55,3 +55,11 @@ def test_wrap_into_patch_uses_the_sheared_lattice_and_the_image_shear_flow():
     np.testing.assert_allclose(wrapped[:, 1], [0.0 - offset, (29.0 + offset + 30.0) % 60.0 - 30.0, -2.0])
     # after the move each is still on the circular orbit of its new position
     np.testing.assert_allclose(new_velocities, shear_velocity_hill(wrapped, omega), atol=1e-15)
+
+
+def test_tensors_map_as_the_outer_products_of_mapped_vectors():
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=(2, 20, 3))
+    tensors = np.einsum("ni,nj->nij", a, b)  # a pressure tensor is a sum of such products
+    expected = np.einsum("ni,nj->nij", lammps_to_hill(a), lammps_to_hill(b))
+    np.testing.assert_allclose(lammps_to_hill_tensor(tensors), expected, atol=1e-14)
