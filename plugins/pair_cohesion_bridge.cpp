@@ -4,6 +4,7 @@
 ------------------------------------------------------------------------- */
 
 #include "pair_cohesion_bridge.h"
+#include "ringlmp_physics.h"
 
 #include "atom.h"
 #include "comm.h"
@@ -171,7 +172,7 @@ void PairCohesionBridge::compute(int eflag, int vflag)
       const int jtype = type[j];
       const double r = sqrt(rsq);
       const double reff_beta = shape[itype][jtype] * radi * radius[j] / radsum;
-      const double fcohesion = 4.0 * strength[itype][jtype] * reff_beta * reff_beta;
+      const double fcohesion = RingLMP::bridge_force(strength[itype][jtype], reff_beta);
       // attraction: the force on i points from i towards j, i.e. along -del
       const double fpair = -fcohesion / r;
 
@@ -204,7 +205,7 @@ double PairCohesionBridge::single(int i, int j, int itype, int jtype, double rsq
   if (rsq >= radsum * radsum || rsq == 0.0) return 0.0;
   const double r = sqrt(rsq);
   const double reff_beta = shape[itype][jtype] * radi * radj / radsum;
-  const double fcohesion = 4.0 * strength[itype][jtype] * reff_beta * reff_beta;
+  const double fcohesion = RingLMP::bridge_force(strength[itype][jtype], reff_beta);
   fforce = -fcohesion / r;
   return -fcohesion * (radsum - r);
 }

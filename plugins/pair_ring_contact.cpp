@@ -10,6 +10,7 @@
 ------------------------------------------------------------------------- */
 
 #include "pair_ring_contact.h"
+#include "ringlmp_physics.h"
 
 #include "atom.h"
 #include "comm.h"
@@ -465,7 +466,7 @@ void PairRingContact::compute(int eflag, int vflag)
       // force on i: normal (with the bridge cohesion, outside the caps) + tangential
       // (beta R_eff from the R_eff above: cohesion/bridge's own beta R_i R_j / (R_i + R_j) differs by round-off)
       const double beta_reff = p.beta * Reff;
-      const double fcohesion = 4.0 * p.strength * beta_reff * beta_reff;
+      const double fcohesion = RingLMP::bridge_force(p.strength, beta_reff);
       double forces[3];
       if (fcohesion > 0.0) {
         const double fn = Fntot - fcohesion;

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from ringlmp.cli import subcommand
@@ -22,6 +23,20 @@ def parse_frames(text: str | None):
         return [int(p) for p in text.split(",")]
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"--frames {text!r}: use start:stop[:step] or i,j,k") from err
+
+
+def _positive(kind, name: str):
+    """argparse type: a finite number of `kind` above zero, or an error naming the option and the range."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        if value is None or not math.isfinite(value) or value <= 0:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a{'n integer' if kind is int else ' number'}"
+                                             " > 0")
+        return value
+    return parse
 
 
 def _config_values(config_path):
@@ -67,6 +82,9 @@ def _convert_rebound(args) -> int:
         print(args.output)
         return 0
     trajectory = Trajectory(args.dump, omega_orbit=args.omega)
+    if not -len(trajectory) <= args.frame < len(trajectory):
+        raise ValueError(f"--frame {args.frame}: {args.dump} has {len(trajectory)} frames (0 to {len(trajectory) - 1}, "
+                         "or -1 for the last)")
     frame = trajectory[args.frame]
     print(rebound.write(args.output, frame.positions_hill, frame.velocities_hill, trajectory.radius,
                         trajectory.mass, frame.box_edges_hill, frame.time, trajectory.omega_orbit,
@@ -96,8 +114,8 @@ def _configure_analyze(analyze_parser) -> None:
     analyze_parser.add_argument("path", help="RUN_DIR (with trajectory.h5) or an H5MD file")
     analyze_parser.add_argument("--frames", type=parse_frames, help="start:stop[:step] or i,j,k (file frame indices)")
     analyze_parser.add_argument("--out-dir", help="where to write analysis.json and figures (default: run dir)")
-    analyze_parser.add_argument("--omega", type=float, help="orbital frequency [s-1] if the file lacks it")
-    analyze_parser.add_argument("--rays", type=int, default=1_000_000, help="Monte-Carlo rays per frame")
+    analyze_parser.add_argument("--omega", type=_positive(float, "--omega"), help="orbital frequency [s-1] if the file lacks it")
+    analyze_parser.add_argument("--rays", type=_positive(int, "--rays"), default=1_000_000, help="Monte-Carlo rays per frame")
     analyze_parser.set_defaults(func=run_analyze)
 
 
@@ -106,8 +124,8 @@ def _configure_movie(movie_parser) -> None:
     movie_parser.add_argument("path", help="RUN_DIR (with trajectory.h5) or an H5MD file")
     movie_parser.add_argument("-o", "--output", default="run.mp4", help="movie file: .mp4 or .gif (default run.mp4)")
     movie_parser.add_argument("--frames", type=parse_frames, help="start:stop[:step] or i,j,k (file frame indices)")
-    movie_parser.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
-    movie_parser.add_argument("--dpi", type=int, default=80, help="pixels per inch of the 11-inch-wide figure")
+    movie_parser.add_argument("--fps", type=_positive(float, "--fps"), default=10.0, help="frames per second (default 10)")
+    movie_parser.add_argument("--dpi", type=_positive(int, "--dpi"), default=80, help="pixels per inch of the 11-inch-wide figure")
     movie_parser.set_defaults(func=run_movie)
 
 
@@ -118,8 +136,8 @@ def _configure_convert(convert_parser) -> None:
                                              "file when -o ends in .bin (its --frame -> a REBOUND simulation)")
     convert_parser.add_argument("-o", "--output", default="trajectory.h5", help="output H5MD file")
     convert_parser.add_argument("--config", help="ringlmp config TOML (gives Omega and the LAMMPS timestep)")
-    convert_parser.add_argument("--omega", type=float, help="orbital frequency [s-1] (overrides the config)")
-    convert_parser.add_argument("--timestep", type=float, help="LAMMPS timestep [s] (overrides the config; under "
+    convert_parser.add_argument("--omega", type=_positive(float, "--omega"), help="orbital frequency [s-1] (overrides the config)")
+    convert_parser.add_argument("--timestep", type=_positive(float, "--timestep"), help="LAMMPS timestep [s] (overrides the config; under "
                                 "rRESPA one LAMMPS step is M contact steps)")
     convert_parser.add_argument("--frame", type=int, default=-1, help="H5MD -> REBOUND: the frame (default last)")
     convert_parser.set_defaults(func=run_convert)

@@ -82,3 +82,26 @@ def test_corrupt_status_is_reported_in_one_line(tmp_path):
     result = cli("run", "--resume", str(run))
     assert_one_line_error(result)
     assert "status.json" in result.stderr
+
+
+@pytest.mark.parametrize("args, option", [
+    (["analyze", "X", "--rays", "0"], "--rays"), (["analyze", "X", "--rays", "-5"], "--rays"),
+    (["analyze", "X", "--omega", "-1"], "--omega"), (["movie", "X", "--dpi", "0"], "--dpi"),
+    (["movie", "X", "--fps", "0"], "--fps"), (["movie", "X", "--fps", "nan"], "--fps"),
+    (["convert", "X", "--omega", "0"], "--omega"), (["convert", "X", "--timestep", "-0.1"], "--timestep")])
+def test_numeric_options_out_of_range_are_refused_before_anything_runs(tmp_path, args, option):
+    run = tmp_path / "run"
+    run.mkdir()
+    args = [str(run) if a == "X" else a for a in args]
+    result = cli(*args, "--out-dir" if args[0] == "analyze" else "-o",
+                 str(tmp_path / ("od" if args[0] == "analyze" else "out.gif")))
+    assert_one_line_error(result)
+    assert option in result.stderr and "> 0" in result.stderr
+    assert not (tmp_path / "od").exists() and not (tmp_path / "out.gif").exists()
+
+
+def test_convert_names_the_frame_range(tmp_path, state_file):
+    start = state_file(np.array([[0.0, 0.0, 0.0]]), np.zeros((1, 3)), np.diag([30.0, 30.0, 100.0]))
+    result = cli("convert", str(start), "-o", str(tmp_path / "out.bin"), "--frame", "999", "--omega", "1e-4")
+    assert_one_line_error(result)
+    assert "--frame 999" in result.stderr and "1 frames" in result.stderr
