@@ -22,7 +22,7 @@ from typing import Any
 
 from ringlmp.io import toml_writer
 from ringlmp.physics.cohesion import bridge_force
-from ringlmp.physics.constants import B_RING_RADIUS, G, SATURN_GM
+from ringlmp.physics.constants import B_RING_RADIUS, G, SATURN_GM, SHEAR_RATE
 from ringlmp.physics.hill import orbital_frequency
 from ringlmp.physics.ring import hill_radius_ratio, sphere_mass, surface_density, toomre_wavelength
 from ringlmp.physics.sizes import radius_moment
@@ -447,8 +447,11 @@ class Physics:
 
     @property
     def collision_speed_scale(self) -> float:
-        """The largest impact speed the contacts are designed for: max(contact.v_max, the initial dispersion), m/s."""
-        return max(self.contact.v_max, self.patch.velocity_dispersion * self.omega_orbit * self.reference_radius)
+        """The largest impact speed the contacts must hold, m/s: max(contact.v_max, the initial dispersion, the
+        shear across one diameter SHEAR_RATE Omega 2R, at which neighbours meet even in a cold layer)."""
+        shear_impact = SHEAR_RATE * self.omega_orbit * 2.0 * self.reference_radius
+        return max(self.contact.v_max, self.patch.velocity_dispersion * self.omega_orbit * self.reference_radius,
+                   shear_impact)
 
     @property
     def k_n(self) -> float:

@@ -414,9 +414,11 @@ class Simulation:
                     self._write_frame(self.state())
                 except BlowUp as err:
                     (self.out_dir / deck.checkpoint_name(step)).unlink(missing_ok=True)  # never keep a bad state
+                    good = self._status.get("checkpoint")
+                    kept = f"the last good checkpoint {good} is kept" if good else \
+                        "no checkpoint was written before it: fix the settings and start again (--force)"
                     raise SimulationError(f"blow-up in {self.out_dir} at step {step} "
-                                          f"({steps.orbits(step):.4g} orbits): {err}; the last good checkpoint "
-                                          f"{self._status.get('checkpoint')} is kept") from None
+                                          f"({steps.orbits(step):.4g} orbits): {err}; {kept}") from None
             equilibrated = self._equilibrium_stop is not None
             at_checkpoint = step % ckpt_every == 0 or step == target_step or equilibrated
             if at_checkpoint:

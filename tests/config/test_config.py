@@ -143,3 +143,14 @@ def test_size_m_given_over_a_list_size_lambda_still_builds_a_plan():
     from ringlmp.plan import make_plan
     config = from_dict({"patch": {"size_lambda": [1.5, 1.5]}}).replace(patch={"size_m": [30.0, 30.0]})
     assert config.patch_size == (30.0, 30.0) and make_plan(config) is not None
+
+
+def test_a_spring_too_soft_for_shear_driven_impacts_is_refused_even_in_a_cold_layer():
+    # neighbours in the Keplerian shear meet at ~1.5 Omega 2R = 0.6 mm/s: k_n = 1e-3 would let them overlap by
+    # ~0.8 m, however small v_max and the initial dispersion are set
+    cold = {"patch": {"size_m": [30.0, 30.0], "tau_dyn": 0.5, "velocity_dispersion": 0.0},
+            "gravity": {"enabled": False}, "contact": {"k_n": 1e-3, "v_max": 1e-7}}
+    with pytest.raises(ConfigError, match="contact.k_n"):
+        from_dict(cold)
+    stiff_enough = {**cold, "contact": {"k_n": 1e3, "v_max": 1e-7}}  # overlap 0.6 mm/s * sqrt(2094 kg / 1e3) = 0.9 mm
+    assert from_dict(stiff_enough).k_n == 1e3
