@@ -43,7 +43,6 @@ from pathlib import Path
 from typing import Any
 
 from ringlmp.config import PHYSICS_SECTIONS, Config, ConfigError, from_dict, load, read_toml
-from ringlmp.initial_state import check_initial_state
 from ringlmp.plan import make_plan
 
 SWEEP_MODES = ("product", "zip")
@@ -301,7 +300,6 @@ def from_mapping(data: dict, source: Path | None = None, directory: Path | None 
             del run_data["patch"]["size_m"]  # a swept size in Toomre wavelengths replaces a base size in m
         try:
             config = from_dict(run_data, base_dir=base_dir)
-            check_initial_state(config)
         except ConfigError as err:
             swept = ", ".join(f"{key} = {value!r}" for key, value in values.items()) or "the base config"
             raise CampaignError(f"statepoint {index} ({swept}): {err}") from None
