@@ -631,9 +631,11 @@ def read_toml(path: str | Path, what: str = "config", error: type[ConfigError] =
     """The tables of a TOML file; `error` (naming `what` and the file) if it cannot be read or parsed."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise error(f"cannot read {what} {path}: {err.strerror}") from None
+    except UnicodeDecodeError:
+        raise error(f"{path}: not a TOML {what} (not UTF-8 text)") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

@@ -30,6 +30,10 @@ class RunFolderError(RuntimeError):
     """A run folder is in use, would be overwritten, or cannot be resumed as asked."""
 
 
+# the fields of status.json that resume arithmetic reads, and their JSON types
+STATUS_FIELD_TYPES = {"step": (int,), "checkpoint": (str,), "state": (str,), "orbits_done": (int, float)}
+
+
 def read_status(out_dir: Path) -> dict:
     """The run's status.json ({} if absent); RunFolderError naming the file if it is corrupt."""
     path = Path(out_dir) / STATUS_NAME
@@ -42,6 +46,11 @@ def read_status(out_dir: Path) -> dict:
     if not isinstance(status, dict):
         raise RunFolderError(f"{path} is corrupt (not a JSON object); move it away to resume from the newest "
                              "checkpoint")
+    for key, kinds in STATUS_FIELD_TYPES.items():
+        if status.get(key) is not None and (not isinstance(status[key], kinds) or isinstance(status[key], bool)):
+            raise RunFolderError(f"{path} is corrupt ({key} = {status[key]!r}: must be "
+                                 f"{' or '.join(kind.__name__ for kind in kinds)}); move it away to resume from the "
+                                 "newest checkpoint")
     return status
 
 

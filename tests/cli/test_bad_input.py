@@ -105,3 +105,24 @@ def test_convert_names_the_frame_range(tmp_path, state_file):
     result = cli("convert", str(start), "-o", str(tmp_path / "out.bin"), "--frame", "999", "--omega", "1e-4")
     assert_one_line_error(result)
     assert "--frame 999" in result.stderr and "1 frames" in result.stderr
+
+
+@pytest.mark.parametrize("status", ['{"step": "abc"}', '{"checkpoint": 5, "step": 10}', '{"step": true}'])
+def test_status_fields_of_the_wrong_type_are_reported_naming_the_file(tmp_path, status):
+    run = tmp_path / "r"
+    run.mkdir()
+    (run / "config.toml").write_text('[patch]\nsize_m = [30.0, 30.0]\n[gravity]\nenabled = false\n')
+    (run / "status.json").write_text(status)
+    result = cli("run", "--resume", str(run))
+    assert_one_line_error(result)
+    assert "status.json" in result.stderr and "corrupt" in result.stderr
+
+
+def test_a_binary_file_given_as_config_is_named(tmp_path):
+    config = tmp_path / "cfg.toml"
+    config.write_bytes(bytes(range(256)) * 4)
+    for args in (["run", str(config), "--out", str(tmp_path / "out")], ["render", str(config), "-o", str(tmp_path / "d")]):
+        result = cli(*args)
+        assert_one_line_error(result)
+        assert "cfg.toml" in result.stderr and "UTF-8" in result.stderr
+    assert not (tmp_path / "out").exists() and not (tmp_path / "d").exists()
