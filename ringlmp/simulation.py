@@ -28,6 +28,7 @@ from ringlmp.initial_state import initial_particles
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
 from ringlmp.physics.constants import G
+from ringlmp.physics.ring import toomre_wavelength
 from ringlmp.physics.hill import hill_box_edges, lammps_to_hill, wrap_into_patch
 from ringlmp.plan import RunPlan, make_plan
 from ringlmp.progress import Progress
@@ -148,11 +149,14 @@ class Simulation:
         """Write config.toml, initial.data and the standalone deck in.lmp into out_dir; return the deck's path."""
         return render_folder(self.plan, self.out_dir)
 
-    def _parameters(self) -> dict:
+    def _parameters(self, masses: np.ndarray) -> dict:
+        """/parameters of the trajectory; N, Sigma and lambda_c from the particles' masses [kg] (a start read from
+        a file need not hold the config's N)."""
         cfg, steps = self.config, self.plan.schedule
-        return {"omega_orbit": cfg.omega_orbit, "surface_density": cfg.surface_density,
-                "toomre_wavelength": cfg.toomre_wavelength,
-                "patch_size": np.array([*cfg.patch_size, self.plan.box_height]), "n_particles": cfg.n_particles,
+        sigma = float(np.sum(masses)) / (cfg.patch_size[0] * cfg.patch_size[1])
+        return {"omega_orbit": cfg.omega_orbit, "surface_density": sigma,
+                "toomre_wavelength": toomre_wavelength(sigma, cfg.omega_orbit, G),
+                "patch_size": np.array([*cfg.patch_size, self.plan.box_height]), "n_particles": len(masses),
                 "timestep": steps.lammps_dt, "contact_timestep": steps.contact_dt, "G": G, "k_n": cfg.k_n,
                 "respa_inner": self.plan.respa_inner, **cfg.size_parameters()}  # size fields only if polydisperse
 
@@ -292,7 +296,7 @@ class Simulation:
             state = self.state()
             self._status["reference_energy"] = reference_energy(state, self.config)
             if self.rank == 0:
-                h5md.create(self.trajectory_path, state.radii, state.masses, self._parameters(),
+                h5md.create(self.trajectory_path, state.radii, state.masses, self._parameters(state.masses),
                             self.config.to_toml(), creator_version=__version__)
             self._equilibrium = self._equilibrium_watch(((), ()))
             try:
@@ -359,7 +363,7 @@ class Simulation:
             return
         except (OSError, KeyError, ValueError, TrajectoryError) as err:
             reason = str(err).splitlines()[0]
-        kept = h5md.rebuild(self.trajectory_path, step, state.radii, state.masses, self._parameters(),
+        kept = h5md.rebuild(self.trajectory_path, step, state.radii, state.masses, self._parameters(state.masses),
                             self.config.to_toml(), creator_version=__version__)
         print(f"ringlmp: {self.trajectory_path} was damaged ({reason}); kept aside as {kept.damaged.name}, "
               f"rebuilt with its {kept.frames} readable frames up to step {step}", file=sys.stderr)

@@ -5,7 +5,9 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import h5py
 import numpy as np
+import pytest
 
 import ringlmp
 from ringlmp.io.h5md import Trajectory
@@ -33,6 +35,12 @@ def test_initial_state_beside_the_config_is_found_from_any_working_directory(tmp
         result = cli("run", str(config_dir / "cfg.toml"), "--out", str(out), cwd=cwd)
         assert result.returncode == 0, result.stderr
         assert Trajectory(out / "trajectory.h5").n_particles == 3
+        with h5py.File(out / "trajectory.h5", "r") as h5file:  # the file's 3 particles, not the config's tau_dyn
+            parameters = h5file["parameters"].attrs
+            sigma = 3 * 4.0 / 3.0 * np.pi * 1000.0 / 900.0  # three 1 m spheres of 1000 kg m-3 on 30 m x 30 m
+            assert parameters["n_particles"] == 3 and parameters["surface_density"] == pytest.approx(sigma)
+            assert parameters["toomre_wavelength"] == pytest.approx(
+                4 * np.pi**2 * 6.674e-11 * sigma / parameters["omega_orbit"]**2, rel=1e-3)
         recorded = ringlmp.load(out / "config.toml").patch.initial_state
         assert recorded == str(start.resolve())
     rendered = cli("render", str(config_dir / "cfg.toml"), "-o", str(tmp_path / "deck"), cwd=elsewhere)
