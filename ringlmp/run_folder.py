@@ -31,7 +31,7 @@ class RunFolderError(RuntimeError):
 
 
 # the fields of status.json that resume arithmetic reads, and their JSON types
-STATUS_FIELD_TYPES = {"step": (int,), "checkpoint": (str,), "state": (str,), "orbits_done": (int, float)}
+STATUS_FIELD_TYPES = {"step": (int, float), "checkpoint": (str,), "state": (str,), "orbits_done": (int, float)}
 
 
 def read_status(out_dir: Path) -> dict:
