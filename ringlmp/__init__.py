@@ -16,15 +16,16 @@ from ringlmp.plan import make_plan
 def load(path) -> Config:
     """Read a TOML config, build its run plan and check its patch.initial_state file: every ConfigError a fresh run
     of it can cause is raised here."""
-    config = _load_config(path)
-    make_plan(config)
-    check_initial_state(config)
-    return config
+    return _validated(_load_config(path))
 
 
 def from_dict(data: dict, base_dir=None) -> Config:
     """Validate a nested mapping (as parsed from TOML) into a Config and build its run plan (ConfigError if bad)."""
-    config = _config_from_dict(data, base_dir=base_dir)
+    return _validated(_config_from_dict(data, base_dir=base_dir))
+
+
+def _validated(config: Config) -> Config:
+    """`config` once its run plan is built and its patch.initial_state file read (each raises ConfigError)."""
     make_plan(config)
     check_initial_state(config)
     return config

@@ -28,8 +28,8 @@ from ringlmp.initial_state import initial_particles
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
 from ringlmp.physics.constants import G
-from ringlmp.physics.ring import toomre_wavelength
 from ringlmp.physics.hill import hill_box_edges, lammps_to_hill, wrap_into_patch
+from ringlmp.physics.ring import toomre_wavelength
 from ringlmp.plan import RunPlan, make_plan
 from ringlmp.progress import Progress
 from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,

@@ -246,17 +246,20 @@ def validate_slurm_table(table: dict[str, Any]) -> dict[str, Any]:
     return checked
 
 
-def _base_data(data: dict, source_dir: Path) -> tuple[dict, Path]:
-    """The base config's tables and the folder its relative paths are relative to (the base file's, or the
-    campaign file's for inline tables)."""
+def _base_data(data: dict, source_dir: Path) -> dict:
+    """The base config's tables; a base file's relative paths come resolved against its own folder (inline
+    tables and swept values are relative to the campaign file: from_dict's base_dir)."""
     base = data.get("base", {})
     if isinstance(base, str):
         path = (source_dir / base).resolve()
-        load(path)  # validate it with the config's own messages
-        return read_toml(path), path.parent
+        loaded = load(path)  # validate it with the config's own messages, and resolve its paths
+        tables = read_toml(path)
+        if loaded.patch.initial_state is not None:
+            tables["patch"]["initial_state"] = loaded.patch.initial_state
+        return tables
     if not isinstance(base, dict):
         raise CampaignError(f"base = {base!r}: must be a config file path or inline tables [base.patch] ...")
-    return json.loads(json.dumps(base)), source_dir  # a deep copy
+    return json.loads(json.dumps(base))  # a deep copy
 
 
 def from_mapping(data: dict, source: Path | None = None, directory: Path | None = None) -> Campaign:
@@ -285,7 +288,7 @@ def from_mapping(data: dict, source: Path | None = None, directory: Path | None 
     if not isinstance(slurm, dict):
         raise CampaignError("[slurm] must be a table")
     try:
-        base, base_dir = _base_data(data, source_dir)
+        base = _base_data(data, source_dir)
     except ConfigError as err:
         raise CampaignError(f"base: {err}") from None
     combos = expand(data.get("sweep", {}))
@@ -293,13 +296,11 @@ def from_mapping(data: dict, source: Path | None = None, directory: Path | None 
     for index, values in enumerate(combos):
         run_data = json.loads(json.dumps(base))
         for key, value in values.items():
-            if key == "patch.initial_state" and isinstance(value, str) and value:
-                value = str((source_dir / value).resolve())  # a swept path is relative to the campaign file
             _set_key(run_data, key, value, "sweep")
         if "size_m" in run_data.get("patch", {}) and "patch.size_lambda" in values:
             del run_data["patch"]["size_m"]  # a swept size in Toomre wavelengths replaces a base size in m
         try:
-            config = from_dict(run_data, base_dir=base_dir)
+            config = from_dict(run_data, base_dir=source_dir)
         except ConfigError as err:
             swept = ", ".join(f"{key} = {value!r}" for key, value in values.items()) or "the base config"
             raise CampaignError(f"statepoint {index} ({swept}): {err}") from None

@@ -42,11 +42,12 @@ def _positive(kind, name: str):
 def _config_values(config_path):
     """(omega_orbit [s-1], LAMMPS timestep [s], extra /parameters attrs) from a ringlmp config TOML.
 
-    The dump counts LAMMPS steps, each rRESPA's M contact steps: its timestep is the plan's lammps_dt."""
-    import ringlmp
+    The dump counts LAMMPS steps, each rRESPA's M contact steps: its timestep is the plan's lammps_dt. The
+    config's patch.initial_state is not read (the dump holds the particles)."""
+    from ringlmp.config import load
     from ringlmp.plan import make_plan
 
-    config = ringlmp.load(config_path)
+    config = load(config_path)
     return config.omega_orbit, make_plan(config).schedule.lammps_dt, {
         "config_toml": Path(config_path).read_text(), "surface_density": config.surface_density,
         "toomre_wavelength": config.toomre_wavelength}
@@ -114,8 +115,10 @@ def _configure_analyze(analyze_parser) -> None:
     analyze_parser.add_argument("path", help="RUN_DIR (with trajectory.h5) or an H5MD file")
     analyze_parser.add_argument("--frames", type=parse_frames, help="start:stop[:step] or i,j,k (file frame indices)")
     analyze_parser.add_argument("--out-dir", help="where to write analysis.json and figures (default: run dir)")
-    analyze_parser.add_argument("--omega", type=_positive(float, "--omega"), help="orbital frequency [s-1] if the file lacks it")
-    analyze_parser.add_argument("--rays", type=_positive(int, "--rays"), default=1_000_000, help="Monte-Carlo rays per frame")
+    analyze_parser.add_argument("--omega", type=_positive(float, "--omega"),
+                                help="orbital frequency [s-1] if the file lacks it")
+    analyze_parser.add_argument("--rays", type=_positive(int, "--rays"), default=1_000_000,
+                                help="Monte-Carlo rays per frame")
     analyze_parser.set_defaults(func=run_analyze)
 
 
@@ -124,8 +127,10 @@ def _configure_movie(movie_parser) -> None:
     movie_parser.add_argument("path", help="RUN_DIR (with trajectory.h5) or an H5MD file")
     movie_parser.add_argument("-o", "--output", default="run.mp4", help="movie file: .mp4 or .gif (default run.mp4)")
     movie_parser.add_argument("--frames", type=parse_frames, help="start:stop[:step] or i,j,k (file frame indices)")
-    movie_parser.add_argument("--fps", type=_positive(float, "--fps"), default=10.0, help="frames per second (default 10)")
-    movie_parser.add_argument("--dpi", type=_positive(int, "--dpi"), default=80, help="pixels per inch of the 11-inch-wide figure")
+    movie_parser.add_argument("--fps", type=_positive(float, "--fps"), default=10.0,
+                              help="frames per second (default 10)")
+    movie_parser.add_argument("--dpi", type=_positive(int, "--dpi"), default=80,
+                              help="pixels per inch of the 11-inch-wide figure")
     movie_parser.set_defaults(func=run_movie)
 
 
@@ -136,8 +141,10 @@ def _configure_convert(convert_parser) -> None:
                                              "file when -o ends in .bin (its --frame -> a REBOUND simulation)")
     convert_parser.add_argument("-o", "--output", default="trajectory.h5", help="output H5MD file")
     convert_parser.add_argument("--config", help="ringlmp config TOML (gives Omega and the LAMMPS timestep)")
-    convert_parser.add_argument("--omega", type=_positive(float, "--omega"), help="orbital frequency [s-1] (overrides the config)")
-    convert_parser.add_argument("--timestep", type=_positive(float, "--timestep"), help="LAMMPS timestep [s] (overrides the config; under "
-                                "rRESPA one LAMMPS step is M contact steps)")
+    convert_parser.add_argument("--omega", type=_positive(float, "--omega"),
+                                help="orbital frequency [s-1] (overrides the config)")
+    convert_parser.add_argument("--timestep", type=_positive(float, "--timestep"),
+                                help="LAMMPS timestep [s] (overrides the config; under rRESPA one LAMMPS step is M "
+                                "contact steps)")
     convert_parser.add_argument("--frame", type=int, default=-1, help="H5MD -> REBOUND: the frame (default last)")
     convert_parser.set_defaults(func=run_convert)

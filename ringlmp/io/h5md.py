@@ -22,10 +22,9 @@ import h5py
 import numpy as np
 
 from ringlmp.physics.constants import G
-from ringlmp.physics.hill import image_velocity_shift, peculiar_velocities
+from ringlmp.physics.hill import image_velocity_shift, lammps_to_hill_tensor, peculiar_velocities
 from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.ring import kinetic_energy_per_mass
-from ringlmp.physics.hill import lammps_to_hill_tensor
 from ringlmp.physics.viscosity import viscosity_from_pressure
 
 H5MD_VERSION = (1, 1)

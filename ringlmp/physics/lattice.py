@@ -74,17 +74,13 @@ class ShearLattice:
         For a sheared frame MDAnalysis's PBC tools cannot do this (they lay the first box vector along +x).
         """
         dx_hill, dy_hill = np.asarray(dx_hill, dtype=float), np.asarray(dy_hill, dtype=float)
-        n_nearest = np.round(dx_hill / self.length_radial)
-        best_dx, best_dy = None, None
-        for n_radial in (n_nearest - 1, n_nearest, n_nearest + 1):  # the shear can make a neighbouring row closer
-            dx = dx_hill - n_radial * self.length_radial
-            dy = self.wrap_azimuthal(dy_hill + n_radial * self.shear_offset)
-            if best_dx is None:
-                best_dx, best_dy = dx, dy
-                continue
-            closer = dx * dx + dy * dy < best_dx * best_dx + best_dy * best_dy
-            best_dx, best_dy = np.where(closer, dx, best_dx), np.where(closer, dy, best_dy)
-        return best_dx, best_dy
+        nearest_row = np.round(dx_hill / self.length_radial)
+        # that radial row and its two neighbours (the shear can make a neighbouring row closer)
+        n_radial = np.stack([nearest_row - 1.0, nearest_row, nearest_row + 1.0])
+        dx = dx_hill - n_radial * self.length_radial
+        dy = self.wrap_azimuthal(dy_hill + n_radial * self.shear_offset)
+        nearest = np.argmin(dx * dx + dy * dy, axis=0)[np.newaxis]
+        return np.take_along_axis(dx, nearest, axis=0)[0], np.take_along_axis(dy, nearest, axis=0)[0]
 
     def images(self, x_hill: np.ndarray, y_hill: np.ndarray, margin_radial: float, margin_azimuthal: float):
         """All periodic images (including the originals) of in-domain points within a margin of the rectangle.

@@ -121,7 +121,8 @@ def test_status_fields_of_the_wrong_type_are_reported_naming_the_file(tmp_path, 
 def test_a_binary_file_given_as_config_is_named(tmp_path):
     config = tmp_path / "cfg.toml"
     config.write_bytes(bytes(range(256)) * 4)
-    for args in (["run", str(config), "--out", str(tmp_path / "out")], ["render", str(config), "-o", str(tmp_path / "d")]):
+    for args in (["run", str(config), "--out", str(tmp_path / "out")],
+                 ["render", str(config), "-o", str(tmp_path / "d")]):
         result = cli(*args)
         assert_one_line_error(result)
         assert "cfg.toml" in result.stderr and "UTF-8" in result.stderr

@@ -34,3 +34,14 @@ def test_convert_of_a_respa_deck_gives_the_drivers_times(tmp_path):
     np.testing.assert_allclose(theirs.times, ours.times, rtol=1e-12)
     orbits = theirs.times[-1] * config.omega_orbit / (2 * np.pi)
     assert abs(orbits - 0.004) <= 0.5 / make_plan(config).schedule.lammps_steps_per_orbit  # whole LAMMPS steps
+
+
+def test_convert_config_needs_no_start_file(tmp_path):
+    """--config gives Omega and the LAMMPS timestep; the config's patch.initial_state (the dump holds the
+    particles) may be gone, as after a run folder was copied elsewhere."""
+    from ringlmp.cli.analysis import _config_values
+    body = '[patch]\nsize_m = [30.0, 30.0]\ntau_dyn = 0.5\n[gravity]\nenabled = false\n'
+    (tmp_path / "plain.toml").write_text(body)
+    (tmp_path / "moved.toml").write_text(body.replace("tau_dyn = 0.5\n", 'tau_dyn = 0.5\ninitial_state = "gone.h5"\n'))
+    omega, timestep, _ = _config_values(tmp_path / "moved.toml")
+    assert (omega, timestep) == _config_values(tmp_path / "plain.toml")[:2]
