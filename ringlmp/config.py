@@ -24,7 +24,7 @@ from ringlmp.io import toml_writer
 from ringlmp.physics.cohesion import bridge_force
 from ringlmp.physics.constants import B_RING_RADIUS, G, SATURN_GM, SHEAR_RATE
 from ringlmp.physics.hill import orbital_frequency
-from ringlmp.physics.ring import hill_radius_ratio, sphere_mass, surface_density, toomre_wavelength
+from ringlmp.physics.ring import hill_radius_ratio, mean_sphere_volume, sphere_mass, surface_density, toomre_wavelength
 from ringlmp.physics.sizes import radius_moment
 
 COHESION_MODELS = ("none", "bridge", "jkr")
@@ -382,7 +382,7 @@ class Physics:
         gravity force scale 2 pi G sigma m)."""
         if not self.particles.polydisperse:
             return float(sphere_mass(self.particles.radius, self.particles.density))
-        return 4.0 / 3.0 * math.pi * self.particles.radius_moment(3) * self.particles.density
+        return mean_sphere_volume(self.particles.radius_moment(3)) * self.particles.density
 
     @property
     def largest_mass(self) -> float:

@@ -148,7 +148,7 @@ def from_h5md(config: Config, path: str | Path) -> ParticleState:
     except TrajectoryError as err:
         raise ConfigError(f"patch.initial_state = {err}") from None
     radii = trajectory.radius
-    masses = trajectory.mass if trajectory.has_mass else 4.0 / 3.0 * math.pi * radii**3 * config.particles.density
+    masses = trajectory.mass if trajectory.has_mass else sphere_mass(radii, config.particles.density)
     edges = frame.box_edges_hill
     _check_patch(config, path, edges)
     return ParticleState(positions=frame.positions_hill, velocities=frame.velocities_hill,

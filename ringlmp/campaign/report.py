@@ -24,8 +24,9 @@ from ringlmp.campaign import report_figures as figures_of
 from ringlmp.campaign import store
 from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS, RunEvolution, run_evolution, write_evolution
 from ringlmp.campaign.report_tables import write_report_tables
-from ringlmp.campaign.spec import Campaign, CampaignError, physics_dict
+from ringlmp.campaign.spec import Campaign, CampaignError
 from ringlmp.physics.cohesion import escape_speed as physics_escape_speed
+from ringlmp.statepoint import physics_dict
 
 PAPER_K_N = 4.2e3  # kg s^-2, the paper's normal spring constant (DESIGN §2)
 SPAN_FRACTION = 0.25  # the clump finder's branch limit, fraction of the smaller patch side
@@ -127,9 +128,9 @@ def varied_keys(campaigns: list[Campaign]) -> tuple[str, ...]:
 
 
 def physics_value(run: store.RunState, key: str):
-    """A run's value of the physics key "section.field", as its config file holds it."""
+    """A run's value of the physics key "section.field" (or run.timestep), as its config file holds it."""
     section, name = key.split(".")
-    return physics_dict(run.statepoint.config)[section][name]
+    return run.statepoint.config.to_dict()[section][name]
 
 
 def _unique_runs(campaigns: list[Campaign]) -> list[tuple[store.RunState, Campaign]]:

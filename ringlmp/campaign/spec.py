@@ -21,10 +21,8 @@ A campaign file (TOML)::
     partition = "debug"
     walltime = "02:00:00"
 
-A statepoint is the physics of one run: the validated config without its `[run]` table (run control). Its id is a
-hash of the whole physics dict -- every field, defaults included -- in canonical form (numbers as floats, keys
-sorted), so the same physics always maps to the same run directory, whatever order or spelling (1000 vs 1000.0,
-defaults given or not) the campaign file used, and a changed default gives the changed physics a new id.
+A statepoint is the physics of one run and its id a hash of the whole of it (ringlmp.statepoint), so the same
+physics always maps to the same run directory whatever order or spelling the campaign file used.
 
 Campaign folders made before this rule (ids that hashed only the non-default fields, `legacy_statepoint_id`) are
 migrated by `ringlmp sweep run`: a run directory under a legacy id whose statepoint.json holds exactly this
@@ -34,20 +32,17 @@ it is.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ringlmp.config import PHYSICS_SECTIONS, Config, ConfigError, from_dict, load, read_toml
+from ringlmp.config import Config, ConfigError, from_dict, load, read_toml
 from ringlmp.plan import make_plan
+from ringlmp.statepoint import RUN_CONTROL, physics_dict, statepoint_id
 
 SWEEP_MODES = ("product", "zip")
-RUN_CONTROL = "run"
-HASH_LENGTH = 12
 CAMPAIGN_KEYS = ("campaign", "base", "sweep", "slurm")
 
 
@@ -61,54 +56,6 @@ _DIRECTIVE = re.compile(r"^--[A-Za-z-]+(=[A-Za-z0-9_.,:=@%+/-]+)?$")
 class CampaignError(ConfigError):
     """A campaign file is malformed: names the key and what is allowed (a ConfigError, so `ringlmp` reports it
     like a bad config)."""
-
-
-def _canonical(value: Any) -> Any:
-    """Numbers as floats (1000 and 1000.0 are the same physics), lists and dicts recursively, keys sorted."""
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return value
-    if isinstance(value, (int, float)):
-        return float(value)
-    if isinstance(value, (list, tuple)):
-        return [_canonical(item) for item in value]
-    if isinstance(value, dict):
-        return {key: _canonical(value[key]) for key in sorted(value)}
-    raise TypeError(f"cannot hash {type(value).__name__}")
-
-
-def physics_dict(config: Config) -> dict[str, dict[str, Any]]:
-    """The statepoint: every section of the config except run control."""
-    return {name: values for name, values in config.to_dict().items() if name != RUN_CONTROL}
-
-
-def statepoint_id(config: Config) -> str:
-    """Stable hash (sha256, first 12 hex digits) of the config's whole physics in canonical JSON."""
-    text = json.dumps(_canonical(physics_dict(config)), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
-
-
-def _defaults() -> dict[str, dict[str, Any]]:
-    """Each physics field's declared default, in to_dict form (for the legacy ids only)."""
-    # from a default instance, not the field defaults: particles.radius is None until __post_init__ makes it 1.0
-    return {name: {key: _canonical(value) for key, value in dataclasses.asdict(cls()).items()}
-            for name, cls in PHYSICS_SECTIONS.items()}
-
-
-def legacy_statepoint_id(config: Config) -> str:
-    """The id campaign folders had before ringlmp hashed the whole statepoint: the non-default fields only."""
-    defaults = _defaults()
-    hashed = {}
-    for name, values in _canonical(physics_dict(config)).items():
-        changed = {key: value for key, value in values.items() if defaults.get(name, {}).get(key, object()) != value}
-        if changed:
-            hashed[name] = changed
-    text = json.dumps(hashed, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
-
-
-def same_physics(a: dict, b: dict) -> bool:
-    """Whether two physics dicts (to_dict form, e.g. from statepoint.json) describe the same statepoint."""
-    return _canonical(a) == _canonical(b)
 
 
 @dataclass(frozen=True)
@@ -155,9 +102,9 @@ def _set_key(data: dict, key: str, value: Any, where: str) -> None:
     if len(parts) != 2 or not all(parts):
         raise CampaignError(f"{where}: key {key!r} must be \"section.field\", e.g. \"cohesion.strength\"")
     section, name = parts
-    if section == RUN_CONTROL:
+    if section == RUN_CONTROL and name != "timestep":
         raise CampaignError(f"{where}: {key!r} is run control, not physics; statepoints differ only in physics "
-                            "(set [base.run] once for the whole campaign)")
+                            "and run.timestep (set [base.run] once for the whole campaign)")
     data.setdefault(section, {})
     if not isinstance(data[section], dict):
         raise CampaignError(f"{where}: base section [{section}] is not a table")

@@ -28,8 +28,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ringlmp.campaign.spec import Campaign, Statepoint, legacy_statepoint_id, same_physics
+from ringlmp.campaign.spec import Campaign, Statepoint
 from ringlmp.run_folder import CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, read_status
+from ringlmp.statepoint import legacy_statepoint_id, same_physics
 from ringlmp.watch import still_stopped
 
 STATEPOINT_NAME = "statepoint.json"

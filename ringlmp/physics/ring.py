@@ -12,9 +12,19 @@ from ringlmp.physics.hill import peculiar_velocities
 TOOMRE_Q_COEFFICIENT = 3.36  # Q = sigma_x Omega / (3.36 G Sigma) for a collisional-particle (stellar-like) disk
 
 
+def mean_sphere_volume(radius_cubed_mean):
+    """4/3 pi <R^3>, m^3: the mean volume of spheres whose radii have third moment <R^3> (m^3)."""
+    return 4.0 / 3.0 * math.pi * radius_cubed_mean
+
+
+def sphere_volume(radius):
+    """4/3 pi R^3, m^3; radius in m (scalar or array)."""
+    return mean_sphere_volume(np.asarray(radius, dtype=float) ** 3)
+
+
 def sphere_mass(radius, density):
     """4/3 pi R^3 rho, kg; radius in m, density in kg m^-3 (scalars or arrays)."""
-    return 4.0 / 3.0 * math.pi * np.asarray(radius, dtype=float) ** 3 * density
+    return sphere_volume(radius) * density
 
 
 def surface_density(tau_dyn: float, radius: float, density: float) -> float:

@@ -8,8 +8,9 @@ import math
 import pytest
 
 from ringlmp.campaign import from_mapping, load_campaign, statepoint_id
-from ringlmp.campaign.spec import CampaignError, expand, legacy_statepoint_id
+from ringlmp.campaign.spec import CampaignError, expand
 from ringlmp.config import from_dict
+from ringlmp.statepoint import legacy_statepoint_id
 
 BASE = {"patch": {"size_m": [30.0, 30.0], "tau_dyn": 0.5}, "gravity": {"enabled": False},
         "cohesion": {"model": "bridge"}, "run": {"orbits": 0.002}}
@@ -150,3 +151,15 @@ def test_shipped_presets_validate_and_mini_keeps_the_papers_escape_speeds(tmp_pa
         assert soft.cohesion_force > 0.0
         assert soft.cohesion_force / math.sqrt(soft.k_n) == pytest.approx(
             unsoftened.cohesion_force / math.sqrt(unsoftened.k_n), rel=1e-12)
+
+
+def test_a_given_timestep_is_part_of_the_statepoint():
+    config = from_dict(BASE)
+    given = config.replace(run={"timestep": 0.01})
+    assert statepoint_id(given) != statepoint_id(config)
+    assert statepoint_id(given) != statepoint_id(config.replace(run={"timestep": 0.005}))
+    assert statepoint_id(config.replace(run={"timestep": "auto"})) == statepoint_id(config)
+    study = campaign({"run.timestep": [0.01, 0.005]})
+    assert [sp.config.run.timestep for sp in study.statepoints] == [0.01, 0.005]
+    assert len({sp.id for sp in study.statepoints}) == 2
+    assert study.statepoints[0].to_json()["physics"]["run"] == {"timestep": 0.01}

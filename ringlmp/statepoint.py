@@ -1,0 +1,70 @@
+"""A statepoint: the physics of one run (every config section but run control, plus a given run.timestep) and its
+id, a stable hash of the whole of it in canonical form (numbers as floats, keys sorted), so the same physics
+always gets the same id whatever its spelling (1000 vs 1000.0, defaults given or not), and a changed default gives
+changed physics a new id. Campaign run directories are named by it; a run folder records it in status.json, so a
+resume can tell edited physics even when the trajectory is gone (docs/campaign.md, docs/design.md "Guarantees").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from typing import Any
+
+from ringlmp.config import PHYSICS_SECTIONS, Config
+
+RUN_CONTROL = "run"
+HASH_LENGTH = 12
+
+
+def _canonical(value: Any) -> Any:
+    """Numbers as floats (1000 and 1000.0 are the same physics), lists and dicts recursively, keys sorted."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, (list, tuple)):
+        return [_canonical(item) for item in value]
+    if isinstance(value, dict):
+        return {key: _canonical(value[key]) for key in sorted(value)}
+    raise TypeError(f"cannot hash {type(value).__name__}")
+
+
+def physics_dict(config: Config) -> dict[str, dict[str, Any]]:
+    """The statepoint: every physics section, and run.timestep when one is given (the automatic timestep follows
+    from the hashed physics; a given one is physics a resume keeps frozen, so runs that differ in it differ)."""
+    data = {name: values for name, values in config.to_dict().items() if name != RUN_CONTROL}
+    if config.run.timestep != "auto":
+        data[RUN_CONTROL] = {"timestep": config.run.timestep}
+    return data
+
+
+def statepoint_id(config: Config) -> str:
+    """Stable hash (sha256, first 12 hex digits) of the config's whole physics in canonical JSON."""
+    text = json.dumps(_canonical(physics_dict(config)), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
+
+
+def _defaults() -> dict[str, dict[str, Any]]:
+    """Each physics field's declared default, in to_dict form (for the legacy ids only)."""
+    # from a default instance, not the field defaults: particles.radius is None until __post_init__ makes it 1.0
+    return {name: {key: _canonical(value) for key, value in dataclasses.asdict(cls()).items()}
+            for name, cls in PHYSICS_SECTIONS.items()}
+
+
+def legacy_statepoint_id(config: Config) -> str:
+    """The id campaign folders had before ringlmp hashed the whole statepoint: the non-default fields only."""
+    defaults = _defaults()
+    hashed = {}
+    for name, values in _canonical(physics_dict(config)).items():
+        changed = {key: value for key, value in values.items() if defaults.get(name, {}).get(key, object()) != value}
+        if changed:
+            hashed[name] = changed
+    text = json.dumps(hashed, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
+
+
+def same_physics(a: dict, b: dict) -> bool:
+    """Whether two physics dicts (to_dict form, e.g. from statepoint.json) describe the same statepoint."""
+    return _canonical(a) == _canonical(b)
