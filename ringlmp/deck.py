@@ -18,8 +18,9 @@ from ringlmp.contacts import ContactParameters, contact_parameters, jkr_paramete
 from ringlmp.gravity import NEIGHBOR_SKIN_RADII, PPPMSettings, charge_per_mass
 from ringlmp.initial_state import ParticleState
 from ringlmp.io.dump import DUMP_COLUMNS
-from ringlmp.physics.hill import hill_to_lammps
 from ringlmp.physics.constants import SHEAR_RATE
+from ringlmp.physics.hill import hill_to_lammps
+from ringlmp.physics.ring import sphere_volume
 from ringlmp.plan import RunPlan
 
 DECK_NAME = "in.lmp"
@@ -29,9 +30,12 @@ CHECKPOINT_STEM = "checkpoint"
 TEMPLATE_NAME = "ring_patch.lmp.j2"
 
 
-def checkpoint_name(lammps_step: int) -> str:
-    """File name of the checkpoint (LAMMPS restart file) written at a LAMMPS step."""
-    return f"{CHECKPOINT_STEM}.{lammps_step}.restart"
+PARTIAL_SUFFIX = ".partial"  # the driver's LAMMPS writes checkpoint.<step>.restart.partial; renamed once complete
+
+
+def checkpoint_name(lammps_step: int, partial: bool = False) -> str:
+    """File name of the checkpoint (LAMMPS restart file) written at a LAMMPS step (partial: while being written)."""
+    return f"{CHECKPOINT_STEM}.{lammps_step}.restart" + (PARTIAL_SUFFIX if partial else "")
 
 
 def template_directory() -> Path:
@@ -297,7 +301,7 @@ def render_deck(plan: RunPlan, *, standalone: bool, restart_file: str | None = N
         neighbor_commands=neighbor_commands(config, plan.gravity is not None), neigh_bounds=neighbor_list_bounds(plan), pair_style=pair_style, pair_coeffs=tuple(pair_coeffs),
         gravity_commands=kspace, run_style=run_style, tilt_rate=_fmt(tilt_rate(config)),
         hill_keywords=hill_keywords, output_interval=steps.output_every, checkpoint_interval=steps.checkpoint_every,
-        checkpoint_pattern=_path(directory, f"{CHECKPOINT_STEM}.*.restart"), standalone=standalone,
+        checkpoint_pattern=_path(directory, checkpoint_name("*", partial=not standalone)), standalone=standalone,
         dump_file=DUMP_NAME, dump_columns=" ".join(DUMP_COLUMNS), run_steps=steps.n_lammps_steps,
         respa=plan.respa_inner > 1,
         stress_fix=stress_fix_command(plan, contact) if config.run.viscosity else "",
@@ -318,7 +322,7 @@ def write_data_file(path: Path, plan: RunPlan, particles: ParticleState) -> None
     # Hill image offset s (radial image at y - s) is LAMMPS tilt xy = -s.
     tilt = (-particles.image_offset + 0.5 * length_y) % length_y - 0.5 * length_y
     positions[:, 2] = (positions[:, 2] + 0.5 * height) % height - 0.5 * height
-    densities = particles.masses / (4.0 / 3.0 * np.pi * particles.radii**3)
+    densities = particles.masses / sphere_volume(particles.radii)
     charges = particles.masses * (charge_per_mass() if plan.gravity is not None else 0.0)
     n = particles.n_particles
     lines = [f"ringlmp {__version__} initial particles (LAMMPS axes X = y_hill, Y = -x_hill, Z = z; SI)", "",

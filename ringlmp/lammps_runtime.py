@@ -99,3 +99,15 @@ def new_lammps(cmdargs: list[str] | None = None, required_styles=CORE_STYLES + P
         raise LammpsUnavailable(f"LAMMPS lacks the styles {', '.join(missing)} after loading {path}; "
                                 "rebuild ringlmp against lammps==2025.7.22.4.0 (pip install --force-reinstall .)")
     return lmp
+
+
+def restart_problem(path: Path) -> str | None:
+    """Why LAMMPS cannot read the restart file `path` (its ERROR line), or None if it reads; checked by the wheel's
+    serial lmp in a process of its own, so a broken file cannot take this process (or its MPI) down with it."""
+    import subprocess
+    result = subprocess.run([str(lmp_executable()), "-nocite", "-log", "none"], input=f'read_restart "{path}"\n',
+                            capture_output=True, text=True, env=subprocess_environment(), timeout=600)
+    if result.returncode == 0:
+        return None
+    errors = [line.strip() for line in (result.stdout + result.stderr).splitlines() if "ERROR" in line]
+    return errors[0] if errors else f"lmp exited with code {result.returncode}"

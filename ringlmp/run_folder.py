@@ -2,8 +2,9 @@
 that are atomic and never left half written, and the checks a resume must pass (docs/design.md, "Guarantees").
 
 Layout: config.toml (the run's config, absolute paths), in.lmp + initial.data (the standalone deck), trajectory.h5,
-log.lammps, status.json, checkpoint.<step>.restart (the last good one), snapshot.png, and .lock while a process
-owns the folder.
+log.lammps, status.json (progress, and the statepoint id of the physics the run started with: a resume refuses a
+config.toml edited into other physics even when the trajectory is gone), checkpoint.<step>.restart (the last good
+one), snapshot.png, and .lock while a process owns the folder.
 """
 
 from __future__ import annotations
@@ -11,11 +12,13 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import shutil
 import tomllib
 from pathlib import Path
 
 from ringlmp.config import Config, ConfigError, from_dict, load
 from ringlmp.io.h5md import open_file
+from ringlmp.statepoint import statepoint_id
 
 CONFIG_NAME = "config.toml"
 TRAJECTORY_NAME = "trajectory.h5"
@@ -31,7 +34,8 @@ class RunFolderError(RuntimeError):
 
 
 # the fields of status.json that resume arithmetic reads, and their JSON types
-STATUS_FIELD_TYPES = {"step": (int, float), "checkpoint": (str,), "state": (str,), "orbits_done": (int, float)}
+STATUS_FIELD_TYPES = {"step": (int, float), "checkpoint": (str,), "state": (str,), "orbits_done": (int, float),
+                      "statepoint": (str,)}
 
 
 def read_status(out_dir: Path) -> dict:
@@ -62,6 +66,28 @@ def write_json_atomic(path: Path, data: dict) -> None:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def write_json_in_place(path: Path, data: dict) -> None:
+    """Overwrite `path` with `data` as JSON without a temporary file: the fallback of a full disk, where a status
+    of a few hundred bytes still fits in the blocks the old one holds (not atomic; read_status names a torn one)."""
+    with open(path, "r+" if path.exists() else "w") as handle:
+        handle.write(json.dumps(data, indent=2))
+        handle.truncate()
+
+
+DISK_MARGIN_BYTES = 1 << 20  # log.lammps, status.json and snapshot.png growth beyond a frame and a checkpoint
+
+
+def disk_space_problem(out_dir: Path, frame_bytes: int, checkpoint_bytes: int) -> str | None:
+    """Why the next output may not fit on the disk of `out_dir` (None if it fits): a frame and a checkpoint (the
+    new one is written before the old one goes), twice over, plus DISK_MARGIN_BYTES."""
+    free = shutil.disk_usage(out_dir).free
+    needed = 2 * (frame_bytes + checkpoint_bytes) + DISK_MARGIN_BYTES
+    if free >= needed:
+        return None
+    return (f"the disk of {out_dir} is nearly full ({free / 2**20:.2f} MiB free, the next frame and checkpoint "
+            f"need {needed / 2**20:.2f} MiB with margin)")
 
 
 def checkpoint_step(path: Path) -> int | None:
@@ -145,7 +171,8 @@ def refuse_overwrite(out_dir: Path, config_toml: str | None = None) -> None:
 def clear_run_files(out_dir: Path) -> None:
     """Remove the run files of a previous run (asked for with --force)."""
     out_dir = Path(out_dir)
-    for name in existing_run_files(out_dir) + [SNAPSHOT_NAME, "dump.lammpstrj", ".plan.pickle"]:
+    partial = [p.name for p in out_dir.glob(f"{CHECKPOINT_GLOB}.partial")]
+    for name in existing_run_files(out_dir) + partial + [SNAPSHOT_NAME, "dump.lammpstrj", ".plan.pickle"]:
         (out_dir / name).unlink(missing_ok=True)
 
 
@@ -170,6 +197,11 @@ def resumed_config(out_dir: Path, requested: Config | None) -> Config:
     recorded = _recorded_config(out_dir)
     if recorded is not None:
         _refuse_changes(recorded, stored, f"{saved} was edited after the run started")
+    started_as = read_status(out_dir).get("statepoint")
+    if started_as is not None and started_as != statepoint_id(stored):
+        raise RunFolderError(f"cannot resume: {saved} was edited after the run started (its physics has statepoint "
+                             f"{statepoint_id(stored)}, the run's is {started_as}, status.json); "
+                             f"{PHYSICS_CHANGE_HINT}")
     if requested is None:
         return stored
     _refuse_changes(stored, requested, "the given config differs from the run's")

@@ -34,11 +34,16 @@ from ringlmp.plan import RunPlan, make_plan
 from ringlmp.progress import Progress
 from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,
                                 RunFolderError, checkpoint_step, clear_run_files, newest_checkpoint, read_status,
-                                refuse_overwrite, resumed_config, write_json_atomic)
+                                refuse_overwrite, resumed_config, write_json_atomic,
+                                write_json_in_place, disk_space_problem)
+from ringlmp.statepoint import statepoint_id
 from ringlmp.watch import BlowUp, EquilibriumStop, check_frame, reference_energy, still_stopped
 
 WORKER_ENV = "RINGLMP_MPI_WORKER"
 PLAN_NAME = ".plan.pickle"
+FRAME_BYTES_PER_PARTICLE = 80  # a frame's position, velocity, angular velocity and id (float64/int64)
+FRAME_BYTES_FIXED = 4096  # its observables and HDF5 chunk records
+RESTART_BYTES_PER_PARTICLE = 400  # a first checkpoint's size, bytes per particle (measured ~170 without gravity)
 
 
 class Stopped(KeyboardInterrupt):
@@ -260,14 +265,20 @@ class Simulation:
 
     @property
     def lammps_step(self) -> int:
-        """LAMMPS steps done so far (from LAMMPS if it runs, else from status.json)."""
+        """LAMMPS steps done so far (from LAMMPS if it runs, else from status.json, else the newest checkpoint's)."""
         if self.lmp is not None:
             return int(self.lmp.extract_global("ntimestep"))
-        return int(read_status(self.out_dir).get("step") or 0)
+        status = read_status(self.out_dir)
+        if status.get("step") is not None:
+            return int(status["step"])
+        newest = newest_checkpoint(self.out_dir) if self.resume else None
+        return checkpoint_step(newest) if newest is not None else 0
 
     def run_to_step(self, target_step: int) -> "Simulation":
         """Advance until LAMMPS step `target_step` (see run)."""
         self._refuse_if_closed()
+        if self.resume and not self.worker and self.lmp is None:
+            self._set_aside_unreadable_checkpoints()
         if self.config.run.ranks > 1 and not self.worker:
             return self._run_under_mpiexec(target_step)
         try:
@@ -292,6 +303,7 @@ class Simulation:
         self._segment_start = int(self.lmp.extract_global("ntimestep"))
         self._status = {**read_status(self.out_dir), "pid": os.getpid()}  # every rank: the same reference energy
         self._status.pop("error", None)
+        self._status["statepoint"] = statepoint_id(self.config)  # resumed_config has checked it against the run's
         if checkpoint is None:
             state = self.state()
             self._status["reference_energy"] = reference_energy(state, self.config)
@@ -343,6 +355,22 @@ class Simulation:
         os.replace(self.trajectory_path, aside)
         print(f"ringlmp: {self.out_dir} has no checkpoint to resume from: starting at step 0, its trajectory kept as "
               f"{aside.name}", file=sys.stderr)
+
+    def _set_aside_unreadable_checkpoints(self) -> None:
+        """Without a status.json naming the checkpoint (it was lost), the newest checkpoint may be one a crash or a
+        full disk cut short: rename each that LAMMPS cannot read, newest first, to <name>.unreadable until one reads,
+        so the run (every rank alike) resumes from the newest good one and nothing is deleted."""
+        from ringlmp.lammps_runtime import restart_problem
+        if read_status(self.out_dir).get("checkpoint"):
+            return
+        while (newest := newest_checkpoint(self.out_dir)) is not None:
+            problem = restart_problem(newest)
+            if problem is None:
+                return
+            aside = newest.with_name(f"{newest.name}.unreadable")
+            os.replace(newest, aside)
+            print(f"ringlmp: {newest} cannot be read ({problem}); kept as {aside.name}, trying the one before",
+                  file=sys.stderr)
 
     def _resume_checkpoint(self) -> str | None:
         """The checkpoint to resume from: status.json's, else the newest in the folder; None to start afresh."""
@@ -406,6 +434,7 @@ class Simulation:
                             enabled=self.show_progress and self.rank == 0)
         equilibrated = False
         while step < target_step:
+            self._refuse_a_full_disk(step)
             chunk_end = min((step // out_every + 1) * out_every, target_step)
             if self.plan.respa_inner > 1:
                 options = " post no"  # rRESPA refuses pre no: each chunk is set up anew (as `run N every M`)
@@ -417,7 +446,7 @@ class Simulation:
                 try:
                     self._write_frame(self.state())
                 except BlowUp as err:
-                    (self.out_dir / deck.checkpoint_name(step)).unlink(missing_ok=True)  # never keep a bad state
+                    (self.out_dir / deck.checkpoint_name(step, partial=True)).unlink(missing_ok=True)  # never kept
                     good = self._status.get("checkpoint")
                     kept = f"the last good checkpoint {good} is kept" if good else \
                         "no checkpoint was written before it: fix the settings and start again (--force)"
@@ -427,7 +456,7 @@ class Simulation:
             at_checkpoint = step % ckpt_every == 0 or step == target_step or equilibrated
             if at_checkpoint:
                 if step % ckpt_every != 0:  # the segment's end: the deck's `restart` did not write this one
-                    self._execute(f'write_restart "{self.out_dir / deck.checkpoint_name(step)}"')
+                    self._execute(f'write_restart "{self.out_dir / deck.checkpoint_name(step, partial=True)}"')
                 self._keep_checkpoint(step)
             self._status.update(step=step, orbits_done=steps.orbits(step), updated=time.time())
             if equilibrated:
@@ -453,10 +482,35 @@ class Simulation:
         if self.rank == 0:
             self.write_snapshot()
 
+    def _refuse_a_full_disk(self, step: int) -> None:
+        """Stop before a chunk whose frame and checkpoint may not fit on the disk (a write cut short by a full disk
+        leaves a damaged trajectory and LAMMPS does not notice a short restart file): SimulationError naming the
+        free space and the checkpoint kept. Rank 0 alone writes, so it alone decides; under MPI its error exit makes
+        hydra end the other ranks, and the parent reports status.json's error."""
+        if self.rank != 0:
+            return
+        n = self.config.n_particles
+        checkpoint = self.out_dir / self._status.get("checkpoint", "-")
+        checkpoint_bytes = checkpoint.stat().st_size if checkpoint.is_file() else RESTART_BYTES_PER_PARTICLE * n
+        problem = disk_space_problem(self.out_dir, FRAME_BYTES_PER_PARTICLE * n + FRAME_BYTES_FIXED,
+                                     checkpoint_bytes)
+        if problem is not None:
+            good = self._status.get("checkpoint")
+            kept = f"its checkpoint {good} is kept" if good else "no checkpoint was written yet"
+            raise SimulationError(f"stopped {self.out_dir} at step {step} ({self.plan.schedule.orbits(step):.4g} "
+                                  f"orbits): {problem}; {kept}: free space and resume with `ringlmp run --resume "
+                                  f"{self.out_dir}`")
+
     def _keep_checkpoint(self, step: int) -> None:
+        """Give the complete restart file (LAMMPS wrote it as .partial) its name, on disk before the rename, so a
+        checkpoint.<step>.restart is never a half-written one; status names it, then the older one goes."""
         if self.rank != 0:
             return
         name = deck.checkpoint_name(step)
+        partial = self.out_dir / deck.checkpoint_name(step, partial=True)
+        with open(partial, "rb") as handle:
+            os.fsync(handle.fileno())
+        os.replace(partial, self.out_dir / name)
         self._status.update(checkpoint=name, checkpoint_step=step)
         self._write_status()  # status names the new checkpoint before the old one goes
         for path in self.out_dir.glob(f"{deck.CHECKPOINT_STEM}.*.restart"):
@@ -481,7 +535,10 @@ class Simulation:
         try:
             write_json_atomic(self.out_dir / STATUS_NAME, status)
         except OSError:
-            pass
+            try:
+                write_json_in_place(self.out_dir / STATUS_NAME, status)  # a full disk: the old status's blocks
+            except OSError:
+                pass
 
     def _run_under_mpiexec(self, target_step: int) -> "Simulation":
         from ringlmp.lammps_runtime import mpiexec

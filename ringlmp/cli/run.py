@@ -46,11 +46,16 @@ def _cmd_run(args) -> int:
     from ringlmp.simulation import Simulation
     if args.resume:
         if args.config and args.out is None and not Path(args.config).is_dir():
-            raise ConfigError("--resume needs the run directory: ringlmp run --resume DIR")
+            raise ConfigError("--resume needs the run directory: ringlmp run --resume DIR (or CONFIG --resume "
+                              "--out DIR to resume with CONFIG's run control)")
+        given = args.config if args.out is not None else None  # ringlmp run CONFIG --resume --out DIR
         out = Path(args.out or args.config or DEFAULT_OUT)
         requested, overrides = None, _run_overrides(args)
-        if overrides and (out / CONFIG_NAME).is_file():
-            # the folder's own config: a resume starts from its checkpoint, so patch.initial_state is not read
+        # a resume starts from its checkpoint, so patch.initial_state is not read (config.load, not ringlmp.load);
+        # the given config's physics must be the run's (resumed_config refuses a change), its run control is used
+        if given is not None:
+            requested = load_config(given).replace(run=overrides) if overrides else load_config(given)
+        elif overrides and (out / CONFIG_NAME).is_file():
             requested = load_config(out / CONFIG_NAME).replace(run=overrides)
         simulation = Simulation(requested, out, resume=True)
     else:
@@ -76,12 +81,17 @@ def _cmd_run(args) -> int:
 
 def _cmd_render(args) -> int:
     from ringlmp.plan import make_plan
-    from ringlmp.run_folder import refuse_overwrite
+    from ringlmp.run_folder import FolderLock, refuse_overwrite
     from ringlmp.simulation import render_folder
     config = _config(args.config, {})
-    if not args.force:
-        refuse_overwrite(Path(args.out), config.to_toml())
-    deck_path = render_folder(make_plan(config), Path(args.out))
+    lock = FolderLock(Path(args.out))  # never into a folder a run is writing, --force or not
+    lock.acquire()
+    try:
+        if not args.force:
+            refuse_overwrite(Path(args.out), config.to_toml())
+        deck_path = render_folder(make_plan(config), Path(args.out))
+    finally:
+        lock.release()
     print(f"ringlmp: wrote {deck_path} and its data file; run it there with: lmp -in {deck_path.name}")
     return 0
 

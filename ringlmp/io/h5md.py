@@ -245,11 +245,14 @@ def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parame
     if path.exists():
         os.replace(path, damaged)
     frames = []
+    padded = _padded_copy(damaged) if damaged.exists() else None
+    source, intact_bytes = padded if padded is not None else (damaged, None)
     try:
-        old = Trajectory(damaged)
-        with open_file(damaged) as h5file:
+        old = Trajectory(source)
+        with open_file(source) as h5file:
+            readable = old.n_frames if intact_bytes is None else min(old.n_frames, intact_frames(h5file, intact_bytes))
             ids = h5file[f"{PARTICLE_GROUP}/id/value"]
-            for index in range(old.n_frames):
+            for index in range(readable):
                 frame = old[index]
                 if frame.step > step:
                     break
@@ -259,6 +262,9 @@ def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parame
                 frames.append((frame, np.asarray(ids[index]), kept))
     except (TrajectoryError, OSError, KeyError, ValueError):
         pass  # keep the frames read so far
+    finally:
+        if padded is not None:
+            padded[0].unlink(missing_ok=True)
     create(path, radii, masses, parameters, config_toml, creator_version)
     omega = parameters["omega_orbit"]
     for frame, ids, kept in frames:
@@ -268,6 +274,74 @@ def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parame
                      {**frame_observables(frame.positions_hill, frame.velocities_hill, frame.angular_velocities_hill,
                                           masses, radii, omega), **kept})
     return RebuildReport(damaged=damaged, frames=len(frames))
+
+
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def stored_end_of_file(path: Path) -> int | None:
+    """The end-of-file address an HDF5 file's superblock (at byte 0) records, bytes; None if it has none there.
+
+    Superblock versions 0/1: sizes of offsets at byte 13, the addresses (base, free space, end of file, driver) from
+    byte 24 (version 0) or 28 (1); versions 2/3: size of offsets at byte 9, addresses (base, extension, end of file,
+    root) from byte 12 (HDF5 File Format Specification, "Superblock")."""
+    with open(path, "rb") as handle:
+        head = handle.read(64)
+    if len(head) < 16 or not head.startswith(HDF5_SIGNATURE):
+        return None
+    version = head[8]
+    if version in (0, 1):
+        offset_size, first = head[13], 24 if version == 0 else 28
+    elif version in (2, 3):
+        offset_size, first = head[9], 12
+    else:
+        return None
+    start = first + 2 * offset_size
+    if offset_size not in (2, 4, 8) or len(head) < start + offset_size:
+        return None
+    return int.from_bytes(head[start:start + offset_size], "little")
+
+
+def _padded_copy(path: Path) -> tuple[Path, int] | None:
+    """A file cut short (a crash, a full disk) that HDF5 refuses to open: a copy padded with zeros to the length its
+    superblock records, and the number of bytes that survived; None if `path` is not cut short."""
+    stored, size = stored_end_of_file(path), path.stat().st_size
+    if stored is None or size >= stored:
+        return None
+    copy = path.with_name(f".{path.name}.padded-{os.getpid()}")
+    with open(path, "rb") as source, open(copy, "wb") as target:
+        while block := source.read(1 << 24):
+            target.write(block)
+        target.truncate(stored)
+    return copy, size
+
+
+def intact_frames(h5file: h5py.File, intact_bytes: int) -> int:
+    """The frames of a file whose bytes from `intact_bytes` on were lost (zeros in a padded copy) that lie wholly in
+    the intact part: the longest run of frames from the first whose every chunk (of every time series' value, step
+    and time) ends before `intact_bytes`. A chunk whose index was lost cannot be located and ends the run."""
+    count = published_frames(h5file)
+    for group in _series_groups(h5file):
+        for name in ("value", "step", "time"):
+            count = min(count, _intact_rows(group[name], count, intact_bytes))
+    return count
+
+
+def _intact_rows(dataset: h5py.Dataset, rows: int, intact_bytes: int) -> int:
+    """How many leading rows (at most `rows`) of `dataset` are stored wholly before byte `intact_bytes`."""
+    if dataset.chunks is None:
+        offset = dataset.id.get_offset()
+        whole = offset is not None and offset + dataset.id.get_storage_size() <= intact_bytes
+        return rows if whole else 0
+    step = dataset.chunks[0]
+    for start in range(0, rows, step):
+        try:
+            info = dataset.id.get_chunk_info_by_coord((start,) + (0,) * (dataset.ndim - 1))
+        except (OSError, KeyError, ValueError, RuntimeError):
+            return start
+        if info.byte_offset is None or info.byte_offset + info.size > intact_bytes:
+            return start
+    return rows
 
 
 def frame_observables(positions_hill, velocities_hill, angular_velocities_hill, mass, radius, omega_orbit):

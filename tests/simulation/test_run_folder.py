@@ -108,7 +108,7 @@ def test_resume_without_status_uses_the_newest_checkpoint(tmp_path):
     checkpoint = json.loads((tmp_path / "r" / "status.json").read_text())["checkpoint"]
     (tmp_path / "r" / "status.json").unlink()
     with Simulation(None, tmp_path / "r", resume=True, progress=False) as sim:
-        assert sim.orbits_done == 0.0
+        assert sim.lammps_step == int(checkpoint.split(".")[1])  # its progress is the checkpoint's
         sim.run()
     steps = steps_of(tmp_path / "r" / "trajectory.h5")
     assert steps[0] == 0 and np.all(np.diff(steps) > 0) and steps[-1] == config.n_contact_steps
@@ -275,3 +275,34 @@ def test_a_closed_simulation_refuses_to_run_and_changes_nothing(tmp_path):
     with Simulation(None, tmp_path / "r", resume=True, progress=False) as again:  # the way to go on
         again.run(orbits=0.002)
     assert steps_of(tmp_path / "r" / "trajectory.h5")[-1] > before[-1]
+
+
+def test_resume_with_a_config_file_takes_its_run_control_and_refuses_its_physics(tmp_path):
+    with Simulation(patch(), tmp_path / "r", progress=False) as sim:
+        sim.run()
+    longer = tmp_path / "longer.toml"
+    longer.write_text(patch(orbits=0.006).to_toml())
+    result = cli("run", str(longer), "--resume", "--out", str(tmp_path / "r"))
+    assert result.returncode == 0, result.stderr
+    assert steps_of(tmp_path / "r" / "trajectory.h5")[-1] == patch(orbits=0.006).n_contact_steps
+    denser = tmp_path / "denser.toml"
+    denser.write_text(patch(orbits=0.008).replace(particles={"density": 2000.0}).to_toml())
+    before = (tmp_path / "r" / "trajectory.h5").read_bytes()
+    refused = cli("run", str(denser), "--resume", "--out", str(tmp_path / "r"))
+    assert refused.returncode != 0 and "particles.density" in refused.stderr
+    assert (tmp_path / "r" / "trajectory.h5").read_bytes() == before
+
+
+def test_render_into_a_running_folder_is_refused_even_with_force(tmp_path):
+    config_path = tmp_path / "a.toml"
+    config_path.write_text(patch(orbits=0.03).to_toml())
+    run = start_cli_run(config_path, tmp_path / "live")
+    wait_for_frames(tmp_path / "live" / "trajectory.h5", 2)
+    deck_before = (tmp_path / "live" / "in.lmp").read_text()
+    other = tmp_path / "b.toml"
+    other.write_text(patch(orbits=0.01).replace(patch={"seed": 9}).to_toml())
+    rendered = cli("render", str(other), "-o", str(tmp_path / "live"), "--force")
+    assert rendered.returncode != 0 and "in use" in rendered.stderr
+    assert (tmp_path / "live" / "in.lmp").read_text() == deck_before
+    assert run.wait(timeout=300) == 0, run.stderr
+    assert json.loads((tmp_path / "live" / "status.json").read_text())["state"] == "done"

@@ -1,0 +1,184 @@
+"""A run folder whose records were damaged or lost (a cut trajectory, a cut checkpoint, a lost status.json or
+trajectory, a full disk) resumes from what is intact, never from what is not, and refuses what it cannot check
+(docs/design.md, "Guarantees")."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import uuid
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from ringlmp import Simulation, from_dict
+from ringlmp.io import h5md
+from ringlmp.run_folder import RunFolderError
+from ringlmp.simulation import SimulationError
+
+
+def patch(**run):
+    """A 30 m patch without gravity (~140 particles): a run of 0.01 orbit takes a few seconds."""
+    return from_dict({"patch": {"size_m": [30.0, 30.0], "tau_dyn": 0.5, "seed": 3},
+                      "gravity": {"enabled": False},
+                      "run": {"orbits": 0.004, "output_interval": 50, "checkpoint_interval": 400, **run}})
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "ringlmp.cli", *args], capture_output=True, text=True)
+
+
+def frames_of(path):
+    """(steps, positions) of every published frame."""
+    with h5py.File(path, "r", locking=False) as h5file:
+        count = h5md.published_frames(h5file)
+        return (h5file["particles/ring/position/step"][:count], h5file["particles/ring/position/value"][:count])
+
+
+def test_a_cut_trajectory_keeps_its_intact_frames_bit_for_bit(tmp_path):
+    config = patch(orbits=0.004)
+    with Simulation(config, tmp_path / "r", progress=False) as sim:
+        sim.run(orbits=0.002)
+    path = tmp_path / "r" / "trajectory.h5"
+    steps_before, positions_before = frames_of(path)
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * 0.8)])  # a crash mid-write: HDF5 no longer opens the file
+    with pytest.raises(OSError):
+        h5py.File(path, "r")
+    result = cli("run", "--resume", str(tmp_path / "r"))
+    assert result.returncode == 0, result.stderr
+    kept = int(result.stderr.split("rebuilt with its ")[1].split()[0])
+    assert 1 < kept < len(steps_before)  # more than the first frame, fewer than all: the cut lost the rest
+    steps, positions = frames_of(path)
+    np.testing.assert_array_equal(steps[:kept], steps_before[:kept])
+    np.testing.assert_array_equal(positions[:kept], positions_before[:kept])  # recovered, not re-run
+    assert np.all(np.diff(steps) > 0) and steps[-1] == config.n_contact_steps
+    assert (tmp_path / "r" / "trajectory.damaged-0.h5").read_bytes() == data[: int(len(data) * 0.8)]  # kept as is
+
+
+def test_the_intact_frames_of_a_cut_file_are_those_stored_before_the_cut(tmp_path):
+    with Simulation(patch(orbits=0.002), tmp_path / "r", progress=False) as sim:
+        sim.run()
+    path = tmp_path / "r" / "trajectory.h5"
+    data = path.read_bytes()
+    assert h5md.stored_end_of_file(path) == len(data)
+    counts = []
+    for fraction in (0.3, 0.6, 0.9, 1.0):
+        cut = tmp_path / f"cut-{fraction}.h5"
+        cut.write_bytes(data[: int(len(data) * fraction)])
+        padded = h5md._padded_copy(cut)
+        if fraction == 1.0:
+            assert padded is None  # an intact file needs no padding
+            counts.append(len(frames_of(path)[0]))
+            continue
+        with h5py.File(padded[0], "r") as h5file:
+            counts.append(h5md.intact_frames(h5file, padded[1]))
+            value = h5file["particles/ring/position/value"]
+            for index in range(counts[-1]):  # every frame called intact lies wholly before the cut
+                info = value.id.get_chunk_info_by_coord((index, 0, 0))
+                assert info.byte_offset + info.size <= padded[1]
+    assert counts == sorted(counts) and counts[-1] > counts[-2]
+
+
+def test_with_status_lost_a_cut_newest_checkpoint_is_set_aside_for_the_older_good_one(tmp_path):
+    config = patch(orbits=0.004)
+    with Simulation(config, tmp_path / "r", progress=False) as sim:
+        sim.run(orbits=0.002)
+    status = json.loads((tmp_path / "r" / "status.json").read_text())
+    good = tmp_path / "r" / status["checkpoint"]
+    newer = tmp_path / "r" / f"checkpoint.{status['checkpoint_step'] + 300}.restart"
+    newer.write_bytes(good.read_bytes()[: good.stat().st_size // 2])  # cut short, and newer than the good one
+    (tmp_path / "r" / "status.json").unlink()
+    result = cli("run", "--resume", str(tmp_path / "r"))
+    assert result.returncode == 0, result.stderr
+    assert "cannot be read" in result.stderr and (tmp_path / "r" / f"{newer.name}.unreadable").is_file()
+    steps, _ = frames_of(tmp_path / "r" / "trajectory.h5")
+    assert status["checkpoint_step"] in steps and np.all(np.diff(steps) > 0)
+    assert steps[-1] == config.n_contact_steps
+
+
+def test_resume_below_progress_with_status_lost_changes_nothing(tmp_path):
+    with Simulation(patch(), tmp_path / "r", progress=False) as sim:
+        sim.run()
+    (tmp_path / "r" / "status.json").unlink()
+    names = ("config.toml", "trajectory.h5", "log.lammps")
+    before = {name: (tmp_path / "r" / name).read_bytes() for name in names}
+    result = cli("run", "--resume", str(tmp_path / "r"), "--orbits", "0.001")
+    assert result.returncode == 0 and "nothing to do" in result.stderr, result.stderr
+    assert {name: (tmp_path / "r" / name).read_bytes() for name in names} == before
+
+
+def test_edited_physics_is_refused_even_with_the_trajectory_gone(tmp_path):
+    with Simulation(patch(), tmp_path / "r", progress=False) as sim:
+        sim.run(orbits=0.002)
+    (tmp_path / "r" / "trajectory.h5").unlink()
+    (tmp_path / "r" / "config.toml").write_text(patch().replace(particles={"density": 2000.0}).to_toml())
+    with pytest.raises(RunFolderError, match="edited after the run started.*statepoint"):
+        Simulation(None, tmp_path / "r", resume=True, progress=False)
+    (tmp_path / "r" / "config.toml").write_text(patch(orbits=0.003).to_toml())  # run control only: accepted
+    with Simulation(None, tmp_path / "r", resume=True, progress=False) as sim:
+        sim.run()
+    assert sim.orbits_done == pytest.approx(0.003, rel=1e-3)
+
+
+def test_a_nearly_full_disk_stops_the_run_cleanly_and_it_resumes_once_space_is_free(tmp_path, monkeypatch):
+    from ringlmp import run_folder
+    real = shutil.disk_usage
+    calls = {"n": 0}
+
+    def filling(path):
+        calls["n"] += 1
+        usage = real(path)
+        return usage._replace(free=1000) if calls["n"] > 5 else usage  # the disk fills after five chunks
+
+    monkeypatch.setattr(run_folder.shutil, "disk_usage", filling)
+    config = patch(orbits=0.004, checkpoint_interval=100)
+    with pytest.raises(SimulationError, match=r"nearly full \(0\.00 MiB free.*checkpoint\.\d+\.restart is kept"):
+        Simulation(config, tmp_path / "r", progress=False).run()
+    status = json.loads((tmp_path / "r" / "status.json").read_text())
+    assert status["state"] == "failed" and "resume" in status["error"]
+    steps_before, _ = frames_of(tmp_path / "r" / "trajectory.h5")
+    assert list(steps_before) == [50 * i for i in range(6)]  # every frame written before the stop is there
+    monkeypatch.setattr(run_folder.shutil, "disk_usage", real)
+    with Simulation(None, tmp_path / "r", resume=True, progress=False) as sim:
+        sim.run()
+    steps, _ = frames_of(tmp_path / "r" / "trajectory.h5")
+    assert np.all(np.diff(steps) > 0) and steps[-1] == config.n_contact_steps
+
+
+def _small_filesystem(size: str) -> Path | None:
+    """A tmpfs of `size` (None where mounting is not allowed)."""
+    mount_point = Path("/tmp") / f"ringlmp-full-{uuid.uuid4().hex[:8]}"
+    mount_point.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mount_point)],
+                      capture_output=True).returncode != 0:
+        mount_point.rmdir()
+        return None
+    return mount_point
+
+
+def test_a_real_full_disk_gives_one_line_and_a_resumable_folder(tmp_path):
+    mount_point = _small_filesystem("1600k")
+    if mount_point is None:
+        pytest.skip("cannot mount a small tmpfs here (needs root)")
+    try:
+        config_path = tmp_path / "c.toml"
+        config_path.write_text(patch(orbits=0.01).to_toml())
+        out = mount_point / "r"
+        result = cli("run", str(config_path), "--out", str(out))
+        assert result.returncode == 1 and "Traceback" not in result.stderr and "HDF5" not in result.stderr
+        errors = [line for line in result.stderr.splitlines() if "error" in line]
+        assert len(errors) == 1 and "nearly full" in errors[0]
+        assert json.loads((out / "status.json").read_text())["state"] == "failed"
+        subprocess.run(["mount", "-o", "remount,size=20m", str(mount_point)], check=True)
+        resumed = cli("run", "--resume", str(out))
+        assert resumed.returncode == 0, resumed.stderr
+        steps, _ = frames_of(out / "trajectory.h5")
+        assert np.all(np.diff(steps) > 0) and steps[-1] == patch(orbits=0.01).n_contact_steps
+    finally:
+        subprocess.run(["umount", str(mount_point)], capture_output=True)
+        mount_point.rmdir()
