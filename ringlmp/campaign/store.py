@@ -234,8 +234,9 @@ def clear_launch(directory: Path) -> None:
 
 def run_command(python: str, directory: Path, run: RunState | None) -> list[str]:
     """`ringlmp run` for a fresh run, `ringlmp run --resume` (to the campaign's orbits and early stop) for a killed
-    one."""
-    if run is not None and run.state == "killed" and (directory / STATUS_NAME).is_file():
+    one and a retried failed one: a resume goes on from the last checkpoint, or, with none, starts at step 0 with
+    the old trajectory kept aside, so a retry never deletes what the failed run wrote."""
+    if run is not None and run.state in ("killed", "failed") and (directory / STATUS_NAME).is_file():
         control = run.statepoint.config.run
         return [python, "-m", "ringlmp.cli", "run", "--resume", str(directory), "--orbits", repr(control.orbits),
                 "--stop-after-equilibrium", "false" if control.stop_after_equilibrium is False
@@ -247,10 +248,8 @@ def run_command(python: str, directory: Path, run: RunState | None) -> list[str]
 def launch(run: RunState, python: str, executor: str, **extra) -> subprocess.Popen:
     """Start `ringlmp run` (fresh or --resume) for the run as a subprocess logging to run.out/run.err."""
     directory = run.directory
-    if run.state == "failed":  # a retried failure starts afresh
+    if run.state == "failed":  # a retried failure: its launch record goes, its files stay (run_command)
         clear_launch(directory)
-        (directory / STATUS_NAME).unlink(missing_ok=True)
-        run = RunState(run.statepoint, directory, "pending", 0.0, run.orbits_total)
     command = run_command(python, directory, run)
     env = dict(os.environ, OMP_NUM_THREADS="1")
     with open(directory / STDOUT_NAME, "ab") as out, open(directory / STDERR_NAME, "ab") as err:

@@ -1,7 +1,8 @@
 """One Slurm array task: `python -m ringlmp.campaign.task MANIFEST INDEX` runs the manifest's run number INDEX.
 
 The task looks at the run's own files: done -> nothing to do; killed (a checkpoint or a started status) -> resume;
-pending -> start; failed -> start afresh only if the submission asked to retry failures, else report it.
+pending -> start; failed -> resume (from its checkpoint, its files kept) only if the submission asked to retry
+failures, else report it.
 """
 
 from __future__ import annotations

@@ -117,7 +117,9 @@ def _configure_sweep(sweep) -> None:
     sweep.add_argument("--max-cores", type=int, help="local core budget (default: os.cpu_count())")
     sweep.add_argument("--dry-run", action="store_true",
                        help="validate and prepare run directories (slurm: write the array script) without running")
-    sweep.add_argument("--retry-failed", action="store_true", help="also start failed runs again, from scratch")
+    sweep.add_argument("--retry-failed", action="store_true",
+                       help="also retry failed runs: each resumes from its last checkpoint (from step 0 with its "
+                       "old trajectory kept aside if it has none); nothing it wrote is deleted")
     sweep.add_argument("--partial", action="store_true",
                        help="report: also runs still running, paused, killed or failed, from the frames written so far")
     sweep.add_argument("--out", metavar="DIR",

@@ -12,7 +12,7 @@ import time
 import h5py
 import pytest
 
-from ringlmp.campaign import load_campaign, run_local, states
+from ringlmp.campaign import load_campaign, run_local, states, store
 from ringlmp.cli import main as sweep_main
 from ringlmp.campaign.spec import CampaignError
 
@@ -140,3 +140,28 @@ def test_two_executors_on_one_campaign_start_each_run_once(tiny_campaign):
     started = [line.split()[3] for log in logs for line in log.splitlines() if "sweep: starting" in line]
     assert sorted(started) == sorted(sp.id for sp in campaign.statepoints)  # each run launched exactly once
     assert all(process.returncode == 0 for process in executors), logs
+
+
+def test_a_retried_failure_resumes_from_its_checkpoint_and_keeps_its_frames(tiny_campaign):
+    """A run that failed half-way (a full disk, a lost node) is resumed by --retry-failed, not started afresh:
+    the frames it wrote stay bit for bit and the run ends at the campaign's orbits."""
+    from ringlmp import Simulation
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]', orbits=0.004))
+    run_dir = campaign.run_directory(campaign.statepoints[0])
+    store.prepare(campaign, log=lambda *_: None)  # the campaign's run folder (config.toml, statepoint.json)
+    with Simulation(campaign.statepoints[0].config, run_dir, progress=False) as sim:
+        sim.run(orbits=0.002)
+    status_path = run_dir / "status.json"
+    status = json.loads(status_path.read_text())
+    status.update(state="failed", error="No space left on device")
+    status_path.write_text(json.dumps(status))
+    with h5py.File(run_dir / "trajectory.h5") as h5:
+        written = h5["particles/ring/position/value"][:]
+    assert [run.state for run in run_local(campaign, **QUIET)] == ["failed"]  # not retried unless asked
+    runs = run_local(campaign, retry_failed=True, **QUIET)
+    assert [run.state for run in runs] == ["done"]
+    with h5py.File(run_dir / "trajectory.h5") as h5:
+        steps = h5["particles/ring/position/step"][:]
+        kept = h5["particles/ring/position/value"][: len(written)]
+    assert (kept == written).all() and (steps[1:] > steps[:-1]).all()
+    assert steps[-1] == campaign.statepoints[0].config.n_contact_steps
