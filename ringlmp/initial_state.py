@@ -151,6 +151,7 @@ def from_h5md(config: Config, path: str | Path) -> ParticleState:
     masses = trajectory.mass if trajectory.has_mass else sphere_mass(radii, config.particles.density)
     edges = frame.box_edges_hill
     _check_patch(config, path, edges)
+    _check_surface_density(config, path, masses)
     return ParticleState(positions=frame.positions_hill, velocities=frame.velocities_hill,
                          spins=frame.angular_velocities_hill, radii=radii, masses=masses,
                          image_offset=float(edges[0, 1]))
@@ -161,6 +162,32 @@ def _check_patch(config: Config, path: Path, edges: np.ndarray) -> None:
     if not (math.isclose(edges[0, 0], length_x, rel_tol=1e-6) and math.isclose(edges[1, 1], length_y, rel_tol=1e-6)):
         raise ConfigError(f"patch.initial_state = {path}: its patch is {edges[0, 0]:g} m x {edges[1, 1]:g} m but "
                           f"the config's is {length_x:g} m x {length_y:g} m; set patch.size_m to match")
+
+
+SIGMA_TOLERANCE = 0.02  # largest relative difference of a start file's surface density from the config's (gravity)
+
+
+def _check_surface_density(config: Config, path: Path, masses: np.ndarray) -> None:
+    """With gravity, the config's Sigma = tau_dyn (4/3) rho <R^3>/<R^2> sets PPPM's force scale and accuracy and
+    rRESPA's step: a start file whose particles' Sigma = sum(m) / (L_x L_y) differs by more than SIGMA_TOLERANCE
+    would run with gravity tuned for another patch. ConfigError naming patch.tau_dyn and the value to set."""
+    if not config.gravity.enabled:
+        return
+    length_x, length_y = config.patch_size
+    sigma_file = float(np.sum(masses)) / (length_x * length_y)
+    ratio = sigma_file / config.surface_density
+    if abs(ratio - 1.0) > SIGMA_TOLERANCE:
+        raise ConfigError(f"patch.initial_state = {path}: its particles' surface density is {sigma_file:.4g} kg m^-2 "
+                          f"but the config's patch.tau_dyn = {config.patch.tau_dyn:g} makes {config.surface_density:.4g} "
+                          f"(gravity is set from it); set patch.tau_dyn = {config.patch.tau_dyn * ratio:.4g} (allowed: "
+                          f"within {SIGMA_TOLERANCE:.0%} of the file's)")
+
+
+def particle_count(config: Config) -> int:
+    """N of a fresh run of `config`: its start file's particles if it has one, else config.n_particles."""
+    if config.patch.initial_state is None:
+        return config.n_particles
+    return len(initial_particles(config).radii)
 
 
 def from_rebound(config: Config, path: str | Path) -> ParticleState:
@@ -178,6 +205,7 @@ def from_rebound(config: Config, path: str | Path) -> ParticleState:
                           f"Omega is {config.omega_orbit:.6g} s-1 (planet.gm, planet.orbit_radius; REBOUND file in "
                           "SI units?)")
     _check_patch(config, path, frame.box_edges)
+    _check_surface_density(config, path, frame.masses)
     return ParticleState(positions=frame.positions, velocities=frame.velocities, spins=frame.spins,
                          radii=frame.radii, masses=frame.masses, image_offset=frame.image_offset)
 

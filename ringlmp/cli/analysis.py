@@ -43,14 +43,13 @@ def _config_values(config_path):
     """(omega_orbit [s-1], LAMMPS timestep [s], extra /parameters attrs) from a ringlmp config TOML.
 
     The dump counts LAMMPS steps, each rRESPA's M contact steps: its timestep is the plan's lammps_dt. The
-    config's patch.initial_state is not read (the dump holds the particles)."""
+    config's patch.initial_state is not read, nor its Sigma used: the converted file's Sigma and lambda_c are its
+    particles' own (a run from a start file has the file's particles, not the config's tau_dyn)."""
     from ringlmp.config import load
     from ringlmp.plan import make_plan
 
     config = load(config_path)
-    return config.omega_orbit, make_plan(config).schedule.lammps_dt, {
-        "config_toml": Path(config_path).read_text(), "surface_density": config.surface_density,
-        "toomre_wavelength": config.toomre_wavelength}
+    return config.omega_orbit, make_plan(config).schedule.lammps_dt, {"config_toml": Path(config_path).read_text()}
 
 
 def run_analyze(args) -> int:
@@ -69,14 +68,21 @@ def run_movie(args) -> int:
 
 def _convert_rebound(args) -> int:
     """A REBOUND .bin (every snapshot of an archive) -> H5MD, or an H5MD frame -> a REBOUND .bin."""
+    import numpy as np
+
     from ringlmp.io import rebound
     from ringlmp.io.h5md import H5MDWriter, Trajectory
+    from ringlmp.physics.ring import toomre_wavelength
     if rebound.is_rebound_file(args.dump):
         frames = [rebound.read(args.dump, i) for i in range(rebound.count_snapshots(args.dump))]
-        parameters = {"omega_orbit": frames[0].omega_orbit, "G": frames[0].gravitational_constant,
-                      "n_particles": len(frames[0].radii), "source": f"REBOUND {args.dump}"}
+        first = frames[0]
+        sigma = float(np.sum(first.masses)) / (first.box_edges[0, 0] * first.box_edges[1, 1])  # the file's own
+        parameters = {"omega_orbit": first.omega_orbit, "G": first.gravitational_constant,
+                      "n_particles": len(first.radii), "source": f"REBOUND {args.dump}"}
         if args.config is not None:
             parameters.update(_config_values(args.config)[2])
+        parameters.update(surface_density=sigma, toomre_wavelength=toomre_wavelength(
+            sigma, first.omega_orbit, first.gravitational_constant))
         with H5MDWriter(args.output, frames[0].radii, frames[0].masses, parameters) as writer:
             for step, frame in enumerate(frames):
                 writer.append(step, frame.time, frame.positions, frame.velocities, frame.spins, frame.box_edges)

@@ -42,6 +42,7 @@ def _orbits_or_false(text: str) -> float | bool:
 def _cmd_run(args) -> int:
     from ringlmp.config import ConfigError
     from ringlmp.config import load as load_config
+    from ringlmp.initial_state import particle_count
     from ringlmp.run_folder import CONFIG_NAME
     from ringlmp.simulation import Simulation
     if args.resume:
@@ -63,7 +64,8 @@ def _cmd_run(args) -> int:
         out = Path(args.out or DEFAULT_OUT)
         simulation = Simulation(config, out, force=args.force)
         steps = simulation.plan.schedule
-        print(f"ringlmp: {config.n_particles} particles, patch {config.patch_size[0]:.1f} m x "
+        start = f" from {config.patch.initial_state}" if config.patch.initial_state else ""
+        print(f"ringlmp: {particle_count(config)} particles{start}, patch {config.patch_size[0]:.1f} m x "
               f"{config.patch_size[1]:.1f} m, contact dt = {steps.contact_dt:.4g} s, {config.n_contact_steps} "
               f"contact steps ({config.run.orbits:g} orbits) -> {out.resolve()}", file=sys.stderr)
     # SIGTERM (a scheduler, kill): a flag the run checks after each chunk. Raising from the handler could land in

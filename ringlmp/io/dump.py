@@ -19,8 +19,10 @@ import numpy as np
 from MDAnalysis.coordinates.LAMMPS import DumpReader
 
 from ringlmp.io.h5md import H5MDWriter, TrajectoryError
+from ringlmp.physics.constants import G
 from ringlmp.physics.hill import hill_box_edges, image_velocity_shift, lammps_to_hill
 from ringlmp.physics.lattice import ShearLattice
+from ringlmp.physics.ring import toomre_wavelength
 
 # the per-atom columns the deck's dump writes (ringlmp.deck) and this reader needs, in LAMMPS axes and SI units
 DUMP_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius", "mass")
@@ -54,7 +56,8 @@ def convert_dump(dump_path, out_path, omega_orbit: float, timestep: float, param
     ----------
     omega_orbit : Omega [s-1] (stored as /parameters omega_orbit)
     timestep : LAMMPS timestep [s]; frame time = step x timestep
-    parameters : further /parameters attrs (e.g. config_toml, surface_density)
+    parameters : further /parameters attrs (e.g. config_toml); surface_density and toomre_wavelength are the
+        dumped particles' own (sum of masses over the patch area), whatever a config would give
     Returns the output path.
     """
     dump_path = Path(dump_path)
@@ -70,8 +73,11 @@ def convert_dump(dump_path, out_path, omega_orbit: float, timestep: float, param
         raise TrajectoryError(f"{dump_path}: {len(boxes)} box headers for {reader.n_frames} frames (truncated?)")
     first = reader[0].data
     radius, mass = np.array(first["radius"]), np.array(first["mass"])
+    _lo, first_lengths, _xy = boxes[0]
+    sigma = float(mass.sum()) / (first_lengths[0] * first_lengths[1])  # the particles' own (LAMMPS X, Y = y, x)
     attrs = {"omega_orbit": float(omega_orbit), "timestep": float(timestep), "n_particles": len(radius),
-             **(parameters or {})}
+             **(parameters or {}), "surface_density": sigma,
+             "toomre_wavelength": toomre_wavelength(sigma, float(omega_orbit), G)}
     with H5MDWriter(out_path, radius, mass, attrs) as writer:
         for ts, (lo, lengths, xy) in zip(reader, boxes):
             data = ts.data

@@ -5,7 +5,9 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import h5py
 import numpy as np
+import pytest
 
 from ringlmp import Simulation, from_dict
 from ringlmp.io.h5md import Trajectory
@@ -32,6 +34,11 @@ def test_convert_of_a_respa_deck_gives_the_drivers_times(tmp_path):
     assert converted.returncode == 0, converted.stderr
     ours, theirs = Trajectory(driven.trajectory_path), Trajectory(tmp_path / "t.h5")
     np.testing.assert_allclose(theirs.times, ours.times, rtol=1e-12)
+    with h5py.File(driven.trajectory_path, "r") as mine, h5py.File(tmp_path / "t.h5", "r") as converted_file:
+        mass = converted_file["particles/ring/mass"][()]
+        for name in ("surface_density", "toomre_wavelength"):  # the particles' own, as the driver records them
+            assert converted_file["parameters"].attrs[name] == pytest.approx(mine["parameters"].attrs[name], rel=1e-12)
+        assert converted_file["parameters"].attrs["surface_density"] == pytest.approx(np.sum(mass) / 900.0, rel=1e-12)
     orbits = theirs.times[-1] * config.omega_orbit / (2 * np.pi)
     assert abs(orbits - 0.004) <= 0.5 / make_plan(config).schedule.lammps_steps_per_orbit  # whole LAMMPS steps
 

@@ -92,3 +92,31 @@ def test_a_campaign_resolves_initial_state_against_the_file_that_names_it(tmp_pa
             assert {sp.config.patch.initial_state for sp in campaign.statepoints} == {str(project / "init.h5")}
             ids.append([sp.id for sp in campaign.statepoints])
         assert ids[0] == ids[1]  # the working directory does not change the physics, so not the ids
+
+
+def test_with_gravity_a_start_file_of_another_surface_density_is_refused_naming_tau_dyn(tmp_path, state_file):
+    """Gravity's PPPM and rRESPA step are set from the config's Sigma: a start file whose particles make another
+    Sigma is refused with the tau_dyn that matches it; without gravity it is accepted (Sigma is then recorded
+    from the particles, not used)."""
+    grid = np.stack(np.meshgrid(np.arange(10) * 3.0 - 13.5, np.arange(10) * 3.0 - 13.5), -1).reshape(-1, 2)
+    positions = np.column_stack([grid, np.zeros(100)])  # 100 unit spheres on 30 m x 30 m: tau = 100 pi / 900
+    state_file(positions, np.zeros((100, 3)), np.diag([30.0, 30.0, 100.0]), name="init.h5")
+    tau_file = 100 * np.pi / 900.0
+    body = '[patch]\nsize_m = [30.0, 30.0]\ntau_dyn = {tau}\ninitial_state = "init.h5"\n[gravity]\nenabled = {g}\n'
+    (tmp_path / "wrong.toml").write_text(body.format(tau=0.5, g="true"))
+    with pytest.raises(ringlmp.ConfigError, match=r"patch.tau_dyn = 0.5 .* set patch.tau_dyn = 0.349") as err:
+        ringlmp.load(tmp_path / "wrong.toml")
+    assert "surface density" in str(err.value)
+    (tmp_path / "right.toml").write_text(body.format(tau=round(tau_file, 4), g="true"))
+    assert ringlmp.load(tmp_path / "right.toml").surface_density == pytest.approx(100 * 4188.79 / 900, rel=1e-3)
+    (tmp_path / "free.toml").write_text(body.format(tau=0.5, g="false"))
+    ringlmp.load(tmp_path / "free.toml")
+
+
+def test_the_run_banner_counts_the_start_files_particles(tmp_path, state_file):
+    write_start(state_file, tmp_path)  # 3 particles where the config's tau_dyn = 0.2 would make 57
+    (tmp_path / "cfg.toml").write_text(CONFIG_WITH_START.replace("tau_dyn = 0.01", "tau_dyn = 0.2")
+                                       + "[run]\norbits = 0.0002\n")
+    result = cli("run", "cfg.toml", "--out", "r", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "ringlmp: 3 particles from " in result.stderr
