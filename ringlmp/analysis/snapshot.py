@@ -66,12 +66,17 @@ def run_metadata(parameters: dict) -> dict:
     return meta
 
 
+def _orbits_text(orbits: float) -> str:
+    """Orbits to two decimals, or two significant figures below 0.1 (a short test run is not "t = 0.00")."""
+    return f"{orbits:.2f}" if orbits >= 0.095 or orbits == 0 else f"{orbits:.2g}"
+
+
 def snapshot_title(metadata: dict, time: float | None, n_particles: int) -> str:
     """One line: time in orbits, tau_dyn, rho, c, N, softening (the parts `metadata` has; see run_metadata)."""
     parts = []
     omega = metadata.get("omega_orbit")
     if time is not None and omega:
-        parts.append(f"t = {time * omega / (2 * math.pi):.2f} orbits")
+        parts.append(f"t = {_orbits_text(time * omega / (2 * math.pi))} orbits")
     if "tau_dyn" in metadata:
         parts.append(f"τ_dyn = {metadata['tau_dyn']:g}")
     if "density" in metadata:

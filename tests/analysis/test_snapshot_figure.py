@@ -42,6 +42,8 @@ def test_title_line_names_time_and_physics():
                  "softening 4"):
         assert part in title
     assert snapshot_title(run_metadata({}), None, 7) == "N = 7"  # a converted dump without a config
+    short = snapshot_title(meta, time=0.004 * 2 * np.pi / OMEGA, n_particles=7)  # a test run: not "t = 0.00"
+    assert short.startswith("t = 0.004 orbits") and snapshot_title(meta, 0.0, 7).startswith("t = 0.00 orbits")
 
 
 def test_surface_density_conserves_mass_and_finds_the_stripes():
