@@ -357,10 +357,12 @@ class Simulation:
               f"{aside.name}", file=sys.stderr)
 
     def _set_aside_unreadable_checkpoints(self) -> None:
-        """Without a status.json naming the checkpoint (it was lost), the newest checkpoint may be one a crash or a
-        full disk cut short: rename each that LAMMPS cannot read, newest first, to <name>.unreadable until one reads,
+        """Remove leftover .partial checkpoints. Without a status.json naming the checkpoint (it was lost), the newest
+        checkpoint may be one a crash or a full disk cut short: rename each that LAMMPS cannot read, newest first, to <name>.unreadable until one reads,
         so the run (every rank alike) resumes from the newest good one and nothing is deleted."""
         from ringlmp.lammps_runtime import restart_problem
+        for partial in self.out_dir.glob(deck.checkpoint_name("*", partial=True)):
+            partial.unlink()  # a write a kill cut short (or finished but never named): never resumed from
         if read_status(self.out_dir).get("checkpoint"):
             return
         while (newest := newest_checkpoint(self.out_dir)) is not None:

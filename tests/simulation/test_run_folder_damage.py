@@ -92,10 +92,13 @@ def test_with_status_lost_a_cut_newest_checkpoint_is_set_aside_for_the_older_goo
     good = tmp_path / "r" / status["checkpoint"]
     newer = tmp_path / "r" / f"checkpoint.{status['checkpoint_step'] + 300}.restart"
     newer.write_bytes(good.read_bytes()[: good.stat().st_size // 2])  # cut short, and newer than the good one
+    partial = tmp_path / "r" / f"checkpoint.{status['checkpoint_step'] + 600}.restart.partial"
+    partial.write_bytes(good.read_bytes()[:100])  # a write a kill cut short: never a checkpoint
     (tmp_path / "r" / "status.json").unlink()
     result = cli("run", "--resume", str(tmp_path / "r"))
     assert result.returncode == 0, result.stderr
     assert "cannot be read" in result.stderr and (tmp_path / "r" / f"{newer.name}.unreadable").is_file()
+    assert not partial.exists()
     steps, _ = frames_of(tmp_path / "r" / "trajectory.h5")
     assert status["checkpoint_step"] in steps and np.all(np.diff(steps) > 0)
     assert steps[-1] == config.n_contact_steps
