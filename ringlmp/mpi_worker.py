@@ -28,8 +28,11 @@ def main(argv: list[str] | None = None) -> int:
     simulation = Simulation(out_dir=args.run_dir, progress=not args.quiet, plan=plan)
     try:
         simulation.run_to_step(args.step)
-    except (SimulationError, RunFolderError) as err:
-        print(f"ringlmp: error: {err}", file=sys.stderr)
+    except Exception as err:  # noqa: BLE001 - every failure is one line, as from the CLI
+        message = " ".join(str(err).split()) or type(err).__name__
+        if not isinstance(err, (SimulationError, RunFolderError)):
+            message = f"{type(err).__name__}: {message}"
+        print(f"ringlmp: error: {message}", file=sys.stderr)
         return 1  # no MPI_Finalize: the other ranks may be inside a collective; hydra tears them down
     finally:
         simulation.close()

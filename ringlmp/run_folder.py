@@ -17,7 +17,7 @@ import tomllib
 from pathlib import Path
 
 from ringlmp.config import Config, ConfigError, from_dict, load
-from ringlmp.io.h5md import open_file
+from ringlmp.io.h5md import recorded_config_toml
 from ringlmp.statepoint import statepoint_id
 
 CONFIG_NAME = "config.toml"
@@ -131,6 +131,10 @@ class FolderLock:
             self._handle.close()
             self._handle = None
 
+    def fileno(self) -> int:
+        """The locked descriptor (a child given it keeps the folder locked while it lives)."""
+        return self._handle.fileno()
+
     @property
     def held(self) -> bool:
         return self._handle is not None
@@ -211,10 +215,10 @@ def resumed_config(out_dir: Path, requested: Config | None) -> Config:
 
 def _recorded_config(out_dir: Path) -> Config | None:
     """The config the run started with, from the trajectory's /parameters (None if unreadable)."""
-    path = Path(out_dir) / TRAJECTORY_NAME
+    text = recorded_config_toml(Path(out_dir) / TRAJECTORY_NAME)  # also from a file cut short
+    if text is None:
+        return None
     try:
-        with open_file(path) as h5file:
-            text = h5file["parameters"].attrs["config_toml"]
         return from_dict(tomllib.loads(text))
     except Exception:  # noqa: BLE001 - an unreadable record is checked no further (the trajectory is rebuilt)
         return None

@@ -43,6 +43,8 @@ WORKER_ENV = "RINGLMP_MPI_WORKER"
 PLAN_NAME = ".plan.pickle"
 FRAME_BYTES_PER_PARTICLE = 80  # a frame's position, velocity, angular velocity and id (float64/int64)
 FRAME_BYTES_FIXED = 4096  # its observables and HDF5 chunk records
+CHECKPOINT_POSITION_TOLERANCE = 1e-6  # m, a checkpoint's positions against the frame written at its step
+PARENT_ENV = "RINGLMP_MPI_PARENT"  # pid of the process that launched mpiexec and holds the folder's lock
 RESTART_BYTES_PER_PARTICLE = 400  # a first checkpoint's size, bytes per particle (measured ~170 without gravity)
 
 
@@ -100,6 +102,9 @@ class Simulation:
         if plan is not None:  # an MPI worker: the parent checked the folder and owns its lock
             self.plan, self.config, self.resume = plan, plan.config, True
             return
+        if resume and not (self.out_dir / CONFIG_NAME).is_file():  # before the lock would make the folder
+            raise RunFolderError(f"cannot resume: {self.out_dir / CONFIG_NAME} does not exist (no run was started in "
+                                 f"{self.out_dir})")
         if not self.worker:
             self._lock.acquire()
         try:
@@ -319,6 +324,7 @@ class Simulation:
             state = self.state()
             self._status.setdefault("reference_energy", reference_energy(state, self.config))
             if self.rank == 0:
+                self._refuse_a_foreign_checkpoint(state, checkpoint)
                 self._prepare_trajectory(state)
             if self.config.run.stop_after_equilibrium is not False and not self._past_stop:
                 self._equilibrium = self._equilibrium_watch(self._kept_energy_history(state.step))
@@ -385,6 +391,30 @@ class Simulation:
         newest = newest_checkpoint(self.out_dir)
         return newest.name if newest is not None else None
 
+    def _refuse_a_foreign_checkpoint(self, state: State, checkpoint: str) -> None:
+        """SimulationError before the trajectory is touched if the checkpoint is not this run's: its step is not the
+        one its name says, or its particles are not those the trajectory recorded at that step (another run's
+        checkpoint copied in). Positions are compared to 1e-6 m: the frame was written from this very state."""
+        named = checkpoint_step(Path(checkpoint))
+        refusal = f"cannot resume {self.out_dir} from {checkpoint}"
+        keep = "nothing was changed; move that checkpoint away to resume from an older one"
+        if named is not None and named != state.step:
+            raise SimulationError(f"{refusal}: it holds step {state.step}, not {named}; {keep}")
+        try:
+            recorded = h5md.Trajectory(self.trajectory_path)
+            steps, n_recorded = recorded.steps, len(recorded.radius)
+        except (OSError, KeyError, ValueError, TrajectoryError):
+            return  # no readable record to compare with: the trajectory is rebuilt from the checkpoint
+        if n_recorded != len(state.radii):
+            raise SimulationError(f"{refusal}: it holds {len(state.radii)} particles, the trajectory "
+                                  f"{n_recorded}; {keep}")
+        at_step = np.flatnonzero(steps == state.step)
+        if len(at_step):
+            offset = np.max(np.abs(recorded[int(at_step[-1])].positions_hill - state.positions))
+            if offset > CHECKPOINT_POSITION_TOLERANCE:
+                raise SimulationError(f"{refusal}: its particles are up to {offset:.3g} m from the trajectory's "
+                                      f"frame at step {state.step} (another run's checkpoint?); {keep}")
+
     def _prepare_trajectory(self, state: State) -> None:
         """Keep the trajectory's frames up to the checkpoint's step; rebuild it if it is damaged or missing."""
         step = state.step
@@ -437,6 +467,7 @@ class Simulation:
         equilibrated = False
         while step < target_step:
             self._refuse_a_full_disk(step)
+            self._stop_if_orphaned(step)
             chunk_end = min((step // out_every + 1) * out_every, target_step)
             if self.plan.respa_inner > 1:
                 options = " post no"  # rRESPA refuses pre no: each chunk is set up anew (as `run N every M`)
@@ -483,6 +514,21 @@ class Simulation:
         self._write_status()
         if self.rank == 0:
             self.write_snapshot()
+
+    def _stop_if_orphaned(self, step: int) -> None:
+        """An MPI worker whose launching process died (SIGKILL, the OOM killer) stops before its next chunk, so no
+        orphan writes the folder after its lock's owner is gone (the lock itself stays held by mpiexec, which
+        inherited it, until the workers are gone). Rank 0 decides; its error exit ends the other ranks."""
+        parent = os.environ.get(PARENT_ENV)
+        if self.rank != 0 or not self.worker or not parent:
+            return
+        try:
+            os.kill(int(parent), 0)
+        except ProcessLookupError:
+            raise SimulationError(f"the ringlmp process that started this MPI run (pid {parent}) is gone: stopped at "
+                                  f"step {step}; resume with `ringlmp run --resume {self.out_dir}`") from None
+        except PermissionError:
+            pass  # alive, another user's: not ours to judge
 
     def _refuse_a_full_disk(self, step: int) -> None:
         """Stop before a chunk whose frame and checkpoint may not fit on the disk (a write cut short by a full disk
@@ -548,13 +594,15 @@ class Simulation:
             self.render()
         plan_file = self.out_dir / PLAN_NAME
         plan_file.write_bytes(pickle.dumps(self.plan))
-        env = dict(os.environ, **{WORKER_ENV: "1"})
+        env = dict(os.environ, **{WORKER_ENV: "1", PARENT_ENV: str(os.getpid())})
         command = [str(mpiexec()), "-n", str(self.config.run.ranks), sys.executable, "-m", "ringlmp.mpi_worker",
                    str(self.out_dir), str(plan_file), str(target_step)]
         if not self.show_progress:
             command.append("--quiet")
         try:
-            self._mpiexec = subprocess.Popen(command, env=env)
+            # mpiexec inherits the folder lock's descriptor: a flock lasts while any holder keeps it open, so the
+            # folder stays locked until the workers are gone, even if this process is SIGKILLed
+            self._mpiexec = subprocess.Popen(command, env=env, pass_fds=(self._lock.fileno(),))
             returncode = self._mpiexec.wait()
             if self._stop_reason is not None:
                 raise Stopped(self._stop_reason)

@@ -74,22 +74,27 @@ def _cmd_run(args) -> int:
                              lambda signum, _frame: simulation.request_stop(f"terminated by signal {signum}"))
     try:
         with simulation:
+            step_before = simulation.lammps_step if args.resume else -1
             simulation.run()
+            advanced = simulation.lammps_step != step_before
     finally:
         signal.signal(signal.SIGTERM, previous)
-    print(f"ringlmp: wrote {simulation.out_dir}/ (trajectory.h5, snapshot.png, log.lammps, config.toml, in.lmp)")
+    if advanced:
+        print(f"ringlmp: wrote {simulation.out_dir}/ (trajectory.h5, snapshot.png, log.lammps, config.toml, in.lmp)")
     return 0
 
 
 def _cmd_render(args) -> int:
     from ringlmp.plan import make_plan
-    from ringlmp.run_folder import FolderLock, refuse_overwrite
+    from ringlmp.run_folder import FolderLock, clear_run_files, refuse_overwrite
     from ringlmp.simulation import render_folder
     config = _config(args.config, {})
     lock = FolderLock(Path(args.out))  # never into a folder a run is writing, --force or not
     lock.acquire()
     try:
-        if not args.force:
+        if args.force:
+            clear_run_files(Path(args.out))  # the folder becomes the new deck's, as with run --force
+        else:
             refuse_overwrite(Path(args.out), config.to_toml())
         deck_path = render_folder(make_plan(config), Path(args.out))
     finally:
@@ -131,7 +136,8 @@ def _configure_run(parser) -> None:
 def _configure_render(parser) -> None:
     parser.add_argument("config")
     parser.add_argument("-o", "--out", required=True, help="directory to write")
-    parser.add_argument("--force", action="store_true", help="replace run files already in the directory")
+    parser.add_argument("--force", action="store_true", help="replace a run already in the directory (its results "
+                        "and checkpoints are removed, as by run --force)")
     parser.set_defaults(func=_cmd_render)
 
 

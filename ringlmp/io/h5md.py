@@ -316,6 +316,22 @@ def _padded_copy(path: Path) -> tuple[Path, int] | None:
     return copy, size
 
 
+def recorded_config_toml(path: Path) -> str | None:
+    """The config TOML a trajectory recorded at its start (/parameters config_toml), read through a zero-padded copy
+    if the file was cut short (it lies near the file's start, before the frames); None if it cannot be read."""
+    path = Path(path)
+    padded = _padded_copy(path) if path.is_file() else None
+    try:
+        with open_file(padded[0] if padded else path) as h5file:
+            text = h5file["parameters"].attrs["config_toml"]
+        return text if isinstance(text, str) else None
+    except (OSError, KeyError, ValueError):
+        return None
+    finally:
+        if padded is not None:
+            padded[0].unlink(missing_ok=True)
+
+
 def intact_frames(h5file: h5py.File, intact_bytes: int) -> int:
     """The frames of a file whose bytes from `intact_bytes` on were lost (zeros in a padded copy) that lie wholly in
     the intact part: the longest run of frames from the first whose every chunk (of every time series' value, step

@@ -306,3 +306,27 @@ def test_render_into_a_running_folder_is_refused_even_with_force(tmp_path):
     assert (tmp_path / "live" / "in.lmp").read_text() == deck_before
     assert run.wait(timeout=300) == 0, run.stderr
     assert json.loads((tmp_path / "live" / "status.json").read_text())["state"] == "done"
+
+
+def test_render_force_into_a_finished_run_replaces_the_run_not_half_of_it(tmp_path):
+    with Simulation(patch(), tmp_path / "r", progress=False) as sim:
+        sim.run()
+    other = tmp_path / "b.toml"
+    other.write_text(patch().replace(patch={"seed": 9}).to_toml())
+    refused = cli("render", str(other), "-o", str(tmp_path / "r"))
+    assert refused.returncode != 0 and "--force" in refused.stderr
+    assert cli("render", str(other), "-o", str(tmp_path / "r"), "--force").returncode == 0
+    left = sorted(p.name for p in (tmp_path / "r").iterdir() if p.name != ".lock")
+    assert left == ["config.toml", "in.lmp", "initial.data"] and "seed = 9" in (tmp_path / "r" / "config.toml").read_text()
+
+
+def test_a_resume_of_no_run_makes_no_folder_and_nothing_to_do_writes_nothing(tmp_path):
+    config_path = tmp_path / "c.toml"
+    config_path.write_text(patch().to_toml())
+    result = cli("run", str(config_path), "--resume", "--out", str(tmp_path / "never"))
+    assert result.returncode != 0 and "does not exist" in result.stderr and not (tmp_path / "never").exists()
+    assert cli("run", "--resume", str(tmp_path / "never")).returncode != 0 and not (tmp_path / "never").exists()
+    with Simulation(patch(), tmp_path / "r", progress=False) as sim:
+        sim.run()
+    again = cli("run", "--resume", str(tmp_path / "r"))
+    assert again.returncode == 0 and "nothing to do" in again.stderr and "wrote" not in again.stdout

@@ -5,6 +5,7 @@ trajectory, a full disk) resumes from what is intact, never from what is not, an
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -185,3 +186,84 @@ def test_a_real_full_disk_gives_one_line_and_a_resumable_folder(tmp_path):
     finally:
         subprocess.run(["umount", str(mount_point)], capture_output=True)
         mount_point.rmdir()
+
+
+def _killed_run(tmp_path, name, seed=3, size=30.0, orbits=0.004):
+    """A run stopped half-way with a checkpoint (status paused)."""
+    config = patch(orbits=orbits).replace(patch={"seed": seed, "size_m": [size, 30.0]})
+    with Simulation(config, tmp_path / name, progress=False) as sim:
+        sim.run(orbits=orbits / 2)
+    return tmp_path / name
+
+
+@pytest.mark.parametrize("other", [dict(seed=4), dict(size=36.0)], ids=["same N, other seed", "other N"])
+def test_another_runs_checkpoint_is_refused_before_the_trajectory_is_touched(tmp_path, other):
+    run = _killed_run(tmp_path, "r")
+    foreign = _killed_run(tmp_path, "other", **other)
+    status = json.loads((run / "status.json").read_text())
+    foreign_checkpoint = next(foreign.glob("checkpoint.*.restart"))
+    (run / status["checkpoint"]).write_bytes(foreign_checkpoint.read_bytes())  # copied in under the run's name
+    before = (run / "trajectory.h5").read_bytes()
+    result = cli("run", "--resume", str(run))
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    assert f"cannot resume {run} from {status['checkpoint']}" in result.stderr
+    assert (run / "trajectory.h5").read_bytes() == before
+
+
+def test_edited_physics_is_refused_with_the_status_lost_and_the_trajectory_cut(tmp_path):
+    run = _killed_run(tmp_path, "r")
+    (run / "status.json").unlink()
+    (run / "config.toml").write_text((run / "config.toml").read_text().replace("restitution_n = 0.8",
+                                                                               "restitution_n = 0.5"))
+    path = run / "trajectory.h5"
+    path.write_bytes(path.read_bytes()[: int(path.stat().st_size * 0.9)])  # its /parameters survive the cut
+    result = cli("run", "--resume", str(run))
+    assert result.returncode != 0 and "contact.restitution_n" in result.stderr and "edited" in result.stderr
+
+
+def _mpiexec_of(run):
+    found = subprocess.run(["pgrep", "-f", f"mpiexec .*ringlmp.mpi_worker {run}"], capture_output=True, text=True)
+    return [int(pid) for pid in found.stdout.split()]
+
+
+def _holds(pid, path):
+    """Whether process `pid` has `path` open."""
+    try:
+        return any(Path(f"/proc/{pid}/fd/{fd}").resolve() == path.resolve() for fd in os.listdir(f"/proc/{pid}/fd"))
+    except OSError:
+        return False
+
+
+def _workers_of(run):
+    found = subprocess.run(["pgrep", "-f", f"ringlmp.mpi_worker {run}"], capture_output=True, text=True)
+    return [int(pid) for pid in found.stdout.split()]
+
+
+def test_the_workers_of_a_killed_multi_rank_run_stop_and_hold_the_folder_lock_till_then(tmp_path):
+    import signal
+    import time
+    config_path = tmp_path / "mpi.toml"
+    config_path.write_text(patch(orbits=0.02, ranks=2, checkpoint_interval=2000).to_toml())
+    run = tmp_path / "m"
+    parent = subprocess.Popen([sys.executable, "-m", "ringlmp.cli", "run", str(config_path), "--out", str(run)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (run / "status.json").is_file():
+        time.sleep(0.2)
+    while time.time() < deadline and json.loads((run / "status.json").read_text()).get("step", 0) < 500:
+        time.sleep(0.2)
+    lock_holders = [pid for pid in _workers_of(run) + _mpiexec_of(run) if _holds(pid, run / ".lock")]
+    assert lock_holders  # the launched MPI processes inherited the folder's lock
+    parent.send_signal(signal.SIGKILL)  # the parent only, as the OOM killer would: its workers live on
+    parent.wait()
+    deadline = time.time() + 60
+    while _workers_of(run) and time.time() < deadline:
+        time.sleep(0.2)
+    assert not _workers_of(run), "the orphaned workers went on"
+    status = json.loads((run / "status.json").read_text())
+    assert status["state"] == "failed" and "is gone" in status["error"]
+    assert status["step"] < patch(orbits=0.02).n_contact_steps  # they stopped, not ran to the end
+    resumed = cli("run", "--resume", str(run))
+    assert resumed.returncode == 0, resumed.stderr
+    steps, _ = frames_of(run / "trajectory.h5")
+    assert np.all(np.diff(steps) > 0) and steps[-1] == patch(orbits=0.02).n_contact_steps
