@@ -221,9 +221,22 @@ def test_edited_physics_is_refused_with_the_status_lost_and_the_trajectory_cut(t
     assert result.returncode != 0 and "contact.restitution_n" in result.stderr and "edited" in result.stderr
 
 
+def _processes_running(*words):
+    """Pids of the processes whose command line holds every one of `words` (from /proc: no procps needed)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except OSError:
+                continue
+            if all(word in command for word in words):
+                found.append(int(entry.name))
+    return found
+
+
 def _mpiexec_of(run):
-    found = subprocess.run(["pgrep", "-f", f"mpiexec .*ringlmp.mpi_worker {run}"], capture_output=True, text=True)
-    return [int(pid) for pid in found.stdout.split()]
+    return [pid for pid in _processes_running("mpiexec", "ringlmp.mpi_worker", str(run))]
 
 
 def _holds(pid, path):
@@ -235,8 +248,7 @@ def _holds(pid, path):
 
 
 def _workers_of(run):
-    found = subprocess.run(["pgrep", "-f", f"ringlmp.mpi_worker {run}"], capture_output=True, text=True)
-    return [int(pid) for pid in found.stdout.split()]
+    return [pid for pid in _processes_running("-m ringlmp.mpi_worker", str(run)) if pid not in _mpiexec_of(run)]
 
 
 def test_the_workers_of_a_killed_multi_rank_run_stop_and_hold_the_folder_lock_till_then(tmp_path):
