@@ -12,7 +12,7 @@ import numpy as np
 from ringlmp.config import Config, ConfigError
 from ringlmp.io.h5md import Trajectory, TrajectoryError
 from ringlmp.physics.hill import shear_velocity_hill
-from ringlmp.physics.ring import sphere_mass
+from ringlmp.physics.ring import particles_surface_density, sphere_mass
 from ringlmp.physics.sizes import stratified_radii
 
 _CLEARANCE = 1.02  # lattice spacing is at least this many particle diameters
@@ -174,7 +174,7 @@ def _check_surface_density(config: Config, path: Path, masses: np.ndarray) -> No
     if not config.gravity.enabled:
         return
     length_x, length_y = config.patch_size
-    sigma_file = float(np.sum(masses)) / (length_x * length_y)
+    sigma_file = particles_surface_density(masses, length_x * length_y)
     ratio = sigma_file / config.surface_density
     if abs(ratio - 1.0) > SIGMA_TOLERANCE:
         raise ConfigError(f"patch.initial_state = {path}: its particles' surface density is {sigma_file:.4g} kg m^-2 "

@@ -29,7 +29,7 @@ from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import hill_box_edges, lammps_to_hill, wrap_into_patch
-from ringlmp.physics.ring import toomre_wavelength
+from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
 from ringlmp.plan import RunPlan, make_plan
 from ringlmp.progress import Progress
 from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,
@@ -163,7 +163,7 @@ class Simulation:
         """/parameters of the trajectory; N, Sigma and lambda_c from the particles' masses [kg] (a start read from
         a file need not hold the config's N)."""
         cfg, steps = self.config, self.plan.schedule
-        sigma = float(np.sum(masses)) / (cfg.patch_size[0] * cfg.patch_size[1])
+        sigma = particles_surface_density(masses, cfg.patch_size[0] * cfg.patch_size[1])
         return {"omega_orbit": cfg.omega_orbit, "surface_density": sigma,
                 "toomre_wavelength": toomre_wavelength(sigma, cfg.omega_orbit, G),
                 "patch_size": np.array([*cfg.patch_size, self.plan.box_height]), "n_particles": len(masses),
@@ -450,7 +450,7 @@ class Simulation:
         vector = [self.lmp.extract_fix(deck.STRESS_FIX_ID, 0, 1, index) for index in range(deck.STRESS_VECTOR_LENGTH)]
         area = float(np.prod(self.config.patch_size))
         return h5md.interval_observables(deck.stress_means(vector), area, self.config.omega_orbit,
-                                         float(state.masses.sum()) / area)
+                                         particles_surface_density(state.masses, area))
 
     def _advance(self, target_step: int) -> None:
         steps = self.plan.schedule

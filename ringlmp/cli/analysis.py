@@ -68,15 +68,13 @@ def run_movie(args) -> int:
 
 def _convert_rebound(args) -> int:
     """A REBOUND .bin (every snapshot of an archive) -> H5MD, or an H5MD frame -> a REBOUND .bin."""
-    import numpy as np
-
     from ringlmp.io import rebound
     from ringlmp.io.h5md import H5MDWriter, Trajectory
-    from ringlmp.physics.ring import toomre_wavelength
+    from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
     if rebound.is_rebound_file(args.dump):
         frames = [rebound.read(args.dump, i) for i in range(rebound.count_snapshots(args.dump))]
         first = frames[0]
-        sigma = float(np.sum(first.masses)) / (first.box_edges[0, 0] * first.box_edges[1, 1])  # the file's own
+        sigma = particles_surface_density(first.masses, first.box_edges[0, 0] * first.box_edges[1, 1])
         parameters = {"omega_orbit": first.omega_orbit, "G": first.gravitational_constant,
                       "n_particles": len(first.radii), "source": f"REBOUND {args.dump}"}
         if args.config is not None:

@@ -55,7 +55,7 @@ def _cmd_run(args) -> int:
         # a resume starts from its checkpoint, so patch.initial_state is not read (config.load, not ringlmp.load);
         # the given config's physics must be the run's (resumed_config refuses a change), its run control is used
         if given is not None:
-            requested = load_config(given).replace(run=overrides) if overrides else load_config(given)
+            requested = load_config(given).replace(run=overrides)
         elif overrides and (out / CONFIG_NAME).is_file():
             requested = load_config(out / CONFIG_NAME).replace(run=overrides)
         simulation = Simulation(requested, out, resume=True)

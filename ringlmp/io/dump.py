@@ -22,7 +22,7 @@ from ringlmp.io.h5md import H5MDWriter, TrajectoryError
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import hill_box_edges, image_velocity_shift, lammps_to_hill
 from ringlmp.physics.lattice import ShearLattice
-from ringlmp.physics.ring import toomre_wavelength
+from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
 
 # the per-atom columns the deck's dump writes (ringlmp.deck) and this reader needs, in LAMMPS axes and SI units
 DUMP_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius", "mass")
@@ -74,7 +74,7 @@ def convert_dump(dump_path, out_path, omega_orbit: float, timestep: float, param
     first = reader[0].data
     radius, mass = np.array(first["radius"]), np.array(first["mass"])
     _lo, first_lengths, _xy = boxes[0]
-    sigma = float(mass.sum()) / (first_lengths[0] * first_lengths[1])  # the particles' own (LAMMPS X, Y = y, x)
+    sigma = particles_surface_density(mass, first_lengths[0] * first_lengths[1])  # LAMMPS X, Y = y, x
     attrs = {"omega_orbit": float(omega_orbit), "timestep": float(timestep), "n_particles": len(radius),
              **(parameters or {}), "surface_density": sigma,
              "toomre_wavelength": toomre_wavelength(sigma, float(omega_orbit), G)}

@@ -27,6 +27,11 @@ def sphere_mass(radius, density):
     return sphere_volume(radius) * density
 
 
+def particles_surface_density(masses, area: float) -> float:
+    """Sigma = sum(m) / area, kg m^-2: what particles of masses m (kg) make on a patch of `area` (m^2)."""
+    return float(np.sum(masses)) / area
+
+
 def surface_density(tau_dyn: float, radius: float, density: float) -> float:
     """Sigma = tau_dyn (4/3) R rho of identical spheres at dynamical optical depth tau_dyn, kg m^-2."""
     return tau_dyn * 4.0 / 3.0 * radius * density
