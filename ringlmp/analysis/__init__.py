@@ -8,6 +8,7 @@ from ringlmp.io.h5md import Frame, H5MDWriter, Trajectory, TrajectoryError
 from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.ring import toomre_q, toomre_wavelength
 
+from .aggregates import Aggregates
 from .clumps import ClumpFinder, find_clump
 from .dispersion import VelocityDispersion
 from .energy import KineticEnergy
@@ -23,7 +24,7 @@ from .universe import universe, write_trajectory
 from .vertical import VerticalStructure
 from .wakes import WakeSpectrum
 
-__all__ = ["ClumpFinder", "EquilibriumDetector", "Frame", "H5MDWriter", "KineticEnergy", "OpticalDepth", "OverlapStatistics",
+__all__ = ["Aggregates", "ClumpFinder", "EquilibriumDetector", "Frame", "H5MDWriter", "KineticEnergy", "OpticalDepth", "OverlapStatistics",
            "RayTracer", "ShearLattice", "SizeResolved", "ToomreQ", "Trajectory", "TrajectoryError", "TremaineLimit",
            "VelocityDispersion", "VerticalStructure", "WakeSpectrum", "analyze", "convert_dump", "find_clump",
            "max_structure_size", "plot_snapshot", "toomre_q", "toomre_wavelength", "universe", "write_trajectory"]

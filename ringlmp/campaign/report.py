@@ -94,8 +94,10 @@ def _analysis(run: store.RunState, campaign: Campaign, n_rays: int) -> dict:
     out_dir = analysis_directory(run, campaign)
     path = out_dir / "analysis.json"
     trajectory = run.directory / "trajectory.h5"
-    if not path.is_file() or path.stat().st_mtime < trajectory.stat().st_mtime:
-        from ringlmp.analysis.pipeline import analyze
+    from ringlmp.analysis.pipeline import analyze, discover
+    # stale: older than the trajectory, or made before a diagnostic existed (its key is missing)
+    if (not path.is_file() or path.stat().st_mtime < trajectory.stat().st_mtime
+            or not set(discover()) <= set(json.loads(path.read_text()))):
         analyze(run.directory, out_dir=out_dir, n_rays=n_rays)
     return json.loads(path.read_text())
 

@@ -4,8 +4,9 @@ A campaign's runs are rarely at the same time: a cheap wake run has done 5 orbit
 their averages over "the second half of the frames" compare different epochs. Per run, every k-th frame gives one
 row of single-frame quantities: kinetic energy per mass [J kg-1], the peculiar-velocity dispersion sigma_x, y, z
 [m s-1], the rms height z_rms about the mean [m], the fraction of particles faster than the paper's 5 mm s-1 and the
-fastest peculiar speed [m s-1], and the strongest wave of the surface density (relative amplitude A and the
-structure label, ringlmp.analysis.wakes). Written as evolution.csv, equal_time.md (the runs side by side at chosen
+fastest peculiar speed [m s-1], the strongest wave of the surface density (relative amplitude A and the structure
+label, ringlmp.analysis.wakes) and the share of the particles in the largest aggregate of touching particles
+(ringlmp.analysis.aggregates). Written as evolution.csv, equal_time.md (the runs side by side at chosen
 times, each at its nearest frame) and evolution.png (A, sigma_z, E/M and the fast fraction against time).
 """
 
@@ -25,7 +26,7 @@ MAX_FRAMES = 60  # frames analysed per run (every k-th of its frames, the last a
 DEFAULT_TIMES_ORBITS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0)  # equal_time.md rows, where runs have frames near them
 
 COLUMNS = ("orbits", "kinetic_energy_j_kg", "sigma_x_m_s", "sigma_y_m_s", "sigma_z_m_s", "z_rms_m",
-           "fraction_faster_5mm_s", "fastest_m_s", "wake_amplitude", "structure")
+           "fraction_faster_5mm_s", "fastest_m_s", "wake_amplitude", "structure", "largest_aggregate_share")
 
 
 @dataclass
@@ -40,7 +41,9 @@ class RunEvolution:
 
 def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[dict]:
     """Rows of single-frame quantities (COLUMNS) for up to max_frames evenly spaced frames of one trajectory, from
-    the analyses that define them (kinetic energy, velocity dispersion, vertical structure, wake spectrum)."""
+    the analyses that define them (kinetic energy, velocity dispersion, vertical structure, wake spectrum,
+    aggregates)."""
+    from ringlmp.analysis.aggregates import Aggregates
     from ringlmp.analysis.dispersion import VelocityDispersion
     from ringlmp.analysis.energy import KineticEnergy
     from ringlmp.analysis.vertical import VerticalStructure
@@ -55,12 +58,14 @@ def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[d
     dispersion = VelocityDispersion(selected).run().results
     heights = VerticalStructure(selected).run().results.scale_height
     wakes = WakeSpectrum(selected).run().results
+    largest = Aggregates(selected).run().results.largest_share
     orbits = selected.times * trajectory.omega_orbit / (2 * math.pi)
     return [{"orbits": float(orbits[i]), "kinetic_energy_j_kg": float(energy[i]),
              **{f"sigma_{axis}_m_s": float(dispersion.sigma[i][k]) for k, axis in enumerate("xyz")},
              "z_rms_m": float(heights[i]), "fraction_faster_5mm_s": float(dispersion.fast_fraction[i]),
              "fastest_m_s": float(dispersion.fastest[i]), "wake_amplitude": float(wakes.amplitude[i]),
-             "structure": wakes.structure[i]} for i in range(len(selected))]
+             "structure": wakes.structure[i], "largest_aggregate_share": float(largest[i])}
+            for i in range(len(selected))]
 
 
 def nearest(rows: list[dict], orbits: float, spacing: float) -> dict | None:
@@ -89,28 +94,31 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
              "Each run at its frame nearest to the time (single frames: no average). σ in ΩR (each run's own; "
              f"{runs[0].omega_r * 1e3:.3g} mm s⁻¹ for the first), z_rms about the mean height, A the relative "
              "amplitude of the strongest "
-             "surface-density wave and the frame's structure label (docs/analysis.md \"Wakes\").", ""]
+             "surface-density wave and the frame's structure label (docs/analysis.md \"Wakes\"), the largest "
+             "aggregate's share of the particles (docs/analysis.md \"Aggregates\").", ""]
     for orbits in times_orbits:
         present = [(run, nearest(run.rows, orbits, _spacing(run.rows))) for run in runs]
         present = [(run, row) for run, row in present if row is not None]
         if not present:
             continue
         lines += [f"## {orbits:g} orbits", "",
-                  "| run | orbits | E/M (J/kg) | σ_x, σ_y, σ_z (ΩR) | z_rms (m) | > 5 mm/s | fastest (mm/s) | structure (A) |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| run | orbits | E/M (J/kg) | σ_x, σ_y, σ_z (ΩR) | z_rms (m) | > 5 mm/s | fastest (mm/s) | structure (A) "
+                  "| largest aggregate |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for run, row in present:
             sigma = ", ".join(f"{row[f'sigma_{axis}_m_s'] / run.omega_r:.3g}" for axis in "xyz")
             lines.append(f"| {run.label} | {row['orbits']:.3g} | {row['kinetic_energy_j_kg']:.3g} | {sigma} | "
                          f"{row['z_rms_m']:.3g} | {row['fraction_faster_5mm_s']:.2g} | {row['fastest_m_s'] * 1e3:.3g} | "
-                         f"{row['structure']} ({row['wake_amplitude']:.2g}) |")
+                         f"{row['structure']} ({row['wake_amplitude']:.2g}) | {row['largest_aggregate_share']:.2g} |")
         lines.append("")
     paths["table"].write_text("\n".join(lines))
-    figure = Figure(figsize=(7, 10), layout="constrained")
-    axes = figure.subplots(4, 1, sharex=True)
+    figure = Figure(figsize=(7, 12), layout="constrained")
+    axes = figure.subplots(5, 1, sharex=True)
     panels = (("wake_amplitude", "strongest wave: relative amplitude A", "linear"),
               ("sigma_z_m_s", "sigma_z [m s$^{-1}$]", "log"),
               ("kinetic_energy_j_kg", "kinetic energy per mass [J kg$^{-1}$]", "log"),
-              ("fraction_faster_5mm_s", "fraction faster than 5 mm s$^{-1}$", "linear"))
+              ("fraction_faster_5mm_s", "fraction faster than 5 mm s$^{-1}$", "linear"),
+              ("largest_aggregate_share", "largest aggregate: share of particles", "linear"))
     for ax, (column, label, scale) in zip(axes, panels):
         for run in runs:
             ax.plot([r["orbits"] for r in run.rows], [r[column] for r in run.rows], marker=".", label=run.label)

@@ -36,6 +36,11 @@ def run_table(row: dict, config) -> list[str]:
     density = _with_error(row.get("clump_max_number_density_m2"), row.get("clump_max_number_density_err_m2"))
     spans = str(row.get("spans_patch")) == "True"
     energies = [_number(row.get(f"kinetic_energy_{part}_j_kg")) for part in ("total", "translational", "rotational")]
+    aggregate = (f"{_with_error(row.get('largest_aggregate_share'), row.get('largest_aggregate_share_err'), 2)}, "
+                 f"{_number(row.get('largest_aggregate_width_m'))} m × {_number(row.get('largest_aggregate_length_m'))} m")
+    percolating = row.get("aggregates_percolating_frames")
+    if percolating not in (None, "") and float(percolating) > 0.0:
+        aggregate += f" (percolates the patch in {float(percolating):.0%} of the frames)"
     equilibrium = (f"from {_number(row.get('equilibrium_orbits'))} orbits" if row.get("equilibrated")
                    else "not detected (averages over the second half)")
     lines = [
@@ -55,6 +60,9 @@ def run_table(row: dict, config) -> list[str]:
         f"(A = {_number(row.get('wake_amplitude'), 2)}, {_number(row.get('wake_strength'), 2)}) |",
         f"| largest clump: semi-major axis | {clump} m" + (" (spans the patch)" if spans else "") + " |",
         f"| max projected number density | {density} m⁻² |",
+        f"| largest aggregate of touching particles: share of the particles, width × length | {aggregate} |",
+        f"| shear across the largest aggregate, d v_y / d x (Keplerian −1.5, rigid 0) | "
+        f"{_number(row.get('largest_aggregate_shear_omega'), 2)} Ω |",
         f"| τ_phys (photometric) | {_with_error(row.get('tau_phys'), row.get('tau_phys_err'))} |",
         f"| σ_x, σ_y, σ_z | {sigma_text} ΩR (ΩR = {omega_r * 1e3:.3g} mm s⁻¹) |",
         f"| particles faster than 5 mm s⁻¹ (peculiar; the paper's Fig. 10: none at low cohesion) | "

@@ -8,12 +8,14 @@ from scipy.spatial import cKDTree
 from ringlmp.physics.lattice import ShearLattice
 
 
-def contact_pairs(positions_hill: np.ndarray, radii: np.ndarray, lattice: ShearLattice):
-    """Pairs (i, j) of overlapping spheres, across the periodic images, and their overlaps R_i + R_j - d_ij (m).
+def contact_pairs(positions_hill: np.ndarray, radii: np.ndarray, lattice: ShearLattice, gap: float = 0.0):
+    """Pairs (i, j) of spheres closer than (1 + gap)(R_i + R_j), across the periodic images, and R_i + R_j - d_ij
+    (m: their overlap, negative for a pair apart by less than the gap).
 
-    positions_hill (N, 3) in m, inside the lattice's fundamental rectangle; radii (N,) in m. Each pair once."""
+    positions_hill (N, 3) in m, inside the lattice's fundamental rectangle; radii (N,) in m; gap >= 0, relative to
+    R_i + R_j (0: overlapping pairs only). Each pair once."""
     radii = np.asarray(radii, dtype=float)
-    reach = 2.0 * float(radii.max())
+    reach = 2.0 * (1.0 + gap) * float(radii.max())
     x_img, y_img, source = lattice.images(positions_hill[:, 0], positions_hill[:, 1], reach, reach)
     points = np.column_stack([x_img, y_img, positions_hill[source, 2]])
     tree = cKDTree(points)
@@ -23,7 +25,7 @@ def contact_pairs(positions_hill: np.ndarray, radii: np.ndarray, lattice: ShearL
     i, j = source[pairs[:, 0]], source[pairs[:, 1]]
     distance = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
     overlap = radii[i] + radii[j] - distance
-    keep = (overlap > 0.0) & (i != j)
+    keep = (distance < (1.0 + gap) * (radii[i] + radii[j])) & (i != j)
     i, j, overlap = i[keep], j[keep], overlap[keep]
     # an original-image pair appears once per image it has inside the margin: keep one entry per (i, j)
     key = np.minimum(i, j) * len(radii) + np.maximum(i, j)

@@ -44,6 +44,20 @@ def test_rows_hold_each_frames_planted_values(write_trajectory):
         assert row["structure"] in ("wakes", "aggregates", "structureless")
 
 
+def test_rows_give_the_share_of_the_largest_body_of_touching_particles(write_trajectory):
+    """Frame f: a row of 10 (f + 1) spheres 2.01 m apart (one body) among 100 loners 5 m apart."""
+    frames = []
+    for f in range(3):
+        loners = np.column_stack([np.tile(np.linspace(-140, 140, 25), 4), np.repeat([-90.0, -80.0, 80.0, 90.0], 25),
+                                  np.zeros(100)])
+        body = np.column_stack([-100.0 + 2.01 * np.arange(10 * (f + 1)), np.zeros(10 * (f + 1)), np.zeros(10 * (f + 1))])
+        frames.append(np.vstack([loners, body, np.full((30 - 10 * (f + 1), 3), [0.0, 50.0, 0.0])
+                                 + np.column_stack([5.0 * np.arange(30 - 10 * (f + 1)), np.zeros((30 - 10 * (f + 1), 2))])]))
+    path = write_trajectory(np.stack(frames), 1.0, box_edges(300.0, 200.0), times=np.arange(3) * 100.0)
+    shares = [row["largest_aggregate_share"] for row in run_evolution(path)]
+    assert shares == pytest.approx([10 / 130, 20 / 130, 30 / 130])
+
+
 def test_long_runs_are_thinned_keeping_the_last_frame(write_trajectory):
     n_frames = 2 * MAX_FRAMES + 5
     positions = np.zeros((n_frames, 20, 3)) + np.linspace(-50, 50, 20)[None, :, None]
@@ -57,7 +71,7 @@ def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure
     def rows(times):
         return [{"orbits": t, "kinetic_energy_j_kg": 1e-6 * (1 + t), "sigma_x_m_s": 1e-3, "sigma_y_m_s": 1e-3,
                  "sigma_z_m_s": 4e-4, "z_rms_m": 2.0, "fraction_faster_5mm_s": 0.0, "fastest_m_s": 2e-3,
-                 "wake_amplitude": 0.5, "structure": "wakes"} for t in times]
+                 "wake_amplitude": 0.5, "structure": "wakes", "largest_aggregate_share": 0.25} for t in times]
     long_run, short_run = rows(np.arange(0, 3.01, 0.05)), rows(np.arange(0, 1.31, 0.05))
     assert nearest(long_run, 1.02, 0.05)["orbits"] == pytest.approx(1.0)
     assert nearest(short_run, 2.0, 0.05) is None  # the short run has no frame near 2 orbits
@@ -68,5 +82,6 @@ def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure
     assert "| long |" in one and "| short |" in one
     assert "| long |" in two and "| short |" not in two
     assert "| 5, 5, 2 |" in one  # sigma in Omega R = 2e-4 m s-1
+    assert "| wakes (0.5) | 0.25 |" in one
     assert len(paths["csv"].read_text().splitlines()) == 1 + len(long_run) + len(short_run)
     figure_has_content(paths["figure"])
