@@ -10,6 +10,7 @@ Cases (--cases, comma-separated):
   granular        the same with `granular + cohesion/bridge` (run.contact_kernel = "granular")
   granular_nocoh  `granular` without cohesion/bridge: its Pair time minus granular's is the cost of cohesion/bridge
   novisc          fused without fix ring/stress (run.viscosity = false): the cost of the viscosity measurement
+  unbalanced      fused without fix balance: equal-volume subdomains (the decks before 2026-12-20); with --ranks 2
 With --ranks 1 2 every case also runs on 2 ranks ("<case>_2ranks").
 
 Reports µs per particle per contact step (CPU time: wall × LAMMPS's %CPU, so time descheduled by other work is
@@ -45,7 +46,11 @@ from ringlmp.run_folder import checkpoint_step, newest_checkpoint  # noqa: E402
 CASES = {"fused": {},
          "granular": {"run": {"contact_kernel": "granular"}},
          "granular_nocoh": {"run": {"contact_kernel": "granular"}, "cohesion": {"model": "none", "strength": 0.0}},
-         "novisc": {"run": {"viscosity": False}}}
+         "novisc": {"run": {"viscosity": False}},
+         "unbalanced": {}}
+# deck edits of each case after rendering
+DECK_EDITS = {"unbalanced": lambda text: re.sub(r" f_balance\[3\] f_balance$", "",
+                                                re.sub(r"^fix\s+balance\s.*$", "", text, flags=re.M), flags=re.M)}
 SECTIONS = ("Pair", "Kspace", "Neigh", "Comm", "Modify", "Other")
 # touching neighbours per particle (r < R_i + R_j) at the start of the timed run, by a `run 0` before it
 CONTACT_PROBE = ("compute         probe_contacts all contact/atom",
@@ -112,7 +117,7 @@ def bench_state(state: Path, case_names: list[str], ranks: list[int], contact_st
     cases, texts = {}, {}
     for name in case_names:
         case_plan = make_plan(config.replace(**CASES[name]))
-        text = deck.render_deck(case_plan, standalone=False, restart_file=checkpoint.name)
+        text = DECK_EDITS.get(name, str)(deck.render_deck(case_plan, standalone=False, restart_file=checkpoint.name))
         texts[name] = timed_deck(text, lammps_steps, extra=CONTACT_PROBE)
         for n_ranks in ranks:
             cases[name if n_ranks == 1 else f"{name}_{n_ranks}ranks"] = (texts[name], case_plan.respa_inner, n_ranks)

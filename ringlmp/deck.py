@@ -259,6 +259,14 @@ def neighbor_list_bounds(plan: RunPlan) -> tuple[int, int]:
     return one, 10 * one
 
 
+BALANCE_ORBITS = 1.0 / 250.0  # interval of the load rebalance (10 LAMMPS steps at the paper's stiffness with gravity)
+
+
+def balance_every(steps) -> int:
+    """LAMMPS steps between load rebalances (fix balance), about BALANCE_ORBITS; steps: the run's StepSchedule."""
+    return max(1, round(steps.lammps_steps_per_orbit * BALANCE_ORBITS))
+
+
 def tilt_rate(config: Config) -> float:
     """d(xy)/dt of the LAMMPS box, m/s: the shear velocity SHEAR_RATE Omega L_x of the radial image."""
     return SHEAR_RATE * config.omega_orbit * config.patch_size[0]
@@ -303,7 +311,7 @@ def render_deck(plan: RunPlan, *, standalone: bool, restart_file: str | None = N
         hill_keywords=hill_keywords, output_interval=steps.output_every, checkpoint_interval=steps.checkpoint_every,
         checkpoint_pattern=_path(directory, checkpoint_name("*", partial=not standalone)), standalone=standalone,
         dump_file=DUMP_NAME, dump_columns=" ".join(DUMP_COLUMNS), run_steps=steps.n_lammps_steps,
-        respa=plan.respa_inner > 1,
+        respa=plan.respa_inner > 1, balance_every=balance_every(steps),
         stress_fix=stress_fix_command(plan, contact) if config.run.viscosity else "",
     )
     return _environment().get_template(TEMPLATE_NAME).render(**values)

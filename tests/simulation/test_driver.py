@@ -130,6 +130,35 @@ def test_two_ranks_give_the_same_physics_as_one(tmp_path, assert_same_run_on_two
     assert pixels.std() > 0.05 and (pixels.mean(axis=-1) < 0.5).mean() > 0.01
 
 
+def balance_columns(log_text: str) -> list[tuple[float, float]]:
+    """(imbalance before, after) the last rebalance of each thermo row of a ringlmp deck's log (its last columns)."""
+    return [tuple(float(v) for v in row.split()[-2:]) for row in
+            re.findall(r"^\s*\d+\s+[\d.eE+-]+\s+\d+(?:\s+[\d.eE+-]+){5}\s*$", log_text, re.M)]
+
+
+@pytest.mark.mpi
+def test_two_ranks_share_a_patch_crowded_into_one_quadrant(tmp_path, state_file, assert_same_run_on_two_ranks):
+    """All 128 particles in the quadrant x, y > 0 of a 40 m patch: whichever way LAMMPS halves the patch, one
+    rank would own them all (imbalance 2). fix balance moves the cut until the ranks share the load, and the run
+    stays the 1-rank run up to round-off."""
+    lattice = np.stack(np.meshgrid(np.arange(8), np.arange(8), np.arange(2), indexing="ij"), -1).reshape(-1, 3)
+    positions = lattice * 2.4 + [1.5, 1.5, -1.2]  # x, y in 1.5 .. 18.3 m
+    config = from_dict({"patch": {"size_m": [40.0, 40.0], "tau_dyn": 0.25},
+                        "gravity": {"enabled": False},
+                        "run": {"orbits": 0.004, "output_interval": 250, "checkpoint_interval": 500}})
+    velocities = np.random.default_rng(2).normal(0.0, 2e-3, positions.shape)
+    velocities[:, 1] += -1.5 * config.omega_orbit * positions[:, 0]
+    start = state_file(positions, velocities, np.diag([40.0, 40.0, 100.0]))
+    config = config.replace(patch={"initial_state": str(start)})
+    Simulation(config, tmp_path / "one", progress=False).run()
+    Simulation(config.replace(run={"ranks": 2}), tmp_path / "two", progress=False).run()
+    assert_same_run_on_two_ranks(tmp_path / "one", tmp_path / "two")
+    assert set(balance_columns((tmp_path / "one" / "log.lammps").read_text())) == {(0.0, 0.0)}  # one rank: never
+    imbalance = balance_columns((tmp_path / "two" / "log.lammps").read_text())
+    assert imbalance[0][0] == pytest.approx(2.0)  # the start: every particle on one rank
+    assert imbalance and max(after for _, after in imbalance) < 1.15, imbalance
+
+
 @pytest.mark.mpi
 def test_extending_a_two_rank_run_reaches_the_new_length(tmp_path):
     config = small_patch(ranks=2, orbits=0.002)
