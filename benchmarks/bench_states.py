@@ -157,7 +157,8 @@ def markdown(results: list[dict], host: dict) -> str:
                          + " | ".join(f"{s.get(k, 0.0):.3f}" for k in SECTIONS)
                          + f" | {builds:.1f} | {case['core_seconds_per_orbit']:.3g} |")
     lines += ["", "| state | granular / fused (all, Pair) | cohesion/bridge in Pair (granular − granular_nocoh) "
-              "| viscosity (fused / novisc) | 2 ranks vs 1 (wall, cpu) |", "|---|---|---|---|---|"]
+              "| viscosity (fused / novisc) | 2 ranks vs 1 (wall, cpu) | unbalanced / fused, 2 ranks (wall) |",
+              "|---|---|---|---|---|---|"]
     for r in results:
         c = r["cases"]
         g = (f"{_ratio(c, 'granular', 'fused'):.2f}, {_ratio(c, 'granular', 'fused', lambda x: x['sections_us']['Pair']):.2f}"
@@ -167,8 +168,10 @@ def markdown(results: list[dict], host: dict) -> str:
         visc = f"{_ratio(c, 'fused', 'novisc'):.2f}" if "novisc" in c and "fused" in c else "–"
         two = (f"{_ratio(c, 'fused', 'fused_2ranks', lambda x: x['us_wall'] / x['procs']):.2f}, "
                f"{_ratio(c, 'fused', 'fused_2ranks', lambda x: x['us_cpu'] / x['procs']):.2f}"
-               if "fused_2ranks" in c else "–")
-        lines.append(f"| {r['label']} | {g} | {coh} | {visc} | {two} |")
+               if "fused_2ranks" in c and "fused" in c else "–")
+        balance = (f"{_ratio(c, 'unbalanced_2ranks', 'fused_2ranks', lambda x: x['us_wall']):.2f}"
+                   if "unbalanced_2ranks" in c and "fused_2ranks" in c else "–")
+        lines.append(f"| {r['label']} | {g} | {coh} | {visc} | {two} | {balance} |")
     for r in results:
         for name, rows in r["profiles"].items():
             lines += ["", f"perf, {r['label']}, {name}: top symbols (% of samples)", ""]
