@@ -7,7 +7,7 @@ d <= n - min_tail so a short tail cannot win by chance; if d* > n / 2 the series
 (the transient fills most of the run) and the second half is used. MSER assumes the series settles; a series
 that is still drifting (a heating patch) can fool it, so the retained part is also tested for a linear trend: a
 drift over the retained window larger than DRIFT_NOISE_RATIO times the scatter about the trend (and than
-DRIFT_RELATIVE of the mean) flags it as not equilibrated.
+DRIFT_RELATIVE of the mean) flags it as not equilibrated, and then too the second half is used.
 """
 from __future__ import annotations
 
@@ -77,6 +77,9 @@ class EquilibriumDetector:
             drift = float(change / tail.mean()) if tail.mean() != 0 else 0.0
             if abs(change) > DRIFT_NOISE_RATIO * scatter and abs(drift) > DRIFT_RELATIVE:
                 equilibrated = False
+        if not equilibrated and start < n // 2:  # drifting after an early d*: the second half, as for a late d*
+            start = n // 2
+            tail = self.values[start:]
         self.results.update(index=int(start), time=float(self.times[start]), equilibrated=bool(equilibrated),
                             drift=drift,
                             mean=float(tail.mean()), std=float(tail.std()), error=batch_mean_error(tail),

@@ -4,6 +4,7 @@ import pytest
 
 from ring_synthetic import OMEGA, box_edges, keplerian_velocities
 from ringlmp.analysis import EquilibriumDetector, ToomreQ, Trajectory, TremaineLimit, VerticalStructure
+from ringlmp.analysis.equilibrium import mser_truncation
 from ringlmp.analysis.stability import toomre_wavelength
 from ringlmp.analysis.tremaine import cohesion_from_stress, max_structure_size, tensile_stress_limit
 
@@ -59,6 +60,12 @@ def test_a_heating_series_with_an_early_bump_is_not_called_equilibrated():
     values = np.exp(2.0 * times) * (1 + 0.08 * rng.normal(size=31)) + 2.0 * np.exp(-((times - 0.1) / 0.05) ** 2)
     result = EquilibriumDetector(times, values).run().results
     assert not result.equilibrated and result.drift > 0.5
+    # slow heating (+30 % over the run) in 5 % noise: MSER keeps nearly every frame (d* = 4), the trend flags it,
+    # and then the averages are over the second half, as the report says, not from frame 4
+    slow = (1 + 0.2 * times) * (1 + 0.05 * np.random.default_rng(1).normal(size=31))
+    heating = EquilibriumDetector(times, slow).run().results
+    assert mser_truncation(slow) == 4 and not heating.equilibrated
+    assert heating.index == 15 and heating.n_frames == 16
     stationary = EquilibriumDetector(times, 3.0 + 0.08 * rng.normal(size=31)).run().results
     assert stationary.equilibrated and abs(stationary.drift) < 0.1
 
