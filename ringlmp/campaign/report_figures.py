@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.image import imread
+from matplotlib.ticker import NullFormatter
 
 PAPER_TRANSITION_PA = 2.0  # Lu et al. 2018: wakes give way to structureless clumps near 2 Pa (tau_dyn 1.4, eps 0.8)
 MAX_ENERGY_CURVES = 6  # Fig. 8 draws every run of a group up to this many, else the lowest and highest cohesion
@@ -86,6 +87,7 @@ def versus_cohesion(rows, columns, panels, path, title, tau_plateau=False):
                 ax.axhline(tau, color="grey", linestyle=":", linewidth=1,
                            label=f"paper: tau_phys plateaus near tau_dyn = {tau:g} above the transition")
         ax.set(xscale="log", ylabel=label)
+        ax.xaxis.set_minor_formatter(NullFormatter())  # labels at the decades only: the minor ones overlap
     axes[-1].set_xlabel("cohesion c (paper-equivalent, same v_esc at k_n = 4.2e3 kg s$^{-2}$) [Pa]")
     axes[0].set_title(title)
     axes[0].legend(fontsize=7)
