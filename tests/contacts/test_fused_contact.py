@@ -248,9 +248,8 @@ def test_ring_patch_trajectory_equals_granular(tmp_path, gravity, ranks):
         assert ("ring/contact" in deck) == (name == "fused") and ("granular" in deck) == (name == "granular")
         if name == "fused":
             # count the contacts on the thermo steps (energy steps in both runs, so nothing else changes)
-            deck = deck.replace("thermo_style    custom step time atoms ke pe press f_balance[3] f_balance",
-                                "compute         counts all pair ring/contact\n"
-                                "thermo_style    custom step time atoms ke pe press f_balance[3] f_balance c_counts[1]")
+            deck = re.sub(r"^(thermo_style    custom step time atoms ke pe press.*)$",
+                          "compute         counts all pair ring/contact\n\\1 c_counts[1]", deck, flags=re.M)
         runs[name] = run_lmp(directory, deck, ranks)
     granular, fused = runs["granular"], runs["fused"]
     assert [f["step"] for f in fused] == [f["step"] for f in granular]
@@ -259,7 +258,7 @@ def test_ring_patch_trajectory_equals_granular(tmp_path, gravity, ranks):
     assert np.any(np.diff(tilts) < 0) and [f["xy"] for f in fused] == list(tilts)    # the box flipped
     v = np.column_stack([granular[-1][c] for c in ("vx", "vy", "vz")])
     log = (tmp_path / "fused" / "log.lammps").read_text()
-    contacts = [float(row.split()[-1]) for row in re.findall(r"^\s*\d+\s+[\d.eE+-]+\s+\d+(?:\s+[\d.eE+-]+){6}\s*$",
+    contacts = [float(row.split()[-1]) for row in re.findall(r"^\s*\d+\s+[\d.eE+-]+\s+\d+(?:\s+[\d.eE+-]+){4}(?:\s+[\d.eE+-]+){0,2}\s*$",
                                                              log, re.M)]
     print(f"contacts on the thermo steps: {contacts}")
     assert len(contacts) >= 5 and min(contacts[1:]) > 0 and sum(contacts) > 0.2 * len(v)    # colliding

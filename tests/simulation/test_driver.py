@@ -153,7 +153,8 @@ def test_two_ranks_share_a_patch_crowded_into_one_quadrant(tmp_path, state_file,
     Simulation(config, tmp_path / "one", progress=False).run()
     Simulation(config.replace(run={"ranks": 2}), tmp_path / "two", progress=False).run()
     assert_same_run_on_two_ranks(tmp_path / "one", tmp_path / "two")
-    assert set(balance_columns((tmp_path / "one" / "log.lammps").read_text())) == {(0.0, 0.0)}  # one rank: never
+    # a deck for one rank has no fix balance (it would force a rebuild every interval for nothing)
+    assert "fix             balance" not in (tmp_path / "one" / "log.lammps").read_text()
     imbalance = balance_columns((tmp_path / "two" / "log.lammps").read_text())
     assert imbalance[0][0] == pytest.approx(2.0)  # the start: every particle on one rank
     assert imbalance and max(after for _, after in imbalance) < 1.15, imbalance
