@@ -187,7 +187,8 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         groups = figures_of.group_columns(rows, keys)
         figures.append(figures_of.versus_cohesion(
             rows, groups, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
-                           ("clump_max_number_density_m2", "max number density [m$^{-2}$]")],
+                           ("clump_max_number_density_m2", "max number density [m$^{-2}$]"),
+                           ("largest_aggregate_share", "largest aggregate: share of particles")],
             out_dir / "fig5_clumps_vs_cohesion.png", "Fig. 5"))
         figures.append(figures_of.versus_cohesion(
             rows, groups, [("tau_phys", "photometric optical depth tau_phys")], out_dir / "fig6_tau_phys_vs_cohesion.png",

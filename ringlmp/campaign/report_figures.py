@@ -18,6 +18,9 @@ from matplotlib.ticker import NullFormatter
 PAPER_TRANSITION_PA = 2.0  # Lu et al. 2018: wakes give way to structureless clumps near 2 Pa (tau_dyn 1.4, eps 0.8)
 MAX_ENERGY_CURVES = 6  # Fig. 8 draws every run of a group up to this many, else the lowest and highest cohesion
 GROUP_KEYS = ("particles.density", "contact.restitution_n")  # one figure line / snapshot grid per combination
+ERROR_COLUMNS = {"clump_semi_major_axis_m": "clump_semi_major_axis_err_m",  # summary.csv column -> its error's
+                 "clump_max_number_density_m2": "clump_max_number_density_err_m2", "tau_phys": "tau_phys_err",
+                 "largest_aggregate_share": "largest_aggregate_share_err"}
 
 
 def save(figure: Figure, path: Path) -> Path:
@@ -68,14 +71,13 @@ def versus_cohesion(rows, columns, panels, path, title, tau_plateau=False):
     """Columns against the paper-equivalent cohesion, one line per (tau, rho, eps) group, with what the paper's
     text gives: the transition near 2 Pa, and (tau_plateau) tau_phys levelling off near tau_dyn above it."""
     figure = Figure(figsize=(6, 3.2 * len(panels)), layout="constrained")
-    axes = figure.subplots(len(panels), 1, squeeze=False)[:, 0]
+    axes = figure.subplots(len(panels), 1, squeeze=False, sharex=True)[:, 0]
     for ax, (column, label) in zip(axes, panels):
         for key, group in _groups(rows, columns).items():
             x = [r["cohesion_paper_equivalent_pa"] for r in group]
-            y = [np.nan if r[column] is None else r[column] for r in group]
-            err_column = column.replace("_m2", "_err_m2").replace("_axis_m", "_axis_err_m") \
-                if column != "tau_phys" else "tau_phys_err"
-            err = [np.nan if r.get(err_column) is None else r[err_column] for r in group]
+            y = [np.nan if r.get(column) in (None, "") else float(r[column]) for r in group]
+            err_column = ERROR_COLUMNS.get(column)
+            err = [np.nan if r.get(err_column) in (None, "") else float(r[err_column]) for r in group]
             ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=_label(key, columns))
             flagged = [(xi, yi) for xi, yi, r in zip(x, y, group) if r["spans_patch"]]
             if flagged:

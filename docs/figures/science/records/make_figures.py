@@ -21,6 +21,7 @@ RECORDS = (("transition/summary.csv", "e5d85a06445c", "0.32 Pa, s 1, 5 orbits"),
            ("c7Pa_s1_s2_s4/summary.csv", "98c85cae90aa", "7 Pa, s 2, 3 orbits"),
            ("c7Pa_s1_s2_s4/summary.csv", "3a6ff90b8cf2", "7 Pa, s 4, 3 orbits"))
 NUMBERS = ("cohesion_paper_equivalent_pa", "clump_semi_major_axis_m", "clump_semi_major_axis_err_m",
+           "largest_aggregate_share", "largest_aggregate_share_err",
            "clump_max_number_density_m2", "clump_max_number_density_err_m2", "tau_phys", "tau_phys_err",
            "patch.tau_dyn", "particles.density", "contact.restitution_n", "contact.softening", "orbits_done")
 
@@ -41,7 +42,8 @@ def main() -> None:
     columns = report_figures.group_columns(rows, ("contact.softening",))
     report_figures.versus_cohesion(
         rows, columns, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
-                        ("clump_max_number_density_m2", "max number density [m$^{-2}$]")],
+                        ("clump_max_number_density_m2", "max number density [m$^{-2}$]"),
+                        ("largest_aggregate_share", "largest aggregate: share of particles (from 12-20)")],
         HERE / "fig5_clumps_vs_cohesion.png", "Fig. 5, runs of record (second-half means; 2.9-5 orbits at s = 1)")
     report_figures.versus_cohesion(
         rows, columns, [("tau_phys", "photometric optical depth tau_phys")], HERE / "fig6_tau_phys_vs_cohesion.png",
