@@ -66,9 +66,12 @@ def nearest_images(positions_hill, velocities_hill, lattice: ShearLattice, omega
 def shear_across(positions_hill, velocities_hill, lattice: ShearLattice, omega_orbit: float) -> float:
     """Slope d v_y / d x over one body's particles (nearest_images) in units of Omega (Keplerian -1.5)."""
     x, _, vy = nearest_images(positions_hill, velocities_hill, lattice, omega_orbit)
-    if np.ptp(x) <= 0.0:
-        return float("nan")
-    return float(np.polyfit(x, vy, 1)[0] / omega_orbit)
+    return _slope(x, vy) / omega_orbit
+
+
+def _slope(x, vy) -> float:
+    """Least-squares d v_y / d x [s^-1]; nan for a body without radial extent."""
+    return float(np.polyfit(x, vy, 1)[0]) if np.ptp(x) > 0.0 else float("nan")
 
 
 class Aggregates(AnalysisBase):
@@ -100,14 +103,14 @@ class Aggregates(AnalysisBase):
         sizes = np.bincount(labels)
         members = labels == 0
         bin_width = LINK_BIN_RADII * float(np.mean(radii))
-        _, y_near, _ = nearest_images(frame.positions_hill[members], frame.velocities_hill[members], lattice,
-                                      self.trajectory.omega_orbit)
-        width = occupied_extent(frame.positions_hill[members, 0], lattice.length_radial, bin_width)
+        omega = self.trajectory.omega_orbit
+        x_near, y_near, vy_near = nearest_images(frame.positions_hill[members], frame.velocities_hill[members],
+                                                 lattice, omega)
+        width = occupied_extent(x_near, lattice.length_radial, bin_width)
         length = occupied_extent(y_near, lattice.length_azimuthal, bin_width)
         percolates = (width >= PERCOLATING_SHARE * lattice.length_radial
                       or length >= PERCOLATING_SHARE * lattice.length_azimuthal)
-        shear = (shear_across(frame.positions_hill[members], frame.velocities_hill[members], lattice,
-                              self.trajectory.omega_orbit) if sizes[0] >= MIN_MEMBERS else float("nan"))
+        shear = _slope(x_near, vy_near) / omega if sizes[0] >= MIN_MEMBERS else float("nan")
         large = sizes >= MIN_MEMBERS
         self._rows.append((sizes[0] / len(radii), width, length, shear, percolates, int(large.sum()),
                            sizes[large].sum() / len(radii)))

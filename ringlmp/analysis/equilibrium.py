@@ -65,21 +65,18 @@ class EquilibriumDetector:
     def run(self):
         n = len(self.values)
         index = mser_truncation(self.values, self.min_tail)
-        equilibrated = index <= n // 2
-        start = index if equilibrated else n // 2
+        window = min(index, n // 2)  # the part MSER keeps, tested for a drift
+        drift, drifting = 0.0, False
+        if n - window >= 4:
+            times, values = self.times[window:], self.values[window:]
+            slope, intercept = np.polyfit(times, values, 1)
+            change = slope * (times[-1] - times[0])
+            scatter = np.std(values - (slope * times + intercept))
+            drift = float(change / values.mean()) if values.mean() != 0 else 0.0
+            drifting = abs(change) > DRIFT_NOISE_RATIO * scatter and abs(drift) > DRIFT_RELATIVE
+        equilibrated = index <= n // 2 and not drifting
+        start = index if equilibrated else n // 2  # not equilibrated (late d* or a drift): the second half
         tail = self.values[start:]
-        drift = 0.0
-        if len(tail) >= 4:
-            tail_times = self.times[start:]
-            slope, intercept = np.polyfit(tail_times, tail, 1)
-            change = slope * (tail_times[-1] - tail_times[0])
-            scatter = np.std(tail - (slope * tail_times + intercept))
-            drift = float(change / tail.mean()) if tail.mean() != 0 else 0.0
-            if abs(change) > DRIFT_NOISE_RATIO * scatter and abs(drift) > DRIFT_RELATIVE:
-                equilibrated = False
-        if not equilibrated and start < n // 2:  # drifting after an early d*: the second half, as for a late d*
-            start = n // 2
-            tail = self.values[start:]
         self.results.update(index=int(start), time=float(self.times[start]), equilibrated=bool(equilibrated),
                             drift=drift,
                             mean=float(tail.mean()), std=float(tail.std()), error=batch_mean_error(tail),

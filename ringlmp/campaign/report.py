@@ -95,11 +95,12 @@ def _analysis(run: store.RunState, campaign: Campaign, n_rays: int) -> dict:
     path = out_dir / "analysis.json"
     trajectory = run.directory / "trajectory.h5"
     from ringlmp.analysis.pipeline import analyze, discover
+    analysis = json.loads(path.read_text()) if path.is_file() else {}
     # stale: older than the trajectory, or made before a diagnostic existed (its key is missing)
-    if (not path.is_file() or path.stat().st_mtime < trajectory.stat().st_mtime
-            or not set(discover()) <= set(json.loads(path.read_text()))):
+    if not analysis or path.stat().st_mtime < trajectory.stat().st_mtime or not set(discover()) <= set(analysis):
         analyze(run.directory, out_dir=out_dir, n_rays=n_rays)
-    return json.loads(path.read_text())
+        analysis = json.loads(path.read_text())  # as a later report reads it (JSON types)
+    return analysis
 
 
 def _reportable(run: store.RunState, partial: bool) -> bool:
