@@ -45,7 +45,8 @@ def test_rows_hold_each_frames_planted_values(write_trajectory):
 
 
 def test_rows_give_the_share_of_the_largest_body_of_touching_particles(write_trajectory):
-    """Frame f: a row of 10 (f + 1) spheres 2.01 m apart (one body) among 100 loners 5 m apart."""
+    """Frame f: a row of 10 (f + 1) spheres 2.01 m apart (one body) among 130 - 10 (f + 1) loners 5 m or more
+    apart; no body reaches MIN_MEMBERS."""
     frames = []
     for f in range(3):
         loners = np.column_stack([np.tile(np.linspace(-140, 140, 25), 4), np.repeat([-90.0, -80.0, 80.0, 90.0], 25),
@@ -54,8 +55,27 @@ def test_rows_give_the_share_of_the_largest_body_of_touching_particles(write_tra
         frames.append(np.vstack([loners, body, np.full((30 - 10 * (f + 1), 3), [0.0, 50.0, 0.0])
                                  + np.column_stack([5.0 * np.arange(30 - 10 * (f + 1)), np.zeros((30 - 10 * (f + 1), 2))])]))
     path = write_trajectory(np.stack(frames), 1.0, box_edges(300.0, 200.0), times=np.arange(3) * 100.0)
-    shares = [row["largest_aggregate_share"] for row in run_evolution(path)]
-    assert shares == pytest.approx([10 / 130, 20 / 130, 30 / 130])
+    rows = run_evolution(path)
+    assert [row["largest_aggregate_share"] for row in rows] == pytest.approx([10 / 130, 20 / 130, 30 / 130])
+    # the row lies along x (radial): width (2 m bins) spans it, length one bin; no body reaches MIN_MEMBERS
+    for f, row in enumerate(rows):
+        assert row["largest_aggregate_width_m"] == pytest.approx(2.01 * (10 * (f + 1) - 1) + 2.0, abs=2.0)
+        assert row["largest_aggregate_length_m"] == pytest.approx(2.0, abs=0.1)
+        assert row["aggregates_count"] == 0 and row["share_in_aggregates"] == 0.0
+
+
+def test_rows_count_the_bodies_of_at_least_min_members(write_trajectory):
+    """Two rows of 60 touching spheres (radial, 2 m apart) and one of 40, far apart: 2 bodies of >= 50 holding
+    120 / 160 of the particles; the Keplerian flow gives the shear across the largest, -1.5 Omega."""
+    row_of = [np.column_stack([-80.0 + 2.0 * np.arange(k), np.full(k, y), np.zeros(k)])
+              for k, y in ((60, -60.0), (60, 0.0), (40, 60.0))]
+    positions = np.vstack(row_of)[None]
+    velocities = keplerian_velocities(positions, OMEGA)
+    path = write_trajectory(positions, 1.0, box_edges(300.0, 200.0), velocities=velocities, times=np.zeros(1))
+    (row,) = run_evolution(path)
+    assert row["aggregates_count"] == 2 and row["share_in_aggregates"] == pytest.approx(120 / 160)
+    assert row["largest_aggregate_share"] == pytest.approx(60 / 160)
+    assert row["largest_aggregate_shear_omega"] == pytest.approx(-1.5, rel=1e-6)
 
 
 def test_long_runs_are_thinned_keeping_the_last_frame(write_trajectory):
@@ -71,7 +91,10 @@ def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure
     def rows(times):
         return [{"orbits": t, "kinetic_energy_j_kg": 1e-6 * (1 + t), "sigma_x_m_s": 1e-3, "sigma_y_m_s": 1e-3,
                  "sigma_z_m_s": 4e-4, "z_rms_m": 2.0, "fraction_faster_5mm_s": 0.0, "fastest_m_s": 2e-3,
-                 "wake_amplitude": 0.5, "structure": "wakes", "largest_aggregate_share": 0.25} for t in times]
+                 "wake_amplitude": 0.5, "structure": "wakes", "largest_aggregate_share": 0.25,
+                 "largest_aggregate_width_m": 40.0, "largest_aggregate_length_m": 60.0,
+                 "largest_aggregate_shear_omega": -1.0, "aggregates_count": 3, "share_in_aggregates": 0.5}
+                for t in times]
     long_run, short_run = rows(np.arange(0, 3.01, 0.05)), rows(np.arange(0, 1.31, 0.05))
     assert nearest(long_run, 1.02, 0.05)["orbits"] == pytest.approx(1.0)
     assert nearest(short_run, 2.0, 0.05) is None  # the short run has no frame near 2 orbits
@@ -82,6 +105,6 @@ def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure
     assert "| long |" in one and "| short |" in one
     assert "| long |" in two and "| short |" not in two
     assert "| 5, 5, 2 |" in one  # sigma in Omega R = 2e-4 m s-1
-    assert "| wakes (0.5) | 0.25 |" in one
+    assert "| wakes (0.5) | 0.25; 40 x 60 | 3; 0.5 |" in one
     assert len(paths["csv"].read_text().splitlines()) == 1 + len(long_run) + len(short_run)
     figure_has_content(paths["figure"])
