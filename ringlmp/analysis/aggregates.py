@@ -63,15 +63,10 @@ def nearest_images(positions_hill, velocities_hill, lattice: ShearLattice, omega
             vy + shift * image_velocity_shift(omega_orbit, length))
 
 
-def shear_across(positions_hill, velocities_hill, lattice: ShearLattice, omega_orbit: float) -> float:
-    """Slope d v_y / d x over one body's particles (nearest_images) in units of Omega (Keplerian -1.5)."""
-    x, _, vy = nearest_images(positions_hill, velocities_hill, lattice, omega_orbit)
-    return _slope(x, vy) / omega_orbit
-
-
-def _slope(x, vy) -> float:
-    """Least-squares d v_y / d x [s^-1]; nan for a body without radial extent."""
-    return float(np.polyfit(x, vy, 1)[0]) if np.ptp(x) > 0.0 else float("nan")
+def shear_of(x, vy, omega_orbit: float) -> float:
+    """Least-squares slope d v_y / d x over one body's particles at their nearest images (x [m], v_y [m/s] from
+    nearest_images), in units of Omega (Keplerian -1.5); nan for a body without radial extent."""
+    return float(np.polyfit(x, vy, 1)[0]) / omega_orbit if np.ptp(x) > 0.0 else float("nan")
 
 
 class Aggregates(AnalysisBase):
@@ -110,7 +105,7 @@ class Aggregates(AnalysisBase):
         length = occupied_extent(y_near, lattice.length_azimuthal, bin_width)
         percolates = (width >= PERCOLATING_SHARE * lattice.length_radial
                       or length >= PERCOLATING_SHARE * lattice.length_azimuthal)
-        shear = _slope(x_near, vy_near) / omega if sizes[0] >= MIN_MEMBERS else float("nan")
+        shear = shear_of(x_near, vy_near, omega) if sizes[0] >= MIN_MEMBERS else float("nan")
         large = sizes >= MIN_MEMBERS
         self._rows.append((sizes[0] / len(radii), width, length, shear, percolates, int(large.sum()),
                            sizes[large].sum() / len(radii)))

@@ -8,7 +8,7 @@ import pytest
 
 from ring_synthetic import OMEGA, box_edges
 from ringlmp.analysis import Aggregates
-from ringlmp.analysis.aggregates import aggregate_labels, nearest_images, occupied_extent, shear_across
+from ringlmp.analysis.aggregates import aggregate_labels, nearest_images, occupied_extent, shear_of
 from ringlmp.io.h5md import Trajectory
 from ringlmp.physics.lattice import ShearLattice
 
@@ -59,7 +59,8 @@ def test_shear_across_a_body_across_the_boundary(slope):
     x, y, n_radial = lattice.wrap(positions[:, 0], positions[:, 1])
     velocities[:, 1] += 1.5 * OMEGA * lattice.length_radial * n_radial  # hill.image_velocity_shift
     wrapped = np.column_stack([x, y, positions[:, 2]])
-    assert shear_across(wrapped, velocities, lattice, OMEGA) == pytest.approx(slope, abs=1e-9)
+    x_near, _, vy_near = nearest_images(wrapped, velocities, lattice, OMEGA)
+    assert shear_of(x_near, vy_near, OMEGA) == pytest.approx(slope, abs=1e-9)
 
 
 def test_diagnostic_over_frames(write_trajectory):
