@@ -262,9 +262,11 @@ def neighbor_list_bounds(plan: RunPlan) -> tuple[int, int]:
 BALANCE_ORBITS = 1.0 / 250.0  # interval of the load rebalance (10 LAMMPS steps at the paper's stiffness with gravity)
 
 
-def balance_every(steps) -> int:
-    """LAMMPS steps between load rebalances (fix balance), about BALANCE_ORBITS; steps: the run's StepSchedule. A
-    deck rendered for one rank has no fix balance (it would force a neighbor rebuild every interval for nothing)."""
+def balance_every(steps, ranks: int) -> int:
+    """LAMMPS steps between load rebalances (fix balance), about BALANCE_ORBITS; steps: the run's StepSchedule.
+    0 (no fix balance) for one rank: it would force a neighbor rebuild every interval for nothing."""
+    if ranks <= 1:
+        return 0
     return max(1, round(steps.lammps_steps_per_orbit * BALANCE_ORBITS))
 
 
@@ -312,7 +314,7 @@ def render_deck(plan: RunPlan, *, standalone: bool, restart_file: str | None = N
         hill_keywords=hill_keywords, output_interval=steps.output_every, checkpoint_interval=steps.checkpoint_every,
         checkpoint_pattern=_path(directory, checkpoint_name("*", partial=not standalone)), standalone=standalone,
         dump_file=DUMP_NAME, dump_columns=" ".join(DUMP_COLUMNS), run_steps=steps.n_lammps_steps,
-        respa=plan.respa_inner > 1, balance_every=balance_every(steps) if config.run.ranks > 1 else 0,
+        respa=plan.respa_inner > 1, balance_every=balance_every(steps, config.run.ranks),
         stress_fix=stress_fix_command(plan, contact) if config.run.viscosity else "",
     )
     return _environment().get_template(TEMPLATE_NAME).render(**values)

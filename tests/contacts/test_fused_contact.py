@@ -258,7 +258,7 @@ def test_ring_patch_trajectory_equals_granular(tmp_path, gravity, ranks):
     assert np.any(np.diff(tilts) < 0) and [f["xy"] for f in fused] == list(tilts)    # the box flipped
     v = np.column_stack([granular[-1][c] for c in ("vx", "vy", "vz")])
     log = (tmp_path / "fused" / "log.lammps").read_text()
-    contacts = [float(row.split()[-1]) for row in re.findall(r"^\s*\d+\s+[\d.eE+-]+\s+\d+(?:\s+[\d.eE+-]+){4}(?:\s+[\d.eE+-]+){0,2}\s*$",
+    contacts = [float(row.split()[-1]) for row in re.findall(r"^\s*\d+\s+[\d.eE+-]+\s+\d+(?:\s+[\d.eE+-]+){4,6}\s*$",
                                                              log, re.M)]
     print(f"contacts on the thermo steps: {contacts}")
     assert len(contacts) >= 5 and min(contacts[1:]) > 0 and sum(contacts) > 0.2 * len(v)    # colliding
