@@ -1,4 +1,4 @@
-"""Helpers shared by the analysis tests: Hill lattices and Keplerian velocities."""
+"""Helpers shared by the analysis tests: Hill lattices, Keplerian velocities and planted density waves."""
 import numpy as np
 
 
@@ -14,3 +14,14 @@ def keplerian_velocities(positions_hill, omega=OMEGA):
     velocities = np.zeros_like(positions_hill)
     velocities[..., 1] = -1.5 * omega * positions_hill[..., 0]
     return velocities
+
+
+def sample_wave(rng, n, lattice, k_x, k_y, amplitude=0.9):
+    """Rejection-sample n points [m] with density proportional to 1 + amplitude cos(k.r) in the fundamental box of a
+    ShearLattice (k [m-1]); z = 0."""
+    points = np.empty((0, 2))
+    while len(points) < n:
+        trial = (rng.random((4 * n, 2)) - 0.5) * [lattice.length_radial, lattice.length_azimuthal]
+        accept = rng.random(4 * n) * (1 + amplitude) < 1 + amplitude * np.cos(trial @ [k_x, k_y])
+        points = np.vstack([points, trial[accept]])
+    return np.column_stack([points[:n], np.zeros(n)])

@@ -4,12 +4,13 @@ A campaign's runs are rarely at the same time: a cheap wake run has done 5 orbit
 their averages over "the second half of the frames" compare different epochs. Per run, every k-th frame gives one
 row of single-frame quantities: kinetic energy per mass [J kg-1], the peculiar-velocity dispersion sigma_x, y, z
 [m s-1], the rms height z_rms about the mean [m], the fraction of particles faster than the paper's 5 mm s-1 and the
-fastest peculiar speed [m s-1], the strongest wave of the surface density (relative amplitude A and the structure
-label, ringlmp.analysis.wakes) and the bodies of touching particles (ringlmp.analysis.aggregates): the largest's
-share of the particles, its radial width and azimuthal length [m] and the shear across it [Omega], and the count
-and particle share of the bodies of at least its MIN_MEMBERS particles. Written as evolution.csv, equal_time.md
-(the runs side by side at chosen times, each at its nearest frame) and evolution.png (A, sigma_z, E/M, the fast
-fraction and the largest aggregate's share against time).
+fastest peculiar speed [m s-1], the strongest wave of the surface density (relative amplitude A, wavelength [m],
+pitch [deg from +y, positive trailing] and the structure label, ringlmp.analysis.wakes) and the bodies of touching
+particles (ringlmp.analysis.aggregates): the largest's share of the particles, its radial width and azimuthal length
+[m] and the shear across it [Omega], and the count and particle share of the bodies of at least its MIN_MEMBERS
+particles. Written as evolution.csv, equal_time.md (the runs side by side at chosen times, each at its nearest
+frame) and evolution.png (A, the pitch, sigma_z, E/M, the fast fraction and the largest aggregate's share against
+time).
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ MAX_FRAMES = 60  # frames analysed per run (every k-th of its frames, the last a
 DEFAULT_TIMES_ORBITS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0)  # equal_time.md rows, where runs have frames near them
 
 COLUMNS = ("orbits", "kinetic_energy_j_kg", "sigma_x_m_s", "sigma_y_m_s", "sigma_z_m_s", "z_rms_m",
-           "fraction_faster_5mm_s", "fastest_m_s", "wake_amplitude", "structure", "largest_aggregate_share",
+           "fraction_faster_5mm_s", "fastest_m_s", "wake_amplitude", "wake_wavelength_m", "wake_pitch_deg", "structure",
+           "largest_aggregate_share",
            "largest_aggregate_width_m", "largest_aggregate_length_m", "largest_aggregate_shear_omega",
            "aggregates_count", "share_in_aggregates")
 
@@ -68,6 +70,7 @@ def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[d
              **{f"sigma_{axis}_m_s": float(dispersion.sigma[i][k]) for k, axis in enumerate("xyz")},
              "z_rms_m": float(heights[i]), "fraction_faster_5mm_s": float(dispersion.fast_fraction[i]),
              "fastest_m_s": float(dispersion.fastest[i]), "wake_amplitude": float(wakes.amplitude[i]),
+             "wake_wavelength_m": float(wakes.wavelength[i]), "wake_pitch_deg": float(wakes.pitch_angle_deg[i]),
              "structure": wakes.structure[i], "largest_aggregate_share": float(bodies.largest_share[i]),
              "largest_aggregate_width_m": float(bodies.largest_width[i]),
              "largest_aggregate_length_m": float(bodies.largest_length[i]),
@@ -103,7 +106,7 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
     lines = ["# Runs at equal times", "",
              "Each run at its frame nearest to the time (single frames: no average). σ in ΩR (each run's own; "
              f"{runs[0].omega_r * 1e3:.3g} mm s⁻¹ for the first), z_rms about the mean height, A the relative "
-             "amplitude of the strongest "
+             "amplitude and the pitch (deg from +y, positive trailing) of the strongest "
              "surface-density wave and the frame's structure label (docs/analysis.md \"Wakes\"); the bodies of "
              "touching particles (docs/analysis.md \"Aggregates\"): the largest's share of the particles and its "
              f"radial width x azimuthal length, and how many bodies of >= {MIN_MEMBERS} particles hold what share.", ""]
@@ -113,21 +116,25 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
         if not present:
             continue
         lines += [f"## {orbits:g} orbits", "",
-                  "| run | orbits | E/M (J/kg) | σ_x, σ_y, σ_z (ΩR) | z_rms (m) | > 5 mm/s | fastest (mm/s) | structure (A) "
+                  "| run | orbits | E/M (J/kg) | σ_x, σ_y, σ_z (ΩR) | z_rms (m) | > 5 mm/s | fastest (mm/s) "
+                  "| structure (A, pitch) "
                   f"| largest aggregate (share; m x m) | bodies >= {MIN_MEMBERS} (count; share) |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
         for run, row in present:
             sigma = ", ".join(f"{row[f'sigma_{axis}_m_s'] / run.omega_r:.3g}" for axis in "xyz")
             lines.append(f"| {run.label} | {row['orbits']:.3g} | {row['kinetic_energy_j_kg']:.3g} | {sigma} | "
-                         f"{row['z_rms_m']:.3g} | {row['fraction_faster_5mm_s']:.2g} | {row['fastest_m_s'] * 1e3:.3g} | "
-                         f"{row['structure']} ({row['wake_amplitude']:.2g}) | {row['largest_aggregate_share']:.2g}; "
+                         f"{row['z_rms_m']:.3g} | {row['fraction_faster_5mm_s']:.2g} | "
+                         f"{row['fastest_m_s'] * 1e3:.3g} | "
+                         f"{row['structure']} ({row['wake_amplitude']:.2g}, {row['wake_pitch_deg']:.0f}°) | "
+                         f"{row['largest_aggregate_share']:.2g}; "
                          f"{row['largest_aggregate_width_m']:.0f} x {row['largest_aggregate_length_m']:.0f} | "
                          f"{row['aggregates_count']:d}; {row['share_in_aggregates']:.2g} |")
         lines.append("")
     paths["table"].write_text("\n".join(lines))
-    figure = Figure(figsize=(7, 12), layout="constrained")
-    axes = figure.subplots(5, 1, sharex=True)
+    figure = Figure(figsize=(7, 14), layout="constrained")
+    axes = figure.subplots(6, 1, sharex=True)
     panels = (("wake_amplitude", "strongest wave: relative amplitude A", "linear"),
+              ("wake_pitch_deg", "strongest wave: pitch [deg, trailing > 0]", "linear"),
               ("sigma_z_m_s", "sigma_z [m s$^{-1}$]", "log"),
               ("kinetic_energy_j_kg", "kinetic energy per mass [J kg$^{-1}$]", "log"),
               ("fraction_faster_5mm_s", "fraction faster than 5 mm s$^{-1}$", "linear"),

@@ -2,18 +2,8 @@
 import numpy as np
 import pytest
 
-from ring_synthetic import OMEGA, box_edges
+from ring_synthetic import OMEGA, box_edges, sample_wave
 from ringlmp.analysis import ShearLattice, Trajectory, WakeSpectrum
-
-
-def sample_wave(rng, n, lattice, k_x, k_y, amplitude=0.9):
-    """Rejection-sample n points with density proportional to 1 + amplitude cos(k.r) in the fundamental box."""
-    points = np.empty((0, 2))
-    while len(points) < n:
-        trial = (rng.random((4 * n, 2)) - 0.5) * [lattice.length_radial, lattice.length_azimuthal]
-        accept = rng.random(4 * n) * (1 + amplitude) < 1 + amplitude * np.cos(trial @ [k_x, k_y])
-        points = np.vstack([points, trial[accept]])
-    return np.column_stack([points[:n], np.zeros(n)])
 
 
 @pytest.mark.parametrize("mode", [(3, 1), (4, -1), (2, 3)])

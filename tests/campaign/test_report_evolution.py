@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from ring_synthetic import OMEGA, box_edges, keplerian_velocities
+from ring_synthetic import OMEGA, box_edges, keplerian_velocities, sample_wave
+from ringlmp.analysis import ShearLattice
 from ringlmp.campaign.report_evolution import MAX_FRAMES, RunEvolution, nearest, run_evolution, write_evolution
 
 
@@ -78,6 +79,22 @@ def test_rows_count_the_bodies_of_at_least_min_members(write_trajectory):
     assert row["largest_aggregate_shear_omega"] == pytest.approx(-1.5, rel=1e-6)
 
 
+@pytest.mark.parametrize("mode", [(3, 1), (1, -3)])
+def test_rows_give_the_planted_waves_wavelength_and_pitch(write_trajectory, mode):
+    """A 50 % density wave of mode (m, n) on a 300 m square: wavelength 300 / sqrt(m^2 + n^2) m, pitch arctan(n / m)
+    from +y (18.4 deg trailing for (3, 1), -71.6 deg leading for (1, -3)) in every frame."""
+    rng = np.random.default_rng(4)
+    length = 300.0
+    k_x, k_y = 2 * np.pi * mode[0] / length, 2 * np.pi * mode[1] / length
+    frames = np.stack([sample_wave(rng, 20000, ShearLattice(length, length, 0.0), k_x, k_y, amplitude=0.5)
+                       for _ in range(2)])
+    path = write_trajectory(frames, 1.0, box_edges(length, length, 0.0), mass=500.0, times=np.arange(2) * 100.0)
+    for row in run_evolution(path):
+        assert row["wake_wavelength_m"] == pytest.approx(length / math.hypot(*mode), rel=0.02)
+        assert row["wake_pitch_deg"] == pytest.approx(math.degrees(math.atan(mode[1] / mode[0])), abs=1.5)
+        assert row["structure"] == ("wakes" if mode[1] > 0 else "aggregates")
+
+
 def test_long_runs_are_thinned_keeping_the_last_frame(write_trajectory):
     n_frames = 2 * MAX_FRAMES + 5
     positions = np.zeros((n_frames, 20, 3)) + np.linspace(-50, 50, 20)[None, :, None]
@@ -91,7 +108,8 @@ def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure
     def rows(times):
         return [{"orbits": t, "kinetic_energy_j_kg": 1e-6 * (1 + t), "sigma_x_m_s": 1e-3, "sigma_y_m_s": 1e-3,
                  "sigma_z_m_s": 4e-4, "z_rms_m": 2.0, "fraction_faster_5mm_s": 0.0, "fastest_m_s": 2e-3,
-                 "wake_amplitude": 0.5, "structure": "wakes", "largest_aggregate_share": 0.25,
+                 "wake_amplitude": 0.5, "wake_wavelength_m": 90.0, "wake_pitch_deg": 21.0, "structure": "wakes",
+                 "largest_aggregate_share": 0.25,
                  "largest_aggregate_width_m": 40.0, "largest_aggregate_length_m": 60.0,
                  "largest_aggregate_shear_omega": -1.0, "aggregates_count": 3, "share_in_aggregates": 0.5}
                 for t in times]
@@ -105,6 +123,6 @@ def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure
     assert "| long |" in one and "| short |" in one
     assert "| long |" in two and "| short |" not in two
     assert "| 5, 5, 2 |" in one  # sigma in Omega R = 2e-4 m s-1
-    assert "| wakes (0.5) | 0.25; 40 x 60 | 3; 0.5 |" in one
+    assert "| wakes (0.5, 21°) | 0.25; 40 x 60 | 3; 0.5 |" in one
     assert len(paths["csv"].read_text().splitlines()) == 1 + len(long_run) + len(short_run)
     figure_has_content(paths["figure"])
