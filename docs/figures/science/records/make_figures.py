@@ -15,7 +15,7 @@ HERE = Path(__file__).resolve().parent
 SCIENCE = HERE.parent
 # (summary.csv, run id, what the row is) of every run of record, as in docs/results.md "The runs of record"
 RECORDS = (("transition/summary.csv", "e5d85a06445c", "0.32 Pa, s 1, 5 orbits"),
-           ("transition/summary.csv", "307c741d0196", "1.11 Pa, s 1, 3.44 orbits"),
+           ("transition_1.11Pa_2026-12-20/summary.csv", "307c741d0196", "1.11 Pa, s 1, 5 orbits"),
            ("transition_2.05Pa_2026-12-20/summary.csv", "7668a42076f9", "2.05 Pa, s 1, 5 orbits"),
            ("c7Pa_s1_s2_s4/summary.csv", "690be7eb6463", "7 Pa, s 1, 5 orbits"),
            ("c7Pa_s1_s2_s4/summary.csv", "98c85cae90aa", "7 Pa, s 2, 3 orbits"),
@@ -44,7 +44,7 @@ def main() -> None:
         rows, columns, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
                         ("clump_max_number_density_m2", "max number density [m$^{-2}$]"),
                         ("largest_aggregate_share", "largest aggregate: share of particles (from 12-20)")],
-        HERE / "fig5_clumps_vs_cohesion.png", "Fig. 5, runs of record (second-half means; 3.4-5 orbits at s = 1)")
+        HERE / "fig5_clumps_vs_cohesion.png", "Fig. 5, runs of record (second-half means; 5 orbits at s = 1)")
     report_figures.versus_cohesion(
         rows, columns, [("tau_phys", "photometric optical depth tau_phys")], HERE / "fig6_tau_phys_vs_cohesion.png",
         "Fig. 6, runs of record", tau_plateau=True)
