@@ -32,7 +32,8 @@ class AnalysisBase(ABC):
     selection, or a slice).
 
     Registered diagnostics set: ``key`` (analysis.json key), ``frames_used`` (one of FRAME_SETS), ``columns``
-    (summary.csv column name -> (key path inside the summary..., "value" or "error"[, vector index])), and
+    (summary.csv column name -> (key path inside the summary..., "value" or "error"[, vector index])), ``version``
+    (raised whenever what ``summary()`` holds changes, so that reports re-analyse runs analysed before), and
     override ``summary()`` / ``figures()``; ``options(n_rays=..., seed=...)`` maps pipeline options to arguments.
     """
 
@@ -40,6 +41,7 @@ class AnalysisBase(ABC):
     frames_used: str = "sampled"
     columns: dict[str, tuple] = {}
     order: int = 100  # position in analysis.json
+    version: int = 1  # of the summary's content; analysis.json records it per key
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)

@@ -32,6 +32,12 @@ def discover() -> dict:
     return dict(sorted(REGISTRY.items(), key=lambda item: item[1].order))
 
 
+def diagnostic_versions() -> dict:
+    """{analysis.json key: version} of every registered diagnostic: an analysis.json recording other versions was
+    made by other code and is stale."""
+    return {key: cls.version for key, cls in discover().items()}
+
+
 def resolve_trajectory_path(path_or_run_dir) -> Path:
     """RUN_DIR -> RUN_DIR/trajectory.h5; a file path is returned unchanged."""
     path = Path(path_or_run_dir)
@@ -73,6 +79,7 @@ def analyze(path_or_run_dir, frames=None, out_dir=None, omega_orbit=None, n_rays
         "omega_orbit": {"value": omega, "error": None, "unit": "s-1"},
         "equilibrium": {"time": {"value": energy.results.equilibrium_time, "error": None, "unit": "s"},
                         "equilibrated": energy.results.equilibrated, "method": "MSER on total kinetic energy"},
+        "diagnostic_versions": diagnostic_versions(),
     }
     last = sampled[sampled.n_frames - 1]
     plot_trajectory_frame(trajectory, last, out_dir / "snapshot.png")

@@ -17,7 +17,9 @@ mode (m, n) (0.81 at the shortest allowed wavelength), and unequal masses count 
 structureless layer's strongest mode is noise: strength ~ ln(modes) ~ 7, A ~ 2 sqrt(7 / N).
 ``structure_label`` names each frame's state as the paper does: "wakes" (A >= STRUCTURE_AMPLITUDE, strength >=
 STRUCTURE_STRENGTH, trailing pitch within WAKE_PITCH_DEG), "aggregates" (as strong, another orientation) and
-"structureless" (neither: the paper's uniform layer of small clumps); the run's label is its frames' commonest.
+"structureless" (neither: the paper's uniform layer of small clumps); the run's label is its frames' commonest,
+and ``wake_frames_share`` the share of its frames labelled "wakes" (a layer whose bodies turn from trailing wakes
+to unoriented clumps shows it falling).
 Calibration (docs/analysis.md): structureless layers and 7 Pa clumps A = 0.02-0.11, strength 1-24; self-gravity
 wakes A = 0.3-1.3, strength 500-12 000.
 """
@@ -120,10 +122,11 @@ class WakeSpectrum(AnalysisBase):
 
     key = "wakes"
     order = 70
+    version = 2  # 2: wake_frames_share
     columns = {"wake_wavelength_m": ("wavelength", "value"), "wake_pitch_angle_deg": ("pitch_angle_deg", "value"),
                "wake_strength": ("strength", "value"), "wake_amplitude": ("amplitude", "value"),
                "wake_amplitude_err": ("amplitude", "error"),
-               "structure": ("structure", "value")}
+               "structure": ("structure", "value"), "wake_frames_share": ("wake_frames_share", "value")}
 
     def __init__(self, trajectory, frames=None, n_grid=64, min_wavelength_cells=4.0):
         super().__init__(trajectory, frames)
@@ -161,6 +164,7 @@ class WakeSpectrum(AnalysisBase):
                    "amplitude": quantity(self.results.amplitude, "")}
         counts = Counter(self.results.structure)
         summary["structure"] = {"value": counts.most_common(1)[0][0], "unit": "", "frames": dict(counts)}
+        summary["wake_frames_share"] = {"value": counts["wakes"] / len(self.results.structure), "unit": ""}
         if self.trajectory.has_mass:
             summary["wavelength_over_toomre"] = quantity(self.results.wavelength_over_toomre, "")
         return summary

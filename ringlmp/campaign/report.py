@@ -3,10 +3,12 @@ sweep figures (Figs. 3-6, 8, 10), a trend figure against any further swept numbe
 evolution with the runs side by side at equal times (report_evolution: evolution.csv, equal_time.md, evolution.png).
 
 Per run, the equilibrium-averaged values of its analysis.json (written by ringlmp.analysis.pipeline.analyze if
-missing) become one CSV row. With partial=True (`sweep report --partial`) runs still running, paused, killed or
-failed are reported too from the frames written so far (an interim report: column `state`, `orbits_done`); their analysis goes
-to CAMPAIGN_DIR/partial/<id>/, never into a run folder another process owns. Runs whose clump reaches the clump finder's branch limit (a quarter of the patch side:
-the structure spans the patch, the paper's red boxes) are flagged `spans_patch` and outlined red in the snapshot grid.
+missing, older than the trajectory, or made by other versions of the diagnostics) become one CSV row. With
+partial=True (`sweep report --partial`) runs still running, paused, killed or failed are reported too from the
+frames written so far (an interim report: column `state`, `orbits_done`); their analysis goes to
+CAMPAIGN_DIR/partial/<id>/, never into a run folder another process owns. Runs whose clump reaches the clump
+finder's branch limit (a quarter of the patch side: the structure spans the patch, the paper's red boxes) are
+flagged `spans_patch` and outlined red in the snapshot grid.
 
 Several campaigns report together into one directory (`sweep report A.toml B.toml --out DIR`): the runs of all of
 them, grouped by every physics key that differs between any two of them -- a softening-1 campaign reported with a
@@ -94,10 +96,11 @@ def _analysis(run: store.RunState, campaign: Campaign, n_rays: int) -> dict:
     out_dir = analysis_directory(run, campaign)
     path = out_dir / "analysis.json"
     trajectory = run.directory / "trajectory.h5"
-    from ringlmp.analysis.pipeline import analyze, discover
+    from ringlmp.analysis.pipeline import analyze, diagnostic_versions
     analysis = json.loads(path.read_text()) if path.is_file() else {}
-    # stale: older than the trajectory, or made before a diagnostic existed (its key is missing)
-    if not analysis or path.stat().st_mtime < trajectory.stat().st_mtime or not set(discover()) <= set(analysis):
+    # stale: older than the trajectory, or made by diagnostics of other versions (or before one existed)
+    if not analysis or path.stat().st_mtime < trajectory.stat().st_mtime \
+            or analysis.get("diagnostic_versions") != diagnostic_versions():
         analyze(run.directory, out_dir=out_dir, n_rays=n_rays)
         analysis = json.loads(path.read_text())  # as a later report reads it (JSON types)
     return analysis
@@ -192,8 +195,8 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
                            ("largest_aggregate_share", "largest aggregate: share of particles")],
             out_dir / "fig5_clumps_vs_cohesion.png", "Fig. 5"))
         figures.append(figures_of.versus_cohesion(
-            rows, groups, [("tau_phys", "photometric optical depth tau_phys")], out_dir / "fig6_tau_phys_vs_cohesion.png",
-            "Fig. 6", tau_plateau=True))
+            rows, groups, [("tau_phys", "photometric optical depth tau_phys")],
+            out_dir / "fig6_tau_phys_vs_cohesion.png", "Fig. 6", tau_plateau=True))
         figures.extend(figures_of.snapshot_grids(
             rows, groups, {run.statepoint.id: analysis_directory(run, campaign) for run, campaign in done}, out_dir))
         figures.append(figures_of.kinetic_energy_figure(rows, groups, by_id, out_dir / "fig8_kinetic_energy.png"))

@@ -16,6 +16,11 @@ def _number(value, digits: int = 3) -> str:
     return f"{float(value):.{digits}g}"
 
 
+def _percent(share) -> str:
+    text = _number(share)
+    return text if text == "—" else f"{100 * float(share):.0f} %"
+
+
 def _with_error(value, error, digits: int = 3) -> str:
     text = _number(value, digits)
     return text if text == "—" or _number(error) == "—" else f"{text} ± {_number(error, 2)}"
@@ -57,7 +62,8 @@ def run_table(row: dict, config) -> list[str]:
         f"{config.n_particles} particles |",
         f"| k_n, v_esc | {_number(config.k_n)} kg s⁻², {_number(row.get('v_esc_over_omega_r'))} ΩR |",
         f"| structure (strongest wave: relative amplitude, power / Poisson) | {row.get('structure') or '—'} "
-        f"(A = {_number(row.get('wake_amplitude'), 2)}, {_number(row.get('wake_strength'), 2)}) |",
+        f"(A = {_number(row.get('wake_amplitude'), 2)}, {_number(row.get('wake_strength'), 2)}; "
+        f"trailing wakes in {_percent(row.get('wake_frames_share'))} of the frames) |",
         f"| largest clump: semi-major axis | {clump} m" + (" (spans the patch)" if spans else "") + " |",
         f"| max projected number density | {density} m⁻² |",
         f"| largest aggregate of touching particles: share of the particles, width × length | {aggregate} |",

@@ -67,3 +67,18 @@ def test_a_strong_wave_is_named_by_its_pitch(write_trajectory, mode, label):
     spectrum = WakeSpectrum(Trajectory(path)).run()
     assert spectrum.results.amplitude[0] == pytest.approx(0.5, rel=0.05)
     assert spectrum.summary()["structure"]["value"] == label
+
+
+def test_the_share_of_wake_frames_counts_the_frames_with_a_strong_trailing_wave(write_trajectory):
+    """Four frames: two trailing waves (mode (3, 1)), one leading (1, -3) and one random layer: half are wakes."""
+    rng = np.random.default_rng(12)
+    length = 300.0
+    lattice = ShearLattice(length, length, 0.0)
+    waves = [sample_wave(rng, 20000, lattice, 2 * np.pi * m / length, 2 * np.pi * n / length, amplitude=0.5)
+             for m, n in ((3, 1), (1, -3), (3, 1))]
+    random_layer = np.column_stack([(rng.random((20000, 2)) - 0.5) * length, np.zeros(20000)])
+    path = write_trajectory(np.stack(waves + [random_layer]), 1.0, box_edges(length, length, 0.0), mass=500.0,
+                            times=np.arange(4) * 100.0)
+    spectrum = WakeSpectrum(Trajectory(path)).run()
+    assert spectrum.results.structure == ["wakes", "aggregates", "wakes", "structureless"]
+    assert spectrum.summary()["wake_frames_share"]["value"] == pytest.approx(0.5)

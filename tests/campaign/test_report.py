@@ -91,6 +91,24 @@ def test_partial_report_covers_unfinished_runs_without_writing_into_their_folder
         figure_has_content(path)
 
 
+def test_report_reanalyses_a_run_whose_analysis_other_diagnostic_versions_made(tiny_campaign, monkeypatch):
+    """analysis.json records each diagnostic's version: a report keeps an analysis of the current versions and
+    redoes one made by another version of a diagnostic (a summary field added since), so no column reads empty."""
+    from ringlmp.analysis.wakes import WakeSpectrum
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.05]'))
+    assert [run.state for run in run_local(campaign, max_cores=1, **QUIET)] == ["done"]
+    path = campaign.run_directory(campaign.statepoints[0]) / "analysis.json"
+    row = report(campaign, n_rays=20_000, **QUIET)["rows"][0]
+    assert 0.0 <= row["wake_frames_share"] <= 1.0
+    assert json.loads(path.read_text())["diagnostic_versions"]["wakes"] == WakeSpectrum.version
+    made = path.stat().st_mtime_ns
+    assert report(campaign, n_rays=20_000, **QUIET)["rows"][0]["wake_frames_share"] == row["wake_frames_share"]
+    assert path.stat().st_mtime_ns == made  # current: kept
+    monkeypatch.setattr(WakeSpectrum, "version", WakeSpectrum.version + 1)  # as if the summary changed since
+    assert report(campaign, n_rays=20_000, **QUIET)["rows"][0]["wake_frames_share"] == row["wake_frames_share"]
+    assert json.loads(path.read_text())["diagnostic_versions"]["wakes"] == WakeSpectrum.version
+    assert path.stat().st_mtime_ns > made
+
 def test_group_columns_split_on_swept_keys_that_split_runs():
     """A softening sweep gets a figure line per softening; a key zipped with a group key adds nothing."""
     from ringlmp.campaign.report_figures import group_columns
