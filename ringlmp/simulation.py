@@ -37,7 +37,7 @@ from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAM
                                 refuse_overwrite, resumed_config, write_json_atomic,
                                 write_json_in_place, disk_space_problem)
 from ringlmp.statepoint import statepoint_id
-from ringlmp.watch import BlowUp, EquilibriumStop, check_frame, reference_energy, still_stopped
+from ringlmp.watch import BlowUp, EquilibriumStop, check_frame, reference_energy, stale_stop, still_stopped
 
 WORKER_ENV = "RINGLMP_MPI_WORKER"
 PLAN_NAME = ".plan.pickle"
@@ -461,6 +461,8 @@ class Simulation:
         stop = max(target_step, steps.n_lammps_steps, self._segment_start + 1)
         self._status.update(state="running", total_steps=target_step, steps_per_orbit=steps.lammps_steps_per_orbit,
                             orbits_total=steps.orbits(target_step))
+        if stale_stop(self._status.get("stopped_at_equilibrium")):  # an older detector's stop, which this run's
+            del self._status["stopped_at_equilibrium"]  # watch re-examines: it no longer holds
         self._write_status()
         progress = Progress(total_orbits=steps.orbits(target_step), start_orbits=steps.orbits(step),
                             enabled=self.show_progress and self.rank == 0)

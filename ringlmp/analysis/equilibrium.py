@@ -7,7 +7,10 @@ d <= n - min_tail so a short tail cannot win by chance; if d* > n / 2 the series
 (the transient fills most of the run) and the second half is used. MSER assumes the series settles; a series
 that is still drifting (a heating patch) can fool it, so the retained part is also tested for a linear trend: a
 drift over the retained window larger than DRIFT_NOISE_RATIO times the scatter about the trend (and than
-DRIFT_RELATIVE of the mean) flags it as not equilibrated, and then too the second half is used.
+DRIFT_RELATIVE of the mean) flags it as not equilibrated, and then too the second half is used. The test is made
+over the retained window and again over its last half: a cold start cools and then heats (a U), whose single
+line is flat with a large scatter about it, while its last half rises plainly (the 0.32 Pa layer's first orbit,
+which the whole-window test alone called equilibrated at 0 orbits).
 """
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ from MDAnalysis.analysis.results import Results
 
 DRIFT_NOISE_RATIO = 3.0  # trend over the window / rms scatter about it that counts as drifting
 DRIFT_RELATIVE = 0.1  # ... and as a fraction of the mean
+DETECTOR_VERSION = 2  # 2: the drift is tested over the retained window's last half too (early stops record it)
 
 
 def mser_truncation(values, min_tail: int = 5) -> int:
@@ -44,6 +48,16 @@ def batch_mean_error(values, n_batches: int = 5) -> float:
     return float(batches.std(ddof=1) / np.sqrt(n_batches))
 
 
+def _linear_drift(times, values) -> tuple[float, bool]:
+    """(change of the linear trend over the window / the mean, whether it drifts: the change exceeds
+    DRIFT_NOISE_RATIO times the scatter about the trend and DRIFT_RELATIVE of the mean)."""
+    slope, intercept = np.polyfit(times, values, 1)
+    change = slope * (times[-1] - times[0])
+    scatter = np.std(values - (slope * times + intercept))
+    drift = float(change / values.mean()) if values.mean() != 0 else 0.0
+    return drift, bool(abs(change) > DRIFT_NOISE_RATIO * scatter and abs(drift) > DRIFT_RELATIVE)
+
+
 class EquilibriumDetector:
     """Start of equilibrium of a time series, and the mean over the equilibrated part.
 
@@ -52,7 +66,7 @@ class EquilibriumDetector:
     times : (F,) [s]; values : (F,) e.g. kinetic energy per mass [J kg-1]; min_tail : smallest retained length
 
     Results: ``index`` (first equilibrated frame), ``time`` [s], ``equilibrated`` (bool: d* <= F/2 and no drift),
-    ``drift`` (linear-trend change over the retained window / its mean), ``mean``,
+    ``drift`` (linear-trend change over the retained window / its mean; over its last half if that drifts), ``mean``,
     ``std`` (over the retained part), ``error`` (standard error of the mean from 5 batch means, or std/sqrt(n)
     for fewer than 10 retained frames), ``n_frames`` retained.
     """
@@ -66,14 +80,9 @@ class EquilibriumDetector:
         n = len(self.values)
         index = mser_truncation(self.values, self.min_tail)
         window = min(index, n // 2)  # the part MSER keeps, tested for a drift
-        drift, drifting = 0.0, False
-        if n - window >= 4:
-            times, values = self.times[window:], self.values[window:]
-            slope, intercept = np.polyfit(times, values, 1)
-            change = slope * (times[-1] - times[0])
-            scatter = np.std(values - (slope * times + intercept))
-            drift = float(change / values.mean()) if values.mean() != 0 else 0.0
-            drifting = abs(change) > DRIFT_NOISE_RATIO * scatter and abs(drift) > DRIFT_RELATIVE
+        tests = [_linear_drift(self.times[first:], self.values[first:])
+                 for first in (window, (window + n) // 2) if n - first >= 4]  # the retained window, its last half
+        drift, drifting = ([test for test in tests if test[1]] or tests or [(0.0, False)])[0]
         equilibrated = index <= n // 2 and not drifting
         start = index if equilibrated else n // 2  # not equilibrated (late d* or a drift): the second half
         tail = self.values[start:]

@@ -17,6 +17,7 @@ import numpy as np
 from ringlmp.io.h5md import Trajectory
 
 from .base import REGISTRY
+from .equilibrium import DETECTOR_VERSION
 from .figures import plot_trajectory_frame, plot_tremaine
 from .tremaine import TremaineLimit, orbital_radius_from_omega
 
@@ -33,9 +34,9 @@ def discover() -> dict:
 
 
 def diagnostic_versions() -> dict:
-    """{analysis.json key: version} of every registered diagnostic: an analysis.json recording other versions was
-    made by other code and is stale."""
-    return {key: cls.version for key, cls in discover().items()}
+    """{analysis.json key: version} of every registered diagnostic, and "equilibrium": the detector's, which picks
+    every diagnostic's frames: an analysis.json recording other versions was made by other code and is stale."""
+    return {"equilibrium": DETECTOR_VERSION, **{key: cls.version for key, cls in discover().items()}}
 
 
 def resolve_trajectory_path(path_or_run_dir) -> Path:

@@ -70,6 +70,17 @@ def test_a_heating_series_with_an_early_bump_is_not_called_equilibrated():
     assert stationary.equilibrated and abs(stationary.drift) < 0.1
 
 
+
+def test_a_start_that_cools_and_then_heats_is_not_called_equilibrated():
+    """A cold start's first orbit (the 0.32 Pa layer's shape): the settling bump decays, then wakes heat the layer
+    steadily. One line through the whole U is flat within its scatter; its last half rises plainly."""
+    times = np.arange(23) * 0.05  # orbits
+    values = 1.0 + 1.5 * np.exp(-times / 0.1) + 2.5 * np.maximum(times - 0.4, 0.0) \
+        + 0.01 * np.random.default_rng(6).normal(size=23)
+    result = EquilibriumDetector(times, values).run().results
+    assert not result.equilibrated and result.drift > 0.3
+    assert result.index == 11  # the second half, as for any series not in equilibrium
+
 def test_tremaine_limit_matches_paper():
     """Eqs. 12-13 by hand: c = 7 Pa -> C = (7/120)^(4/3) Pa -> Delta_r = 100 km sqrt(C / 4e4 Pa) ~ 75 m."""
     stress = (7.0 / 120.0) ** (4.0 / 3.0)

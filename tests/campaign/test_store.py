@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from ringlmp.analysis.equilibrium import DETECTOR_VERSION
 from ringlmp.campaign import from_mapping
 from ringlmp.campaign.store import directory_state
 from ringlmp.plan import schedule
@@ -66,7 +67,7 @@ def test_a_run_stopped_at_equilibrium_is_done_until_the_campaign_asks_for_more_o
     (run_dir / "status.json").write_text(json.dumps({
         "state": "done", "step": step, "steps_per_orbit": plan.lammps_steps_per_orbit, "orbits_done": 3.0,
         "stopped_at_equilibrium": {"equilibrium_orbits": 2.0, "orbits": 3.0, "orbits_asked": 5.0,
-                                   "margin_orbits": 1.0}}))
+                                   "margin_orbits": 1.0, "detector_version": DETECTOR_VERSION}}))
     assert directory_state(run_dir, statepoint).state == "done"
 
     def with_run(**run):
@@ -77,6 +78,10 @@ def test_a_run_stopped_at_equilibrium_is_done_until_the_campaign_asks_for_more_o
     assert directory_state(run_dir, with_run(stop_after_equilibrium=2.0)).state == "killed"  # a longer margin
     assert directory_state(run_dir, with_run(stop_after_equilibrium=False)).state == "killed"  # to run.orbits
     assert directory_state(run_dir, with_run(stop_after_equilibrium=0.5)).state == "done"  # already past it
+    status = json.loads((run_dir / "status.json").read_text())
+    del status["stopped_at_equilibrium"]["detector_version"]  # a stop an older detector decided: re-examined
+    (run_dir / "status.json").write_text(json.dumps(status))
+    assert directory_state(run_dir, statepoint).state == "killed"
 
 
 def test_a_campaign_resume_passes_its_early_stop_on(tmp_path):

@@ -15,7 +15,8 @@ from ringlmp import Simulation, from_dict
 from ringlmp.analysis.equilibrium import EquilibriumDetector
 from ringlmp.config import ConfigError
 from ringlmp.io.h5md import Trajectory
-from ringlmp.watch import EQUILIBRIUM_MIN_FRAMES, EquilibriumStop
+from ringlmp.analysis.equilibrium import DETECTOR_VERSION
+from ringlmp.watch import EQUILIBRIUM_MIN_FRAMES, EquilibriumStop, still_stopped
 
 OMEGA = 2.0 * math.pi  # s^-1: one orbit per second, so times read as orbits
 FRAME = 0.05  # orbits between frames
@@ -54,6 +55,26 @@ def test_a_heating_patch_never_stops():
     energies = (1.0 + times / 5.0) * (1.0 + 0.02 * np.random.default_rng(2).standard_normal(len(times)))
     assert first_stop(EquilibriumStop(1.0, OMEGA), times, energies) is None
 
+
+
+def test_a_start_that_cools_and_then_heats_never_stops():
+    """The 0.32 Pa layer's first orbit: the settling bump decays by 0.4 orbit, then the wakes heat the layer. The
+    detector of version 1 called it equilibrated at 0 orbits and stopped the run at 1.1."""
+    times = np.arange(101) * FRAME
+    energies = (1.0 + 1.5 * np.exp(-times / 0.1) + 2.5 * np.maximum(times - 0.4, 0.0)) \
+        * (1.0 + 0.01 * np.random.default_rng(7).standard_normal(len(times)))
+    assert first_stop(EquilibriumStop(1.0, OMEGA), times, energies) is None
+
+
+def test_a_stop_an_older_detector_decided_is_not_kept():
+    times, energies = relaxing_energy(120)
+    record = {**first_stop(EquilibriumStop(1.0, OMEGA), times, energies), "orbits_asked": 5.0}
+    assert record["detector_version"] == DETECTOR_VERSION
+    control = patch(stop_after_equilibrium=1.0, orbits=5.0).run
+    assert still_stopped(record, control)
+    unversioned = {key: value for key, value in record.items() if key != "detector_version"}  # before versions
+    assert not still_stopped(unversioned, control)
+    assert not still_stopped({**record, "detector_version": DETECTOR_VERSION - 1}, control)
 
 def test_no_decision_before_enough_frames_for_mser():
     times = np.arange(EQUILIBRIUM_MIN_FRAMES) * FRAME
@@ -102,7 +123,8 @@ def reference(tmp_path_factory):
     for n in range(EQUILIBRIUM_MIN_FRAMES, len(times) + 1):
         start = EquilibriumDetector(times[:n], energies[:n]).run().results
         if start.equilibrated and times[n - 1] - start.time >= MARGIN * period:
-            return {"steps": steps, "energies": energies, "stop_frame": n - 1, "start_orbits": start.time / period}
+            return {"steps": steps, "times": times, "energies": energies, "period": period, "stop_frame": n - 1,
+                    "start_orbits": start.time / period}
     raise AssertionError("the reference run never met the stop rule: choose another MARGIN")
 
 
@@ -168,3 +190,27 @@ def test_a_stopped_run_resumed_without_the_early_stop_runs_to_its_orbits(tmp_pat
     assert off.returncode == 0, off.stderr
     steps, *_ = energy_series(out / "trajectory.h5")
     np.testing.assert_array_equal(steps, reference["steps"])  # the whole reference run, to run.orbits
+
+
+def test_a_run_an_older_detector_stopped_goes_on_and_its_watch_decides_again(tmp_path, reference):
+    """status.json's record without a detector version (made before versions): the resumed run is not "nothing to
+    do"; its watch re-reads the kept frames and stops at the next frame past the old stop where the current rule
+    holds (found in numpy from the reference run's energies), recording its version."""
+    out = tmp_path / "run"
+    with Simulation(patch(stop_after_equilibrium=MARGIN), out, progress=False) as sim:
+        sim.run()
+    first = assert_stopped_where_the_reference_says(out, reference)
+    status_path = out / "status.json"
+    status = json.loads(status_path.read_text())
+    del status["stopped_at_equilibrium"]["detector_version"]
+    status_path.write_text(json.dumps(status))
+    with Simulation(None, out, resume=True, progress=False) as sim:
+        sim.run()
+    steps, *_ = energy_series(out / "trajectory.h5")
+    times, energies, period = reference["times"], reference["energies"], reference["period"]
+    again = next(n - 1 for n in range(reference["stop_frame"] + 2, len(times) + 1)
+                 if (start := EquilibriumDetector(times[:n], energies[:n]).run().results).equilibrated
+                 and times[n - 1] - start.time >= MARGIN * period)
+    np.testing.assert_array_equal(steps, reference["steps"][: again + 1])
+    record = json.loads(status_path.read_text())["stopped_at_equilibrium"]
+    assert record["detector_version"] == DETECTOR_VERSION and record["orbits"] > first["orbits_done"]
