@@ -25,6 +25,7 @@ from pathlib import Path
 from ringlmp.campaign import report_figures as figures_of
 from ringlmp.campaign import store
 from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS, RunEvolution, run_evolution, write_evolution
+from ringlmp.campaign.report_window import write_window
 from ringlmp.campaign.report_tables import write_report_tables
 from ringlmp.campaign.spec import Campaign, CampaignError
 from ringlmp.physics.cohesion import escape_speed as physics_escape_speed
@@ -151,13 +152,14 @@ def _unique_runs(campaigns: list[Campaign]) -> list[tuple[store.RunState, Campai
 
 
 def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial: bool = False, log=print,
-           times_orbits=DEFAULT_TIMES_ORBITS, out_dir: Path | None = None) -> dict:
+           times_orbits=DEFAULT_TIMES_ORBITS, out_dir: Path | None = None,
+           window: tuple[float, float] | None = None) -> dict:
     """Analyse every done run lacking analysis.json; write OUT_DIR/summary.csv and figures; return their paths.
 
     campaigns: one campaign (out_dir defaults to its directory) or several reported together into out_dir. Runs not
     done are left out (and listed) unless partial=True, which reports running, paused, killed and failed runs from the
     frames written so far (analysis in CAMPAIGN_DIR/partial/<id> of the run's own campaign); n_rays: Monte-Carlo rays
-    per frame for tau_phys."""
+    per frame for tau_phys; window: (start, stop) orbits to average every run over as well (report_window)."""
     campaigns = [campaigns] if isinstance(campaigns, Campaign) else list(campaigns)
     if out_dir is None:
         if len(campaigns) != 1:
@@ -209,8 +211,11 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
                                    run.statepoint.config.omega_orbit * run.statepoint.config.reference_radius)
                       for row, (run, _) in zip(rows, done)]
         figures.append(write_evolution(evolutions, out_dir, times_orbits)["figure"])
+        if window is not None:
+            figures.extend(write_window(evolutions, out_dir, window, keys)["figures"])
     tables = write_report_tables([(row, run.statepoint.config) for row, (run, _) in zip(rows, done)],
                                  out_dir / "report.md",
                                  f"Campaign {name}" + (" (interim: runs not done included)" if partial else ""))
     return {"summary": summary, "figures": figures, "rows": rows, "tables": tables,
-            "equal_time": out_dir / "equal_time.md" if rows else None}
+            "equal_time": out_dir / "equal_time.md" if rows else None,
+            "window": out_dir / "window.md" if rows and window is not None else None}

@@ -87,7 +87,8 @@ def nearest(rows: list[dict], orbits: float, spacing: float) -> dict | None:
     return row if abs(row["orbits"] - orbits) <= 0.5 * spacing + 1e-9 else None
 
 
-def _spacing(rows: list[dict]) -> float:
+def frame_spacing(rows: list[dict]) -> float:
+    """The median time between a run's rows [orbits] (0 for one row)."""
     times = [r["orbits"] for r in rows]
     return float(np.median(np.diff(times))) if len(times) > 1 else 0.0
 
@@ -111,7 +112,7 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
              "touching particles (docs/analysis.md \"Aggregates\"): the largest's share of the particles and its "
              f"radial width x azimuthal length, and how many bodies of >= {MIN_MEMBERS} particles hold what share.", ""]
     for orbits in times_orbits:
-        present = [(run, nearest(run.rows, orbits, _spacing(run.rows))) for run in runs]
+        present = [(run, nearest(run.rows, orbits, frame_spacing(run.rows))) for run in runs]
         present = [(run, row) for run, row in present if row is not None]
         if not present:
             continue

@@ -97,7 +97,7 @@ def _report(args, words) -> int:
         campaigns.append(_campaign(args))
     out_dir = Path(args.out).resolve() if args.out else campaigns[0].directory
     paths = report(campaigns, partial=args.partial, times_orbits=args.at_orbits or DEFAULT_TIMES_ORBITS,
-                   out_dir=out_dir)
+                   out_dir=out_dir, window=args.window)
     print(f"ringlmp sweep: wrote {paths['summary']}, {paths['tables'].name} and {len(paths['figures'])} figures in "
           f"{out_dir}")
     return 0
@@ -127,6 +127,9 @@ def _configure_sweep(sweep) -> None:
                             "needed for several campaigns)")
     sweep.add_argument("--at-orbits", type=_orbit_list, metavar="T1,T2,...",
                        help="report: the times of equal_time.md (default 0.5,1,1.5,2,3,4,5)")
+    sweep.add_argument("--window", type=_orbit_window, metavar="T0,T1",
+                       help="report: also average every run over the same orbits T0 to T1 (window.md, window.csv, "
+                            "window_*.png), so runs of different lengths compare at equal times")
     sweep.set_defaults(func=_cmd_sweep)
 
 
@@ -139,3 +142,14 @@ def _orbit_list(text: str) -> tuple[float, ...]:
     if any(not t >= 0 for t in times):
         raise argparse.ArgumentTypeError(f"--at-orbits {text!r}: times must be >= 0 orbits")
     return times
+
+
+def _orbit_window(text: str) -> tuple[float, float]:
+    """--window: two times in orbits, 0 <= T0 < T1."""
+    try:
+        start, stop = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--window {text!r}: two comma-separated numbers of orbits T0,T1, e.g. 1.5,3")
+    if not 0 <= start < stop:
+        raise argparse.ArgumentTypeError(f"--window {text!r}: needs 0 <= T0 < T1 orbits")
+    return start, stop

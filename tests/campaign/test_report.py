@@ -121,14 +121,16 @@ def test_group_columns_split_on_swept_keys_that_split_runs():
 
 
 def test_softening_sweep_report_keeps_softenings_apart(tiny_campaign, figure_has_content):
-    """Two softenings at each cohesion: two rows of snapshots (not one drawn over the other), a trend figure."""
+    """Two softenings at each cohesion: two rows of snapshots (not one drawn over the other), a trend figure; with
+    a window, every run averaged over it (the runs end before its end: flagged) and drawn against both keys."""
     from matplotlib.image import imread
     campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.05, 2.0]\n'
                                            '"contact.softening" = [1.0, 2.0]'))
     assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)] == ["done"] * 4
-    result = report(campaign, n_rays=20_000, **QUIET)
+    result = report(campaign, n_rays=20_000, window=(0.0, 1e3), **QUIET)
     names = {path.name: path for path in result["figures"]}
-    assert "trend_contact.softening.png" in names
+    assert {"trend_contact.softening.png", "window_contact.softening.png", "window_cohesion.strength.png"} <= set(names)
+    assert result["window"].read_text().count(" ⚠ |") == 4
     grid = imread(names["snapshots_rho1000_eps0.8.png"])
     assert grid.shape[0] / grid.shape[1] == pytest.approx((2 * 3.2 + 0.6) / 6.8, rel=0.05)  # one row: 3.8 / 6.8
     for path in result["figures"]:

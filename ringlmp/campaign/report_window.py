@@ -1,0 +1,138 @@
+"""Every run of a report averaged over one common window of orbits (`sweep report --window T0,T1`).
+
+The summary averages each run over the second half of its own frames, so a 5-orbit run and a 3-orbit run are
+averaged over 2.5-5 and 1.5-3 orbits: different epochs of a layer that is still heating. Here every run is averaged
+over the same window [T0, T1] orbits, from its evolution rows (report_evolution): the mean and standard deviation
+(ddof=1, as the summary's errors) over the frames in the window of each single-frame quantity, the share of those
+frames whose strongest wave trails (the label "wakes"), and the frames used. Written as window.csv, window.md and
+window_<key>.png (the means against cohesion and against each further numeric swept key, one line per value of
+the others, seeds pooled as in the trend figures).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution, frame_spacing
+from ringlmp.campaign.report_figures import ENSEMBLE_KEYS, label_text, save
+
+QUANTITIES = tuple(c for c in COLUMNS if c not in ("orbits", "structure"))  # averaged single-frame columns
+PANELS = (("wake_amplitude", "strongest wave: relative amplitude A", "linear"),
+          ("wake_frames_share", "share of frames labelled wakes (trailing)", "linear"),
+          ("sigma_z_m_s", "sigma_z [m s$^{-1}$]", "log"),
+          ("kinetic_energy_j_kg", "kinetic energy per mass [J kg$^{-1}$]", "log"),
+          ("z_rms_m", "rms height z_rms [m]", "linear"),
+          ("largest_aggregate_share", "largest aggregate: share of particles", "linear"))
+
+
+def window_means(rows: list[dict], start: float, stop: float) -> dict | None:
+    """One run's means over its frames with start <= orbits <= stop: each QUANTITY and its standard deviation
+    (`<column>_err`, None for one frame; NaN frames, e.g. the shear of a one-particle body, left out), the share of
+    frames labelled wakes, the frame count, the first and last frame's time [orbits], and whether the frames cover
+    the window (within half the run's frame spacing at both ends). None if no frame lies in the window."""
+    inside = [r for r in rows if start - 1e-9 <= r["orbits"] <= stop + 1e-9]
+    if not inside:
+        return None
+    half_spacing = 0.5 * frame_spacing(rows) + 1e-9
+    means = {"frames": len(inside), "first_orbits": inside[0]["orbits"], "last_orbits": inside[-1]["orbits"],
+             "covers_window": max(inside[0]["orbits"] - start, stop - inside[-1]["orbits"]) <= half_spacing,
+             "wake_frames_share": float(np.mean([r["structure"] == "wakes" for r in inside]))}
+    for column in QUANTITIES:
+        values = np.array([float(r[column]) for r in inside])
+        values = values[np.isfinite(values)]
+        means[column] = float(values.mean()) if values.size else float("nan")
+        means[column + "_err"] = float(values.std(ddof=1)) if values.size > 1 else None
+    return means
+
+
+def window_rows(runs: list[RunEvolution], start: float, stop: float) -> list[dict]:
+    """Each run's identifying columns, speed unit (omega_r [m s-1]) and window_means, for the runs with frames in
+    the window."""
+    rows = []
+    for run in runs:
+        means = window_means(run.rows, start, stop)
+        if means is not None:
+            rows.append({**run.columns, "label": run.label, "omega_r": run.omega_r, **means})
+    return rows
+
+
+def _plus_minus(row: dict, column: str, scale: float = 1.0, digits: str = ".3g") -> str:
+    error = row[column + "_err"]
+    value = format(row[column] / scale, digits)
+    return value if error is None else f"{value} ± {format(error / scale, '.2g')}"
+
+
+def write_window(runs: list[RunEvolution], out_dir: Path, window: tuple[float, float],
+                 swept_keys: tuple[str, ...]) -> dict[str, Path | list[Path]]:
+    """window.csv, window.md and the window figures (window_figure against each numeric swept key with more than
+    one value) of the runs over window = (start, stop) [orbits]; swept_keys: the report's varied keys."""
+    from ringlmp.analysis.aggregates import MIN_MEMBERS
+
+    start, stop = window
+    rows = window_rows(runs, start, stop)
+    paths = {"csv": out_dir / "window.csv", "table": out_dir / "window.md", "figures": []}
+    fields = list(dict.fromkeys(key for row in rows for key in row)) or ["id"]
+    with open(paths["csv"], "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+    lines = [f"# Runs averaged over {start:g}–{stop:g} orbits", "",
+             "Each run's mean ± standard deviation over its frames in the window (the frames used and their times; "
+             "⚠: the run's frames do not cover the window). σ in ΩR (each run's own), z_rms about the mean height, "
+             "A the relative amplitude of the strongest surface-density wave and the share of frames labelled "
+             "wakes (trailing; docs/analysis.md \"Wakes\"), the bodies of touching particles (docs/analysis.md "
+             f"\"Aggregates\"): the largest's share and the count of bodies of >= {MIN_MEMBERS} particles.", "",
+             "| run | frames (orbits) | E/M (J/kg) | σ_x, σ_y, σ_z (ΩR) | z_rms (m) | > 5 mm/s | A | wakes "
+             "| largest aggregate | bodies |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for row in rows:
+        sigma = ", ".join(_plus_minus(row, f"sigma_{axis}_m_s", row["omega_r"]) for axis in "xyz")
+        flag = "" if row["covers_window"] else " ⚠"
+        lines.append(f"| {row['label']} | {row['frames']} ({row['first_orbits']:.3g}–{row['last_orbits']:.3g}){flag} "
+                     f"| {_plus_minus(row, 'kinetic_energy_j_kg')} | {sigma} | {_plus_minus(row, 'z_rms_m')} "
+                     f"| {_plus_minus(row, 'fraction_faster_5mm_s', digits='.2g')} "
+                     f"| {_plus_minus(row, 'wake_amplitude', digits='.2g')} | {row['wake_frames_share']:.0%} "
+                     f"| {_plus_minus(row, 'largest_aggregate_share', digits='.2g')} "
+                     f"| {_plus_minus(row, 'aggregates_count', digits='.2g')} |")
+    paths["table"].write_text("\n".join(lines) + "\n")
+    for key in ("cohesion.strength",) + tuple(k for k in swept_keys if k != "cohesion.strength"):
+        values = {row.get(key) for row in rows}
+        if key in ENSEMBLE_KEYS or len(values) < 2 or not all(isinstance(v, (int, float)) for v in values):
+            continue
+        line_keys = tuple(k for k in swept_keys if k != key and k not in ENSEMBLE_KEYS)
+        paths["figures"].append(window_figure(rows, key, line_keys, out_dir / f"window_{key}.png",
+                                              f"means over {start:g}–{stop:g} orbits"))
+    return paths
+
+
+def window_figure(rows: list[dict], x_key: str, line_keys: tuple[str, ...], path: Path, title: str) -> Path:
+    """The window means (PANELS) against x_key: each run a point with its standard deviation over the window's
+    frames as error bar (open: its frames do not cover the window), one line per value of line_keys through the
+    mean over seeds (ENSEMBLE_KEYS) at each x."""
+    lines: dict[tuple, list[dict]] = {}
+    for row in rows:
+        lines.setdefault(tuple(row.get(k) for k in line_keys), []).append(row)
+    figure = Figure(figsize=(6, 2.3 * len(PANELS)), layout="constrained")
+    axes = figure.subplots(len(PANELS), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (column, label, scale) in zip(axes, PANELS):
+        for index, (line_key, line) in enumerate(sorted(lines.items(), key=lambda item: str(item[0]))):
+            color = f"C{index % 10}"
+            line = sorted(line, key=lambda r: r[x_key])
+            for row in line:
+                error = row.get(column + "_err")
+                ax.errorbar(row[x_key], row[column], yerr=error if error is not None else None, fmt="o",
+                            color=color, mfc=color if row["covers_window"] else "none", capsize=3)
+            at = sorted({row[x_key] for row in line})
+            ax.plot(at, [np.mean([r[column] for r in line if r[x_key] == x]) for x in at], "-", color=color,
+                    label=", ".join(label_text(k, v) for k, v in zip(line_keys, line_key)) or None)
+        ax.set(ylabel=label, yscale=scale)
+    if all(row[x_key] > 0 for row in rows):
+        axes[-1].set_xscale("log")
+    axes[-1].set_xlabel(f"{x_key} (points: runs, error bars: spread over the frames; lines: mean over seeds)")
+    axes[0].set_title(title)
+    if any(line_keys):
+        axes[0].legend(fontsize=6)
+    return save(figure, path)
