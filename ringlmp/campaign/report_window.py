@@ -16,30 +16,33 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution, frame_spacing
 from ringlmp.campaign.report_figures import ENSEMBLE_KEYS, label_text, save
 
+WINDOW_SLACK = 0.01  # frames this share of the run's frame spacing outside the window still belong to it
 QUANTITIES = tuple(c for c in COLUMNS if c not in ("orbits", "structure"))  # averaged single-frame columns
-PANELS = (("wake_amplitude", "strongest wave: relative amplitude A", "linear"),
-          ("wake_frames_share", "share of frames labelled wakes (trailing)", "linear"),
+PANELS = (("wake_amplitude", "wave amplitude A", "linear"),
+          ("wake_frames_share", "frames labelled wakes", "linear"),
           ("sigma_z_m_s", "sigma_z [m s$^{-1}$]", "log"),
-          ("kinetic_energy_j_kg", "kinetic energy per mass [J kg$^{-1}$]", "log"),
-          ("z_rms_m", "rms height z_rms [m]", "linear"),
-          ("largest_aggregate_share", "largest aggregate: share of particles", "linear"))
+          ("kinetic_energy_j_kg", "E/M [J kg$^{-1}$]", "log"),
+          ("z_rms_m", "z_rms [m]", "linear"),
+          ("largest_aggregate_share", "largest body: share", "linear"))
 
 
 def window_means(rows: list[dict], start: float, stop: float) -> dict | None:
     """One run's means over its frames with start <= orbits <= stop: each QUANTITY and its standard deviation
     (`<column>_err`, None for one frame; NaN frames, e.g. the shear of a one-particle body, left out), the share of
     frames labelled wakes, the frame count, the first and last frame's time [orbits], and whether the frames cover
-    the window (within half the run's frame spacing at both ends). None if no frame lies in the window."""
-    inside = [r for r in rows if start - 1e-9 <= r["orbits"] <= stop + 1e-9]
+    the window (no frame of the run's spacing missing at either end). None if no frame lies in the window."""
+    spacing = frame_spacing(rows)
+    slack = WINDOW_SLACK * spacing + 1e-9  # a frame written a time step after the window's end is the end's frame
+    inside = [r for r in rows if start - slack <= r["orbits"] <= stop + slack]
     if not inside:
         return None
-    half_spacing = 0.5 * frame_spacing(rows) + 1e-9
     means = {"frames": len(inside), "first_orbits": inside[0]["orbits"], "last_orbits": inside[-1]["orbits"],
-             "covers_window": max(inside[0]["orbits"] - start, stop - inside[-1]["orbits"]) <= half_spacing,
+             "covers_window": max(inside[0]["orbits"] - start, stop - inside[-1]["orbits"]) <= spacing + slack,
              "wake_frames_share": float(np.mean([r["structure"] == "wakes" for r in inside]))}
     for column in QUANTITIES:
         values = np.array([float(r[column]) for r in inside])
@@ -115,7 +118,7 @@ def window_figure(rows: list[dict], x_key: str, line_keys: tuple[str, ...], path
     lines: dict[tuple, list[dict]] = {}
     for row in rows:
         lines.setdefault(tuple(row.get(k) for k in line_keys), []).append(row)
-    figure = Figure(figsize=(6, 2.3 * len(PANELS)), layout="constrained")
+    figure = Figure(figsize=(6.5, 2.0 * len(PANELS)), layout="constrained")
     axes = figure.subplots(len(PANELS), 1, sharex=True, squeeze=False)[:, 0]
     for ax, (column, label, scale) in zip(axes, PANELS):
         for index, (line_key, line) in enumerate(sorted(lines.items(), key=lambda item: str(item[0]))):
@@ -130,9 +133,13 @@ def window_figure(rows: list[dict], x_key: str, line_keys: tuple[str, ...], path
                     label=", ".join(label_text(k, v) for k, v in zip(line_keys, line_key)) or None)
         ax.set(ylabel=label, yscale=scale)
     if all(row[x_key] > 0 for row in rows):
+        at = sorted({row[x_key] for row in rows})
         axes[-1].set_xscale("log")
-    axes[-1].set_xlabel(f"{x_key} (points: runs, error bars: spread over the frames; lines: mean over seeds)")
-    axes[0].set_title(title)
+        axes[-1].set_xticks(at, [f"{x:g}" for x in at])
+        axes[-1].xaxis.set_minor_formatter(NullFormatter())
+    axes[-1].set_xlabel(x_key)
+    axes[0].set_title(f"{title}\n(points: runs, error bars: spread over the frames,\nopen: frames do not cover the "
+                      "window; lines: mean over seeds)", fontsize=8)
     if any(line_keys):
         axes[0].legend(fontsize=6)
     return save(figure, path)

@@ -43,6 +43,17 @@ def test_means_and_spreads_are_those_of_the_frames_inside_the_window():
     assert means["wake_frames_share"] == pytest.approx(16 / 21)
 
 
+def test_frames_drifting_a_time_step_past_the_windows_ends_belong_to_it():
+    """A run's frames come 4e-5 orbit after each 0.1 orbit (its time step's rounding), the last at 3.00004: the
+    window 1.5-3 holds 1.50004 ... 3.00004 and is covered; 1.45-2.95 is covered, its last frame 2.90004 a frame
+    spacing from its end."""
+    rows = _rows(np.arange(0, 3.001, 0.1) + 4e-5)
+    means = window_means(rows, 1.5, 3.0)
+    assert means["frames"] == 16 and means["last_orbits"] == pytest.approx(3.00004) and means["covers_window"]
+    assert window_means(rows, 1.45, 2.95)["covers_window"]
+    assert not window_means(rows, 1.45, 3.2)["covers_window"]
+
+
 def test_a_run_ending_inside_the_window_is_flagged_and_one_outside_is_absent():
     short = _rows(np.arange(0, 1.601, 0.05))
     means = window_means(short, 1.5, 3.0)

@@ -1,5 +1,6 @@
 """Figs. 5 and 6 of issue 13's runs of record, from the summary.csv rows their reports committed (several of those
-runs' trajectories were lost with their machines, so `ringlmp sweep report` cannot redraw them together).
+runs' trajectories were lost with their machines, so `ringlmp sweep report` cannot redraw them together), and the
+softening trend over one window of orbits for every run (window.md, window_*.png), from their evolution.csv rows.
 
 Each run enters once, with the row of its longest report; the lines are split by softening. Run from the
 repository root: `python docs/figures/science/records/make_figures.py` (writes next to this file).
@@ -10,6 +11,9 @@ import csv
 from pathlib import Path
 
 from ringlmp.campaign import report_figures
+from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution
+from ringlmp.campaign.report_window import write_window
+from ringlmp.config import from_dict
 
 HERE = Path(__file__).resolve().parent
 SCIENCE = HERE.parent
@@ -20,6 +24,15 @@ RECORDS = (("transition/summary.csv", "e5d85a06445c", "0.32 Pa, s 1, 5 orbits"),
            ("c7Pa_s1_s2_s4/summary.csv", "690be7eb6463", "7 Pa, s 1, 5 orbits"),
            ("c7Pa_s1_s2_s4/summary.csv", "98c85cae90aa", "7 Pa, s 2, 3 orbits"),
            ("c7Pa_s1_s2_s4/summary.csv", "3a6ff90b8cf2", "7 Pa, s 4, 3 orbits"))
+# (evolution.csv, run id) of every softening-1, 2, 4 run with frames over WINDOW_ORBITS
+EVOLUTIONS = (("transition_0.32Pa_2026-12-20/evolution.csv", "e5d85a06445c"),
+              ("transition_1.11Pa_2026-12-20/evolution.csv", "307c741d0196"),
+              ("transition_2.05Pa_2026-12-20/evolution.csv", "7668a42076f9"),
+              ("c7Pa_s1_s2_s4/evolution.csv", "690be7eb6463"),
+              ("c7Pa_s1_s2_s4/evolution.csv", "98c85cae90aa"),
+              ("c7Pa_s1_s2_s4/evolution.csv", "3a6ff90b8cf2"))
+WINDOW_ORBITS = (1.5, 3.0)  # the second half of the 3-orbit softened runs: every run averaged over the same epoch
+WINDOW_KEYS = ("cohesion.strength", "contact.softening", "patch.seed")
 NUMBERS = ("cohesion_paper_equivalent_pa", "clump_semi_major_axis_m", "clump_semi_major_axis_err_m",
            "largest_aggregate_share", "largest_aggregate_share_err",
            "clump_max_number_density_m2", "clump_max_number_density_err_m2", "tau_phys", "tau_phys_err",
@@ -37,6 +50,29 @@ def record_rows() -> list[dict]:
     return rows
 
 
+def evolution_runs() -> list[RunEvolution]:
+    """The EVOLUTIONS runs' frames as report_evolution rows (numbers parsed), labelled by cohesion, softening, seed."""
+    config = from_dict({})  # the paper's B ring: the speed unit Omega R of every run here
+    runs = []
+    for path, run_id in EVOLUTIONS:
+        with open(SCIENCE / path, newline="") as handle:
+            frames = [r for r in csv.DictReader(handle) if r["id"] == run_id]
+        rows = [{key: value if key == "structure" else float(value) for key, value in frame.items() if key in COLUMNS}
+                for frame in frames]
+        for row in rows:
+            row["aggregates_count"] = int(row["aggregates_count"])
+        with open((SCIENCE / path).with_name("summary.csv"), newline="") as handle:
+            summary = next(r for r in csv.DictReader(handle) if r["id"] == run_id)
+        # a single-run report's evolution.csv names no softening or seed: its summary row has the softening, and
+        # its campaign file (docs/campaigns/transition.toml) leaves the seed at the default
+        known = {"patch.seed": config.patch.seed, **summary, **frames[0]}
+        columns = {"id": run_id, **{key: float(known[key]) for key in WINDOW_KEYS}}
+        label = (f"{columns['cohesion.strength']:g} Pa, s {columns['contact.softening']:g}, "
+                 f"seed {columns['patch.seed']:g} ({run_id})")
+        runs.append(RunEvolution(label, columns, rows, config.omega_orbit * config.reference_radius))
+    return runs
+
+
 def main() -> None:
     rows = record_rows()
     columns = report_figures.group_columns(rows, ("contact.softening",))
@@ -48,6 +84,7 @@ def main() -> None:
     report_figures.versus_cohesion(
         rows, columns, [("tau_phys", "photometric optical depth tau_phys")], HERE / "fig6_tau_phys_vs_cohesion.png",
         "Fig. 6, runs of record", tau_plateau=True)
+    write_window(evolution_runs(), HERE, WINDOW_ORBITS, WINDOW_KEYS)
 
 
 if __name__ == "__main__":
