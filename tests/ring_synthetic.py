@@ -1,4 +1,5 @@
-"""Helpers shared by the analysis tests: Hill lattices, Keplerian velocities and planted density waves."""
+"""Helpers shared by the analysis tests: Hill lattices, Keplerian velocities, planted density waves and a cold
+start's energy series."""
 import numpy as np
 
 
@@ -25,3 +26,12 @@ def sample_wave(rng, n, lattice, k_x, k_y, amplitude=0.9):
         accept = rng.random(4 * n) * (1 + amplitude) < 1 + amplitude * np.cos(trial @ [k_x, k_y])
         points = np.vstack([points, trial[accept]])
     return np.column_stack([points[:n], np.zeros(n)])
+
+
+def cool_then_heat(times_orbits, noise, seed):
+    """A cold start's kinetic energy [arbitrary units] against time [orbits], as the 0.32 Pa layer's first orbit:
+    the settling bump decays (e-folding 0.1 orbit), then wakes heat the layer steadily from 0.4 orbit; times
+    1 + noise N(0, 1)."""
+    times_orbits = np.asarray(times_orbits, dtype=float)
+    shape = 1.0 + 1.5 * np.exp(-times_orbits / 0.1) + 2.5 * np.maximum(times_orbits - 0.4, 0.0)
+    return shape * (1.0 + noise * np.random.default_rng(seed).standard_normal(len(times_orbits)))

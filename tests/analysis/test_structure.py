@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ring_synthetic import OMEGA, box_edges, keplerian_velocities
+from ring_synthetic import OMEGA, box_edges, cool_then_heat, keplerian_velocities
 from ringlmp.analysis import EquilibriumDetector, ToomreQ, Trajectory, TremaineLimit, VerticalStructure
 from ringlmp.analysis.equilibrium import mser_truncation
 from ringlmp.analysis.stability import toomre_wavelength
@@ -75,9 +75,7 @@ def test_a_start_that_cools_and_then_heats_is_not_called_equilibrated():
     """A cold start's first orbit (the 0.32 Pa layer's shape): the settling bump decays, then wakes heat the layer
     steadily. One line through the whole U is flat within its scatter; its last half rises plainly."""
     times = np.arange(23) * 0.05  # orbits
-    values = 1.0 + 1.5 * np.exp(-times / 0.1) + 2.5 * np.maximum(times - 0.4, 0.0) \
-        + 0.01 * np.random.default_rng(6).normal(size=23)
-    result = EquilibriumDetector(times, values).run().results
+    result = EquilibriumDetector(times, cool_then_heat(times, 0.01, 6)).run().results
     assert not result.equilibrated and result.drift > 0.3
     assert result.index == 11  # the second half, as for any series not in equilibrium
 

@@ -11,6 +11,7 @@ import sys
 import numpy as np
 import pytest
 
+from ring_synthetic import cool_then_heat
 from ringlmp import Simulation, from_dict
 from ringlmp.analysis.equilibrium import EquilibriumDetector
 from ringlmp.config import ConfigError
@@ -61,9 +62,7 @@ def test_a_start_that_cools_and_then_heats_never_stops():
     """The 0.32 Pa layer's first orbit: the settling bump decays by 0.4 orbit, then the wakes heat the layer. The
     detector of version 1 called it equilibrated at 0 orbits and stopped the run at 1.1."""
     times = np.arange(101) * FRAME
-    energies = (1.0 + 1.5 * np.exp(-times / 0.1) + 2.5 * np.maximum(times - 0.4, 0.0)) \
-        * (1.0 + 0.01 * np.random.default_rng(7).standard_normal(len(times)))
-    assert first_stop(EquilibriumStop(1.0, OMEGA), times, energies) is None
+    assert first_stop(EquilibriumStop(1.0, OMEGA), times, cool_then_heat(times, 0.01, 7)) is None
 
 
 def test_a_stop_an_older_detector_decided_is_not_kept():
