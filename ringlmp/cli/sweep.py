@@ -44,9 +44,12 @@ def _time_left(campaign, runs) -> dict[str, str]:
         if run.state in ("running", "killed", "paused"):
             hours = hours_left(run, make_plan(run.statepoint.config))
             if hours is not None:
-                bound = "at most " if run.statepoint.config.run.stop_after_equilibrium is not False else ""
+                # the recent speed is the fastest recent chunk's (free cores): a layer still forming structure
+                # slows, so this is the least it needs; an early stop at equilibrium can end it sooner
+                early = ", less if it stops at equilibrium" \
+                    if run.statepoint.config.run.stop_after_equilibrium is not False else ""
                 left = f"{hours:.2g} h" if hours >= 1 else f"{60 * hours:.2g} min"
-                notes[run.statepoint.id] = f"{bound}~{left} left at its recent speed on free cores"
+                notes[run.statepoint.id] = f"~{left} left at its recent speed on free cores{early}"
     return notes
 
 
