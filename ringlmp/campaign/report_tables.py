@@ -1,4 +1,5 @@
-"""report.md of `ringlmp sweep report`: one table per run of its summary.csv row, in the units ring papers use."""
+"""report.md of `ringlmp sweep report`: one line per run in an overview table, then one table per run of its
+summary.csv row, in the units ring papers use."""
 
 from __future__ import annotations
 
@@ -90,9 +91,56 @@ def run_table(row: dict, config) -> list[str]:
     return lines
 
 
+OVERVIEW_HEADER = ("| run | c (Pa) | s | orbits | structure (A) | clump a (m) | max n (m⁻²) | τ_phys "
+                   "| σ_x, σ_y, σ_z (ΩR) | E/M (J/kg) | > 5 mm/s | wake λ (λ_c), pitch "
+                   "| ν_trans, ν_coll, ν_grav (m²/s); ν (G²Σ²/Ω³) | H (m) | Q | max overlap (d) "
+                   "| largest aggregate (share; shear, Ω) |")
+OVERVIEW_NOTE = ("Each run's second-half means (± over the frames): σ in ΩR, E/M translational + rotational, "
+                 "\"> 5 mm/s\" the share faster than the paper's Fig. 10 threshold, structure and A the strongest "
+                 "wave's label and relative amplitude, clump a and max n the paper's clump finder (⚑: it reached "
+                 "its branch limit, the structure spans the patch), ν the viscosity's parts and total, H the scale "
+                 "height, Q Toomre's parameter, the largest overlap in diameters, the largest aggregate of touching "
+                 "particles (share of the particles; the shear across it, Keplerian −1.5, rigid 0).")
+
+
+def overview_line(label: str, row: dict, omega_r: float) -> str:
+    """One run's line of the overview table (OVERVIEW_HEADER): row its summary.csv row (numbers or their text),
+    omega_r its speed unit Omega R [m s-1]."""
+    sigma = ", ".join(_number(None if row.get(f"sigma_{axis}_m_s") in (None, "") else
+                              float(row[f"sigma_{axis}_m_s"]) / omega_r) for axis in "xyz")
+    wavelength = row.get("wake_wavelength_m")
+    wave = "—" if _number(wavelength) == "—" else \
+        f"{float(wavelength) / float(row['toomre_wavelength_m']):.2g}, {_number(row.get('wake_pitch_angle_deg'), 2)}°"
+    spans = " ⚑" if str(row.get("spans_patch")) == "True" else ""
+    viscosity = ", ".join(_number(row.get(f"nu_{part}_m2_s"), 2) for part in ("translational", "collisional",
+                                                                               "gravitational"))
+    aggregate = _with_error(row.get("largest_aggregate_share"), row.get("largest_aggregate_share_err"), 2)
+    if aggregate != "—":
+        aggregate += f"; {_number(row.get('largest_aggregate_shear_omega'), 2)}"
+    structure = f"{row.get('structure') or '—'} ({_number(row.get('wake_amplitude'), 2)})"
+    cells = [label, _number(row.get("cohesion.strength")), _number(row.get("contact.softening")),
+             _number(row.get("orbits_done")), structure,
+             _with_error(row.get("clump_semi_major_axis_m"), row.get("clump_semi_major_axis_err_m")) + spans,
+             _with_error(row.get("clump_max_number_density_m2"), row.get("clump_max_number_density_err_m2")),
+             _with_error(row.get("tau_phys"), row.get("tau_phys_err"), 2), sigma,
+             _number(row.get("kinetic_energy_total_j_kg"), 2), _number(row.get("fraction_faster_5mm_s"), 2), wave,
+             f"{viscosity}; {_number(row.get('nu_total_g2_sigma2_omega3'))}", _number(row.get("scale_height_m")),
+             _number(row.get("toomre_q"), 2), _number(row.get("max_overlap_diameters"), 2), aggregate]
+    return "| " + " | ".join(cells) + " |"
+
+
+def overview_table(labelled_rows) -> list[str]:
+    """Markdown lines of the overview: (label, summary.csv row, Omega R [m s-1]) per run, one line each."""
+    return [OVERVIEW_HEADER, "|" + "---|" * (OVERVIEW_HEADER.count(" | ") + 1)] + \
+        [overview_line(label, row, omega_r) for label, row, omega_r in labelled_rows]
+
+
 def write_report_tables(rows_and_configs, path: Path, title: str) -> Path:
-    """report.md with a table per run; rows_and_configs: (summary.csv row, Config) pairs."""
-    lines = [f"# {title}", "", UNITS_NOTE, ""]
+    """report.md: the overview of every run, then a table per run; rows_and_configs: (summary.csv row, Config)
+    pairs."""
+    lines = [f"# {title}", "", UNITS_NOTE, "", "## All runs", "", OVERVIEW_NOTE, ""]
+    lines += overview_table([(row["id"], row, config.omega_orbit * config.reference_radius)
+                             for row, config in rows_and_configs]) + ["", "## Each run", ""]
     for row, config in rows_and_configs:
         lines.extend(run_table(row, config))
     Path(path).write_text("\n".join(lines))

@@ -9,6 +9,7 @@ import pytest
 
 from ringlmp.campaign import load_campaign, report, run_local
 from ringlmp.campaign.report import escape_speed
+from ringlmp.campaign.report_tables import OVERVIEW_HEADER
 
 QUIET = dict(log=lambda *_: None)
 
@@ -48,6 +49,18 @@ def test_report_summary_and_figures(tiny_campaign, figure_has_content):
         assert f"| σ_x, σ_y, σ_z | {sigma} ΩR" in section
         assert f"| τ_phys (photometric) | {float(row['tau_phys']):.3g} ± {float(row['tau_phys_err']):.2g} |" in section
         assert f"{sp.config.n_particles} particles" in section
+    overview = tables.split("## All runs")[1].split("## Each run")[0]
+    for row, sp in zip(rows, campaign.statepoints):  # and a line each in the overview of all runs
+        (line,) = [text for text in overview.splitlines() if text.startswith(f"| {sp.id} |")]
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        assert len(cells) == OVERVIEW_HEADER.count("|") - 1
+        omega_r = sp.config.omega_orbit * sp.config.particles.radius
+        assert cells[1:4] == [f"{sp.config.cohesion.strength:g}", "1", f"{sp.config.run.orbits:g}"]
+        assert cells[7] == f"{float(row['tau_phys']):.2g} ± {float(row['tau_phys_err']):.2g}"
+        assert cells[8] == ", ".join(f"{float(row[f'sigma_{axis}_m_s']) / omega_r:.3g}" for axis in "xyz")
+        wavelength = float(row["wake_wavelength_m"]) / sp.config.toomre_wavelength
+        assert cells[11] == f"{wavelength:.2g}, {float(row['wake_pitch_angle_deg']):.2g}°"
+        assert cells[5].endswith("⚑") == (row["spans_patch"] == "True")
     names = sorted(path.name for path in result["figures"])
     assert names == ["evolution.png", "fig10_speeds.png", "fig5_clumps_vs_cohesion.png",
                      "fig6_tau_phys_vs_cohesion.png", "fig8_kinetic_energy.png", "snapshots_rho1000_eps0.8.png"]

@@ -12,19 +12,26 @@ from pathlib import Path
 
 from ringlmp.campaign import report_figures
 from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution
+from ringlmp.campaign.report_tables import OVERVIEW_NOTE, overview_table
 from ringlmp.campaign.report_window import write_window
 from ringlmp.config import from_dict
 
 HERE = Path(__file__).resolve().parent
 SCIENCE = HERE.parent
 # (summary.csv, run id, what the row is) of every run of record, as in docs/results.md "The runs of record"
-RECORDS = (("transition/summary.csv", "e5d85a06445c", "0.32 Pa, s 1, 5 orbits"),
-           ("transition_1.11Pa_2026-12-20/summary.csv", "307c741d0196", "1.11 Pa, s 1, 5 orbits"),
-           ("softening_2026-12-22/summary.csv", "282be79af255", "1.11 Pa, s 4, 3 orbits"),
-           ("transition_2.05Pa_2026-12-20/summary.csv", "7668a42076f9", "2.05 Pa, s 1, 5 orbits"),
-           ("c7Pa_s1_s2_s4/summary.csv", "690be7eb6463", "7 Pa, s 1, 5 orbits"),
-           ("c7Pa_s1_s2_s4/summary.csv", "98c85cae90aa", "7 Pa, s 2, 3 orbits"),
-           ("c7Pa_s1_s2_s4/summary.csv", "3a6ff90b8cf2", "7 Pa, s 4, 3 orbits"))
+RECORDS = (("transition/summary.csv", "e5d85a06445c", "0.32 Pa, s 1 (e5d85a06445c, 12-15)"),
+           ("transition_1.11Pa_2026-12-20/summary.csv", "307c741d0196", "1.11 Pa, s 1 (307c741d0196, 12-20)"),
+           ("softening_2026-12-22/summary.csv", "282be79af255", "1.11 Pa, s 4 (282be79af255, 12-22)"),
+           ("transition_2.05Pa_2026-12-20/summary.csv", "7668a42076f9", "2.05 Pa, s 1 (7668a42076f9, 12-20)"),
+           ("c7Pa_s1_s2_s4/summary.csv", "690be7eb6463", "7 Pa, s 1 (690be7eb6463, 12-20)"),
+           ("c7Pa_s1_s2_s4/summary.csv", "98c85cae90aa", "7 Pa, s 2 (98c85cae90aa, 12-19)"),
+           ("c7Pa_s1_s2_s4/summary.csv", "3a6ff90b8cf2", "7 Pa, s 4 (3a6ff90b8cf2, 12-19)"))
+# runs in the table only: stopped short of the others' length (1.1 and 1.5 orbits), so not in the figures
+SHORT_RECORDS = (("softening/summary.csv", "20518985f8af", "2.05 Pa, s 2 (20518985f8af, 12-18)"),
+                 ("softening/summary.csv", "c55b722ab2f0", "2.05 Pa, s 4 (c55b722ab2f0, 12-18)"))
+RESULTS = SCIENCE.parents[1] / "results.md"  # its runs-of-record table is written between these two lines:
+TABLE_START = "<!-- runs of record: written by docs/figures/science/records/make_figures.py -->"
+TABLE_END = "<!-- end of the runs of record -->"
 # (evolution.csv, run id) of every softening-1, 2, 4 run with frames over WINDOW_ORBITS
 EVOLUTIONS = (("transition_0.32Pa_2026-12-20/evolution.csv", "e5d85a06445c"),
               ("transition_1.11Pa_2026-12-20/evolution.csv", "307c741d0196"),
@@ -35,26 +42,28 @@ EVOLUTIONS = (("transition_0.32Pa_2026-12-20/evolution.csv", "e5d85a06445c"),
               ("c7Pa_s1_s2_s4/evolution.csv", "3a6ff90b8cf2"))
 WINDOW_ORBITS = (1.5, 3.0)  # the second half of the 3-orbit softened runs: every run averaged over the same epoch
 WINDOW_KEYS = ("cohesion.strength", "contact.softening", "patch.seed")
+DEFAULTS = from_dict({})  # the paper's B ring, as every run here
+OMEGA_R = DEFAULTS.omega_orbit * DEFAULTS.reference_radius  # m s-1, the speed unit
 NUMBERS = ("cohesion_paper_equivalent_pa", "clump_semi_major_axis_m", "clump_semi_major_axis_err_m",
            "largest_aggregate_share", "largest_aggregate_share_err",
            "clump_max_number_density_m2", "clump_max_number_density_err_m2", "tau_phys", "tau_phys_err",
            "patch.tau_dyn", "particles.density", "contact.restitution_n", "contact.softening", "orbits_done")
 
 
-def record_rows() -> list[dict]:
+def record_rows(records=RECORDS) -> list[dict]:
+    """The summary.csv row of each record, its numbers parsed, its label under "label"."""
     rows = []
-    for path, run_id, _ in RECORDS:
+    for path, run_id, label in records:
         with open(SCIENCE / path, newline="") as handle:
             row = next(r for r in csv.DictReader(handle) if r["id"] == run_id)
         row = {**row, **{key: float(row[key]) if row.get(key) not in (None, "") else None for key in NUMBERS}}
         row["spans_patch"] = row.get("spans_patch") == "True"
-        rows.append(row)
+        rows.append({**row, "label": label})
     return rows
 
 
 def evolution_runs() -> list[RunEvolution]:
     """The EVOLUTIONS runs' frames as report_evolution rows (numbers parsed), labelled by cohesion, softening, seed."""
-    config = from_dict({})  # the paper's B ring: the speed unit Omega R of every run here
     runs = []
     for path, run_id in EVOLUTIONS:
         with open(SCIENCE / path, newline="") as handle:
@@ -67,16 +76,27 @@ def evolution_runs() -> list[RunEvolution]:
             summary = next(r for r in csv.DictReader(handle) if r["id"] == run_id)
         # a single-run report's evolution.csv names no softening or seed: its summary row has the softening, and
         # its campaign file (docs/campaigns/transition.toml) leaves the seed at the default
-        known = {"patch.seed": config.patch.seed, **summary, **frames[0]}
+        known = {"patch.seed": DEFAULTS.patch.seed, **summary, **frames[0]}
         columns = {"id": run_id, **{key: float(known[key]) for key in WINDOW_KEYS}}
         label = (f"{columns['cohesion.strength']:g} Pa, s {columns['contact.softening']:g}, "
                  f"seed {columns['patch.seed']:g} ({run_id})")
-        runs.append(RunEvolution(label, columns, rows, config.omega_orbit * config.reference_radius))
+        runs.append(RunEvolution(label, columns, rows, OMEGA_R))
     return runs
+
+
+def write_runs_table(rows: list[dict]) -> None:
+    """runs_of_record.md, and the same table in docs/results.md between TABLE_START and TABLE_END."""
+    omega_r = OMEGA_R
+    table = "\n".join(overview_table([(row["label"], row, omega_r) for row in rows]))
+    (HERE / "runs_of_record.md").write_text(f"# Runs of record (issue 13)\n\n{OVERVIEW_NOTE}\n\n{table}\n")
+    text = RESULTS.read_text()
+    head, rest = text.split(TABLE_START + "\n")
+    RESULTS.write_text(f"{head}{TABLE_START}\n{table}\n{TABLE_END}{rest.split(TABLE_END, 1)[1]}")
 
 
 def main() -> None:
     rows = record_rows()
+    write_runs_table(rows + record_rows(SHORT_RECORDS))
     columns = report_figures.group_columns(rows, ("contact.softening",))
     report_figures.versus_cohesion(
         rows, columns, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
