@@ -1,6 +1,8 @@
 """Figs. 5 and 6 of issue 13's runs of record, from the summary.csv rows their reports committed (several of those
 runs' trajectories were lost with their machines, so `ringlmp sweep report` cannot redraw them together), and the
-softening trend over one window of orbits for every run (window.md, window_*.png), from their evolution.csv rows.
+softening trend over one window of orbits for every run (window.md, window_*.png) and, per cohesion run at several
+softenings, the runs side by side at equal times (softening_<c>Pa/: equal_time.md, evolution.png), from their
+evolution.csv rows.
 
 Each run enters once, with the row of its longest report; the lines are split by softening. Run from the
 repository root: `python docs/figures/science/records/make_figures.py` (writes next to this file).
@@ -11,7 +13,7 @@ import csv
 from pathlib import Path
 
 from ringlmp.campaign import report_figures
-from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution
+from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution, write_evolution
 from ringlmp.campaign.report_tables import OVERVIEW_NOTE, overview_table
 from ringlmp.campaign.report_window import write_window
 from ringlmp.config import from_dict
@@ -41,6 +43,7 @@ EVOLUTIONS = (("transition_0.32Pa_2026-12-20/evolution.csv", "e5d85a06445c"),
               ("c7Pa_s1_s2_s4/evolution.csv", "98c85cae90aa"),
               ("c7Pa_s1_s2_s4/evolution.csv", "3a6ff90b8cf2"))
 WINDOW_ORBITS = (1.5, 3.0)  # the second half of the 3-orbit softened runs: every run averaged over the same epoch
+EQUAL_TIMES_ORBITS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0)  # the per-cohesion equal-time tables
 WINDOW_KEYS = ("cohesion.strength", "contact.softening", "patch.seed")
 DEFAULTS = from_dict({})  # the paper's B ring, as every run here
 OMEGA_R = DEFAULTS.omega_orbit * DEFAULTS.reference_radius  # m s-1, the speed unit
@@ -106,7 +109,14 @@ def main() -> None:
     report_figures.versus_cohesion(
         rows, columns, [("tau_phys", "photometric optical depth tau_phys")], HERE / "fig6_tau_phys_vs_cohesion.png",
         "Fig. 6, runs of record", tau_plateau=True)
-    write_window(evolution_runs(), HERE, WINDOW_ORBITS, WINDOW_KEYS)
+    runs = evolution_runs()
+    write_window(runs, HERE, WINDOW_ORBITS, WINDOW_KEYS)
+    for cohesion in sorted({run.columns["cohesion.strength"] for run in runs}):
+        softenings = [run for run in runs if run.columns["cohesion.strength"] == cohesion]
+        if len(softenings) > 1:  # one cohesion at several softenings: side by side at equal times
+            out_dir = HERE / f"softening_{cohesion:g}Pa"
+            out_dir.mkdir(exist_ok=True)
+            write_evolution(softenings, out_dir, EQUAL_TIMES_ORBITS)
 
 
 if __name__ == "__main__":
