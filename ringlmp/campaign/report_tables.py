@@ -91,11 +91,12 @@ def run_table(row: dict, config) -> list[str]:
     return lines
 
 
-OVERVIEW_HEADER = ("| run | c (Pa) | s | orbits | structure (A) | clump a (m) | max n (m⁻²) | τ_phys "
+OVERVIEW_HEADER = ("| run | c (Pa) | s | patch (λ_c) | orbits | equilibrium from (orbits) | structure (A) | clump a (m) | max n (m⁻²) | τ_phys "
                    "| σ_x, σ_y, σ_z (ΩR) | E/M (J/kg) | > 5 mm/s | wake λ (λ_c), pitch "
                    "| ν_trans, ν_coll, ν_grav (m²/s); ν (G²Σ²/Ω³) | H (m) | Q | max overlap (d) "
                    "| largest aggregate (share; shear, Ω) |")
-OVERVIEW_NOTE = ("Each run's second-half means (± over the frames): σ in ΩR, E/M translational + rotational, "
+OVERVIEW_NOTE = ("Each run's means after equilibrium (MSER on the kinetic energy; \"none\": not reached, the "
+                 "means are over the second half of its frames), ± over the frames: σ in ΩR, E/M translational + rotational, "
                  "\"> 5 mm/s\" the share faster than the paper's Fig. 10 threshold, structure and A the strongest "
                  "wave's label and relative amplitude, clump a and max n the paper's clump finder (⚑: it reached "
                  "its branch limit, the structure spans the patch), ν the viscosity's parts and total, H the scale "
@@ -106,11 +107,12 @@ OVERVIEW_NOTE = ("Each run's second-half means (± over the frames): σ in ΩR, 
 def overview_line(label: str, row: dict, omega_r: float) -> str:
     """One run's line of the overview table (OVERVIEW_HEADER): row its summary.csv row (numbers or their text),
     omega_r its speed unit Omega R [m s-1]."""
+    lambda_c = float(row["toomre_wavelength_m"])
     sigma = ", ".join(_number(None if row.get(f"sigma_{axis}_m_s") in (None, "") else
                               float(row[f"sigma_{axis}_m_s"]) / omega_r) for axis in "xyz")
     wavelength = row.get("wake_wavelength_m")
     wave = "—" if _number(wavelength) == "—" else \
-        f"{float(wavelength) / float(row['toomre_wavelength_m']):.2g}, {_number(row.get('wake_pitch_angle_deg'), 2)}°"
+        f"{float(wavelength) / lambda_c:.2g}, {_number(row.get('wake_pitch_angle_deg'), 2)}°"
     spans = " ⚑" if str(row.get("spans_patch")) == "True" else ""
     viscosity = ", ".join(_number(row.get(f"nu_{part}_m2_s"), 2) for part in ("translational", "collisional",
                                                                                "gravitational"))
@@ -118,8 +120,10 @@ def overview_line(label: str, row: dict, omega_r: float) -> str:
     if aggregate != "—":
         aggregate += f"; {_number(row.get('largest_aggregate_shear_omega'), 2)}"
     structure = f"{row.get('structure') or '—'} ({_number(row.get('wake_amplitude'), 2)})"
-    cells = [label, _number(row.get("cohesion.strength")), _number(row.get("contact.softening")),
-             _number(row.get("orbits_done")), structure,
+    patch = f"{float(row['patch_radial_m']) / lambda_c:.2g} × {float(row['patch_azimuthal_m']) / lambda_c:.2g}"
+    equilibrium = _number(row.get("equilibrium_orbits"), 2) if str(row.get("equilibrated")) == "True" else "none"
+    cells = [label, _number(row.get("cohesion.strength")), _number(row.get("contact.softening")), patch,
+             _number(row.get("orbits_done")), equilibrium, structure,
              _with_error(row.get("clump_semi_major_axis_m"), row.get("clump_semi_major_axis_err_m")) + spans,
              _with_error(row.get("clump_max_number_density_m2"), row.get("clump_max_number_density_err_m2")),
              _with_error(row.get("tau_phys"), row.get("tau_phys_err"), 2), sigma,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 
 import pytest
 
@@ -55,12 +56,17 @@ def test_report_summary_and_figures(tiny_campaign, figure_has_content):
         cells = [cell.strip() for cell in line.strip("|").split("|")]
         assert len(cells) == OVERVIEW_HEADER.count("|") - 1
         omega_r = sp.config.omega_orbit * sp.config.particles.radius
-        assert cells[1:4] == [f"{sp.config.cohesion.strength:g}", "1", f"{sp.config.run.orbits:g}"]
-        assert cells[7] == f"{float(row['tau_phys']):.2g} ± {float(row['tau_phys_err']):.2g}"
-        assert cells[8] == ", ".join(f"{float(row[f'sigma_{axis}_m_s']) / omega_r:.3g}" for axis in "xyz")
+        lx, ly = (side / sp.config.toomre_wavelength for side in sp.config.patch_size)
+        assert cells[1:5] == [f"{sp.config.cohesion.strength:g}", "1", f"{lx:.2g} × {ly:.2g}",
+                              f"{sp.config.run.orbits:g}"]
+        equilibrium = float(row["equilibrium_time_s"]) * sp.config.omega_orbit / (2 * math.pi) \
+            if row["equilibrated"] == "True" else None
+        assert cells[5] == ("none" if equilibrium is None else f"{equilibrium:.2g}")
+        assert cells[9] == f"{float(row['tau_phys']):.2g} ± {float(row['tau_phys_err']):.2g}"
+        assert cells[10] == ", ".join(f"{float(row[f'sigma_{axis}_m_s']) / omega_r:.3g}" for axis in "xyz")
         wavelength = float(row["wake_wavelength_m"]) / sp.config.toomre_wavelength
-        assert cells[11] == f"{wavelength:.2g}, {float(row['wake_pitch_angle_deg']):.2g}°"
-        assert cells[5].endswith("⚑") == (row["spans_patch"] == "True")
+        assert cells[13] == f"{wavelength:.2g}, {float(row['wake_pitch_angle_deg']):.2g}°"
+        assert cells[7].endswith("⚑") == (row["spans_patch"] == "True")
     names = sorted(path.name for path in result["figures"])
     assert names == ["evolution.png", "fig10_speeds.png", "fig5_clumps_vs_cohesion.png",
                      "fig6_tau_phys_vs_cohesion.png", "fig8_kinetic_energy.png", "snapshots_rho1000_eps0.8.png"]
