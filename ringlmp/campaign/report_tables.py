@@ -91,12 +91,13 @@ def run_table(row: dict, config) -> list[str]:
     return lines
 
 
-OVERVIEW_HEADER = ("| run | c (Pa) | s | patch (λ_c) | orbits | equilibrium from (orbits) | structure (A) | clump a (m) | max n (m⁻²) | τ_phys "
-                   "| σ_x, σ_y, σ_z (ΩR) | E/M (J/kg) | > 5 mm/s | wake λ (λ_c), pitch "
+OVERVIEW_HEADER = ("| run | c (Pa) | s | patch (λ_c) | orbits | equilibrium from (orbits) | structure (A) "
+                   "| clump a (m) | max n (m⁻²) | τ_phys | σ_x, σ_y, σ_z (ΩR) | E/M (J/kg) | > 5 mm/s | wake λ (λ_c), pitch "
                    "| ν_trans, ν_coll, ν_grav (m²/s); ν (G²Σ²/Ω³) | H (m) | Q | max overlap (d) "
                    "| largest aggregate (share; shear, Ω) |")
 OVERVIEW_NOTE = ("Each run's means after equilibrium (MSER on the kinetic energy; \"none\": not reached, the "
-                 "means are over the second half of its frames), ± over the frames: σ in ΩR, E/M translational + rotational, "
+                 "means are over the second half of its frames), ± over the frames: σ in ΩR, E/M translational "
+                 "+ rotational, "
                  "\"> 5 mm/s\" the share faster than the paper's Fig. 10 threshold, structure and A the strongest "
                  "wave's label and relative amplitude, clump a and max n the paper's clump finder (⚑: it reached "
                  "its branch limit, the structure spans the patch), ν the viscosity's parts and total, H the scale "
