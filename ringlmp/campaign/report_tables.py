@@ -92,7 +92,8 @@ def run_table(row: dict, config) -> list[str]:
 
 
 OVERVIEW_HEADER = ("| run | c (Pa) | s | patch (λ_c) | orbits | equilibrium from (orbits) | structure (A) "
-                   "| clump a (m) | max n (m⁻²) | τ_phys | σ_x, σ_y, σ_z (ΩR) | E/M (J/kg) | > 5 mm/s | wake λ (λ_c), pitch "
+                   "| clump a (m) | max n (m⁻²) | τ_phys | σ_x, σ_y, σ_z (ΩR) | E/M (J/kg) | > 5 mm/s "
+                   "| wake λ (λ_c), pitch "
                    "| ν_trans, ν_coll, ν_grav (m²/s); ν (G²Σ²/Ω³) | H (m) | Q | max overlap (d) "
                    "| largest aggregate (share; shear, Ω) |")
 OVERVIEW_NOTE = ("Each run's means after equilibrium (MSER on the kinetic energy; \"none\": not reached, the "
