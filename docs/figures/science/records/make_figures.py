@@ -23,6 +23,7 @@ SCIENCE = HERE.parent
 # (summary.csv, run id, what the row is) of every run of record, as in docs/results.md "The runs of record"
 RECORDS = (("transition/summary.csv", "e5d85a06445c", "0.32 Pa, s 1 (e5d85a06445c, 12-15)"),
            ("transition_1.11Pa_2026-12-20/summary.csv", "307c741d0196", "1.11 Pa, s 1 (307c741d0196, 12-20)"),
+           ("softening_2026-12-22/summary.csv", "10bc2c49cdb5", "1.11 Pa, s 2 (10bc2c49cdb5, 12-22)"),
            ("softening_2026-12-22/summary.csv", "282be79af255", "1.11 Pa, s 4 (282be79af255, 12-22)"),
            ("transition_2.05Pa_2026-12-20/summary.csv", "7668a42076f9", "2.05 Pa, s 1 (7668a42076f9, 12-20)"),
            ("c7Pa_s1_s2_s4/summary.csv", "690be7eb6463", "7 Pa, s 1 (690be7eb6463, 12-20)"),
@@ -37,6 +38,7 @@ TABLE_END = "<!-- end of the runs of record -->"
 # (evolution.csv, run id) of every softening-1, 2, 4 run with frames over WINDOW_ORBITS
 EVOLUTIONS = (("transition_0.32Pa_2026-12-20/evolution.csv", "e5d85a06445c"),
               ("transition_1.11Pa_2026-12-20/evolution.csv", "307c741d0196"),
+              ("softening_2026-12-22/evolution.csv", "10bc2c49cdb5"),
               ("softening_2026-12-22/evolution.csv", "282be79af255"),
               ("transition_2.05Pa_2026-12-20/evolution.csv", "7668a42076f9"),
               ("c7Pa_s1_s2_s4/evolution.csv", "690be7eb6463"),
