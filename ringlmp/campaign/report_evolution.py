@@ -79,6 +79,15 @@ def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[d
             for i in range(len(selected))]
 
 
+def read_evolution(path: Path, run_id: str) -> list[dict]:
+    """One run's rows of an evolution.csv that write_evolution wrote, its numbers parsed (COLUMNS only)."""
+    with open(path, newline="") as handle:
+        frames = [frame for frame in csv.DictReader(handle) if frame["id"] == run_id]
+    return [{column: frame[column] if column == "structure" else
+             int(frame[column]) if column == "aggregates_count" else float(frame[column]) for column in COLUMNS}
+            for frame in frames]
+
+
 def nearest(rows: list[dict], orbits: float, spacing: float) -> dict | None:
     """The row nearest in time to `orbits`, if within half the rows' spacing [orbits] of it."""
     if not rows:

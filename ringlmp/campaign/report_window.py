@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution, frame_spacing
-from ringlmp.campaign.report_figures import ENSEMBLE_KEYS, label_text, save
+from ringlmp.campaign.report_figures import ENSEMBLE_KEYS, label_text, save, trend_means
 
 WINDOW_SLACK = 0.01  # frames this share of the run's frame spacing outside the window still belong to it
 QUANTITIES = tuple(c for c in COLUMNS if c not in ("orbits", "structure"))  # averaged single-frame columns
@@ -128,8 +128,7 @@ def window_figure(rows: list[dict], x_key: str, line_keys: tuple[str, ...], path
                 error = row.get(column + "_err")
                 ax.errorbar(row[x_key], row[column], yerr=error if error is not None else None, fmt="o",
                             color=color, mfc=color if row["covers_window"] else "none", capsize=3)
-            at = sorted({row[x_key] for row in line})
-            ax.plot(at, [np.mean([r[column] for r in line if r[x_key] == x]) for x in at], "-", color=color,
+            ax.plot(*trend_means(line, x_key, column), "-", color=color,
                     label=", ".join(label_text(k, v) for k, v in zip(line_keys, line_key)) or None)
         ax.set(ylabel=label, yscale=scale)
     if all(row[x_key] > 0 for row in rows):

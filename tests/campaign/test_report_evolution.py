@@ -9,7 +9,8 @@ import pytest
 
 from ring_synthetic import OMEGA, box_edges, keplerian_velocities, sample_wave
 from ringlmp.analysis import ShearLattice
-from ringlmp.campaign.report_evolution import MAX_FRAMES, RunEvolution, nearest, run_evolution, write_evolution
+from ringlmp.campaign.report_evolution import (MAX_FRAMES, RunEvolution, nearest, read_evolution, run_evolution,
+                                               write_evolution)
 
 
 def _planted(n_frames=5, n=400, seed=3):
@@ -125,4 +126,6 @@ def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure
     assert "| 5, 5, 2 |" in one  # sigma in Omega R = 2e-4 m s-1
     assert "| wakes (0.5, 21°) | 0.25; 40 x 60 | 3; 0.5 |" in one
     assert len(paths["csv"].read_text().splitlines()) == 1 + len(long_run) + len(short_run)
+    read_back = read_evolution(paths["csv"], "b")
+    assert read_back == short_run and all(isinstance(r["aggregates_count"], int) for r in read_back)  # as written
     figure_has_content(paths["figure"])

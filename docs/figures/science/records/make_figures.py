@@ -13,7 +13,7 @@ import csv
 from pathlib import Path
 
 from ringlmp.campaign import report_figures
-from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution, write_evolution
+from ringlmp.campaign.report_evolution import RunEvolution, read_evolution, write_evolution
 from ringlmp.campaign.report_tables import OVERVIEW_NOTE, overview_table
 from ringlmp.campaign.report_window import write_window
 from ringlmp.config import from_dict
@@ -71,17 +71,12 @@ def evolution_runs() -> list[RunEvolution]:
     """The EVOLUTIONS runs' frames as report_evolution rows (numbers parsed), labelled by cohesion, softening, seed."""
     runs = []
     for path, run_id in EVOLUTIONS:
-        with open(SCIENCE / path, newline="") as handle:
-            frames = [r for r in csv.DictReader(handle) if r["id"] == run_id]
-        rows = [{key: value if key == "structure" else float(value) for key, value in frame.items() if key in COLUMNS}
-                for frame in frames]
-        for row in rows:
-            row["aggregates_count"] = int(row["aggregates_count"])
+        rows = read_evolution(SCIENCE / path, run_id)
         with open((SCIENCE / path).with_name("summary.csv"), newline="") as handle:
             summary = next(r for r in csv.DictReader(handle) if r["id"] == run_id)
-        # a single-run report's evolution.csv names no softening or seed: its summary row has the softening, and
-        # its campaign file (docs/campaigns/transition.toml) leaves the seed at the default
-        known = {"patch.seed": DEFAULTS.patch.seed, **summary, **frames[0]}
+        # a single-run report names no seed (its campaign file, docs/campaigns/transition.toml, leaves the default);
+        # the summary row has the cohesion, the softening and, where swept, the seed
+        known = {"patch.seed": DEFAULTS.patch.seed, **summary}
         columns = {"id": run_id, **{key: float(known[key]) for key in WINDOW_KEYS}}
         label = (f"{columns['cohesion.strength']:g} Pa, s {columns['contact.softening']:g}, "
                  f"seed {columns['patch.seed']:g} ({run_id})")
@@ -91,8 +86,7 @@ def evolution_runs() -> list[RunEvolution]:
 
 def write_runs_table(rows: list[dict]) -> None:
     """runs_of_record.md, and the same table in docs/results.md between TABLE_START and TABLE_END."""
-    omega_r = OMEGA_R
-    table = "\n".join(overview_table([(row["label"], row, omega_r) for row in rows]))
+    table = "\n".join(overview_table([(row["label"], row, OMEGA_R) for row in rows]))
     (HERE / "runs_of_record.md").write_text(f"# Runs of record (issue 13)\n\n{OVERVIEW_NOTE}\n\n{table}\n")
     text = RESULTS.read_text()
     head, rest = text.split(TABLE_START + "\n")
