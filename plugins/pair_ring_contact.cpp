@@ -1,12 +1,12 @@
 /* ----------------------------------------------------------------------
    ringlmp: pair style ring/contact -- see pair_ring_contact.h for the
-   equations and units. One neighbor loop, one history array.
+   equations and units. One neighbor loop, one history array, two laws.
 
-   The arithmetic of each contact follows pair granular's sub-models
-   (gran_sub_mod_normal/damping/tangential/rolling/twisting.cpp and
-   GranularModel::calculate_forces of LAMMPS 22 Jul 2025) operation by
-   operation, so that without cohesion the forces are the same to the
-   last bit and trajectories of both styles stay together.
+   The granular law follows pair granular's sub-models (gran_sub_mod_
+   normal/damping/tangential/rolling/twisting.cpp and GranularModel::
+   calculate_forces of LAMMPS 22 Jul 2025), so that without cohesion its
+   forces equal granular's to round-off. The pkdgrav law follows DoDEM of
+   pkdgrav (smoothfcn.c); docs/contact_model.md maps each step to it.
 ------------------------------------------------------------------------- */
 
 #include "pair_ring_contact.h"
@@ -47,8 +47,11 @@ struct NeighHistoryLayout : public Fix {
 };
 
 const char *const HISTORY_ID = "NEIGH_HISTORY_GRANULAR";    // pair granular's ID: restart files interoperate
+const char *const PKDGRAV_HISTORY_ID = "NEIGH_HISTORY_RING_PKDGRAV";    // never read as the granular law's history
 const char *const DUMMY_ID = "NEIGH_HISTORY_RING_CONTACT_DUMMY";
 constexpr int SIZE_HISTORY = 9;    // tangential 0-2, rolling 3-5, twisting 6 (7, 8 unused), as pair granular
+constexpr int SIZE_HISTORY_PKDGRAV = 10;    // tangential 0-2, rolling angle 3-5, twist 6, last normal 7-9
+constexpr int NPARAMS_PKDGRAV = 9;
 constexpr double EPSILON = 1e-10;      // pair granular's threshold for re-projecting a history vector
 constexpr double MY_PI = 3.14159265358979323846;
 constexpr int NPARAMS = 13;
@@ -90,12 +93,84 @@ inline void rotate_rescale(double *v, const double *n)
   v[2] *= scale;
 }
 
+// rotate v about the unit vector a by the angle whose sine and cosine are given (Rodrigues, right-handed)
+inline void rotate_about(double *v, const double *a, double sine, double cosine)
+{
+  const double along = dot3(v, a);
+  double across[3];
+  cross3(a, v, across);
+  for (int k = 0; k < 3; k++) v[k] = a[k] * along + (v[k] - a[k] * along) * cosine + across[k] * sine;
+}
+
+// what a spring-dashpot-slider does when its force passes the limit
+enum AtLimit {
+  RESCALE,    // pair granular: the force is scaled to the limit, the spring set so spring + dashpot = the limit
+  RESET,      // pkdgrav's sliding: the spring is zeroed, the force is the dashpot capped at the limit
+  HOLD        // pkdgrav's rolling and twisting: the spring alone is compared; past the limit the force is the limit
+              // along the spring, without dashpot, and the step's increment is taken back
+};
+
+// One spring-dashpot-slider of the granular law on history vector h (length units), driven by the relative
+// velocity vel: h <- h + dt vel (if advance), f = -k h - gamma vel, limited to |f| <= crit. h is changed at the
+// limit only if write_back. Returns whether the limit was reached.
+inline bool slide(double *h, const double *vel, double k, double gamma, double crit, double dt, bool advance,
+                  bool write_back, AtLimit rule, double *f)
+{
+  if (advance) {
+    h[0] = h[0] + dt * vel[0];
+    h[1] = h[1] + dt * vel[1];
+    h[2] = h[2] + dt * vel[2];
+  }
+  const double fdamp[3] = {-gamma * vel[0], -gamma * vel[1], -gamma * vel[2]};
+  if (rule == HOLD) {
+    const double spring[3] = {-k * h[0], -k * h[1], -k * h[2]};
+    const double magspring = len3(spring);
+    if (magspring > crit) {
+      const double scale = crit / magspring;
+      for (int c = 0; c < 3; c++) f[c] = spring[c] * scale;
+      if (advance && write_back)
+        for (int c = 0; c < 3; c++) h[c] -= dt * vel[c];
+      return true;
+    }
+    for (int c = 0; c < 3; c++) f[c] = spring[c] + fdamp[c];
+    return false;
+  }
+  f[0] = -k * h[0] + fdamp[0];
+  f[1] = -k * h[1] + fdamp[1];
+  f[2] = -k * h[2] + fdamp[2];
+  const double magf = len3(f);
+  if (!(magf > crit)) return false;
+  if (rule == RESET) {
+    const double magdamp = len3(fdamp);
+    const double scale = magdamp > crit ? crit / magdamp : 1.0;
+    for (int c = 0; c < 3; c++) f[c] = fdamp[c] * scale;
+    if (write_back) h[0] = h[1] = h[2] = 0.0;
+    return true;
+  }
+  if (len3(h) != 0.0) {
+    const double scale = crit * (1.0 / magf);    // the wheel's granular: Fscrit * magfs_inv
+    f[0] *= scale;
+    f[1] *= scale;
+    f[2] *= scale;
+    if (write_back) {
+      const double kinv = -1.0 / k;
+      h[0] = (f[0] - fdamp[0]) * kinv;
+      h[1] = (f[1] - fdamp[1]) * kinv;
+      h[2] = (f[2] - fdamp[2]) * kinv;
+    }
+  } else {
+    f[0] = f[1] = f[2] = 0.0;
+  }
+  return true;
+}
+
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
 
 PairRingContact::PairRingContact(LAMMPS *lmp) :
-    Pair(lmp), params(nullptr), max_radius(0.0), fix_history(nullptr), freeze_group_bit(0),
+    Pair(lmp), params(nullptr), law(GRANULAR), slide_reset(false), limits_hold(false), symmetric_transfer(false),
+    inner(1), size_history(SIZE_HISTORY), max_radius(0.0), fix_history(nullptr), freeze_group_bit(0),
     stress_tally(false)
 {
   for (double &value : stress_sum) value = 0.0;
@@ -108,7 +183,7 @@ PairRingContact::PairRingContact(LAMMPS *lmp) :
   restartinfo = 0;
   writedata = 0;
   beyond_contact = 0;
-  nondefault_history_transfer = 0;    // as pair granular here: a partner's history is the negative
+  nondefault_history_transfer = 0;    // as pair granular (settings: the pkdgrav law and 'transfer symmetric')
 
   // for compute pair (summed over ranks), tallied on energy steps: contacts, contacts sliding at
   // the tangential, rolling and twisting limits
@@ -127,7 +202,7 @@ PairRingContact::~PairRingContact()
 {
   if (copymode) return;
   delete[] pvector;
-  if (fix_history) modify->delete_fix(HISTORY_ID);
+  if (fix_history) modify->delete_fix(fix_history->id);
   else if (modify->get_fix_by_id(DUMMY_ID)) modify->delete_fix(DUMMY_ID);
 
   if (allocated) {
@@ -161,16 +236,149 @@ void PairRingContact::allocate()
 
 void PairRingContact::settings(int narg, char **arg)
 {
-  if (narg != 0)
-    error->all(FLERR, "Illegal pair_style ring/contact command: it takes no arguments, got '{}'", arg[0]);
+  if (fix_history) error->all(FLERR, "pair_style ring/contact: its law cannot change after a run (clear first)");
+  law = GRANULAR;
+  slide_reset = limits_hold = symmetric_transfer = false;
+  inner = 1;
+  bool granular_keyword = false;
+  int iarg = 0;
+  if (iarg < narg && strcmp(arg[iarg], "pkdgrav") == 0) {
+    law = PKDGRAV;
+    iarg++;
+  }
+  auto choose = [&](const char *keyword, const char *no, const char *yes) -> bool {
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "pair_style ring/contact: keyword {} needs a value ({} or {})", keyword, no, yes);
+    const char *value = arg[iarg + 1];
+    iarg += 2;
+    if (strcmp(value, no) == 0) return false;
+    if (strcmp(value, yes) == 0) return true;
+    error->all(FLERR, "pair_style ring/contact: {} {}: allowed values are {} and {}", keyword, value, no, yes);
+    return false;
+  };
+  while (iarg < narg) {
+    const char *word = arg[iarg];
+    if (strcmp(word, "sliding") == 0) {
+      slide_reset = choose("sliding", "held", "reset");
+      granular_keyword = true;
+    } else if (strcmp(word, "limits") == 0) {
+      limits_hold = choose("limits", "rescale", "hold");
+      granular_keyword = true;
+    } else if (strcmp(word, "transfer") == 0) {
+      symmetric_transfer = choose("transfer", "lammps", "symmetric");
+      granular_keyword = true;
+    } else if (strcmp(word, "inner") == 0) {
+      if (law != PKDGRAV) error->all(FLERR, "pair_style ring/contact: keyword inner applies to the pkdgrav law only");
+      if (iarg + 1 >= narg) error->all(FLERR, "pair_style ring/contact: keyword inner needs a value");
+      inner = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (inner < 1) error->all(FLERR, "pair_style ring/contact: inner = {} must be an integer >= 1", arg[iarg + 1]);
+      iarg += 2;
+    } else {
+      error->all(FLERR, "pair_style ring/contact: unknown keyword '{}' (allowed: pkdgrav first, then sliding, "
+                 "limits, transfer for the granular law, inner for the pkdgrav law)", word);
+    }
+  }
+  if (law == PKDGRAV && granular_keyword)
+    error->all(FLERR, "pair_style ring/contact pkdgrav: the keywords sliding, limits and transfer apply to the "
+               "granular law only (the pkdgrav law has pkdgrav's rules)");
+  size_history = law == PKDGRAV ? SIZE_HISTORY_PKDGRAV : SIZE_HISTORY;
+  nondefault_history_transfer = (law == PKDGRAV || symmetric_transfer) ? 1 : 0;
 }
 
 /* ----------------------------------------------------------------------
-   pair_coeff I J kn e kt xt mu kr gr mur ktw gtw mutw c beta
+   a contact's history as the other atom of the pair sees it: the
+   tangential spring (and pkdgrav's normal and rolling angle) change sign;
+   granular's rolling (R_eff w_r x n) and both laws' twist (w_r . n) do not
+------------------------------------------------------------------------- */
+
+void PairRingContact::transfer_history(double *source, double *target, int, int)
+{
+  for (int k = 0; k < size_history; k++) target[k] = -source[k];
+  if (law == PKDGRAV) {
+    target[6] = source[6];
+  } else if (symmetric_transfer) {
+    for (int k = 3; k < 7; k++) target[k] = source[k];
+  }
+}
+
+namespace {
+
+// pkdgrav's dashpot from a restitution e and a stiffness k, per sqrt(reduced mass): 2 |ln e| sqrt(k/(pi^2 + ln^2 e))
+double dashpot_per_root_mass(double e, double k)
+{
+  const double log_e = log(e);
+  return 2.0 * fabs(log_e) * sqrt(k / (MY_PI * MY_PI + log_e * log_e));
+}
+
+void pkdgrav_dashpots(PairRingContact::Params &p)
+{
+  p.cn_per_root_mass = dashpot_per_root_mass(p.restitution, p.kn);
+  p.ct_per_root_mass = dashpot_per_root_mass(p.restitution_t, p.kt);
+}
+
+}    // namespace
+
+/* ----------------------------------------------------------------------
+   pair_coeff I J kn kt en et mu_s mu_r mu_t beta c   (the pkdgrav law)
+------------------------------------------------------------------------- */
+
+void PairRingContact::coeff_pkdgrav(int narg, char **arg)
+{
+  if (narg != 2 + NPARAMS_PKDGRAV)
+    error->all(FLERR, "Incorrect args for pair_coeff ring/contact (pkdgrav law): expected 'I J kn kt en et mu_s mu_r "
+               "mu_t beta c' ({} arguments), got {}", 2 + NPARAMS_PKDGRAV, narg);
+  static const char *const names[NPARAMS_PKDGRAV] = {
+      "normal stiffness kn", "tangential stiffness kt", "normal restitution en", "tangential restitution et",
+      "sliding friction mu_s", "rolling friction mu_r", "twisting friction mu_t", "shape parameter beta",
+      "cohesive strength c"};
+  double value[NPARAMS_PKDGRAV];
+  for (int k = 0; k < NPARAMS_PKDGRAV; k++) {
+    value[k] = utils::numeric(FLERR, arg[2 + k], false, lmp);
+    if (!std::isfinite(value[k]) || value[k] < 0.0)
+      error->all(FLERR, "pair_coeff ring/contact: {} = {} must be a finite number >= 0", names[k], arg[2 + k]);
+  }
+  for (int k : {0, 1})
+    if (value[k] == 0.0) error->all(FLERR, "pair_coeff ring/contact: {} = {} must be > 0", names[k], arg[2 + k]);
+  for (int k : {2, 3, 7})
+    if (value[k] <= 0.0 || value[k] > 1.0)
+      error->all(FLERR, "pair_coeff ring/contact: {} = {} must be in (0, 1]", names[k], arg[2 + k]);
+  if (!allocated) allocate();
+  int ilo, ihi, jlo, jhi;
+  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
+  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
+  Params p;
+  memset(&p, 0, sizeof(p));
+  p.kn = value[0];
+  p.kt = value[1];
+  p.restitution = value[2];
+  p.restitution_t = value[3];
+  p.mu = value[4];
+  p.mu_roll = value[5];
+  p.mu_twist = value[6];
+  p.beta = value[7];
+  p.strength = value[8];
+  pkdgrav_dashpots(p);
+  int count = 0;
+  for (int i = ilo; i <= ihi; i++) {
+    for (int j = MAX(jlo, i); j <= jhi; j++) {
+      params[i][j] = p;
+      setflag[i][j] = 1;
+      count++;
+    }
+  }
+  if (count == 0) error->all(FLERR, "Incorrect args for pair_coeff ring/contact: no type pairs set");
+}
+
+/* ----------------------------------------------------------------------
+   pair_coeff I J kn e kt xt mu kr gr mur ktw gtw mutw c beta [reff]   (the granular law)
 ------------------------------------------------------------------------- */
 
 void PairRingContact::coeff(int narg, char **arg)
 {
+  if (law == PKDGRAV) {
+    coeff_pkdgrav(narg, arg);
+    return;
+  }
   const bool per_pair = narg == 3 + NPARAMS && strcmp(arg[2 + NPARAMS], "reff") == 0;
   if (narg != 2 + NPARAMS && !per_pair)
     error->all(FLERR, "Incorrect args for pair_coeff ring/contact: expected 'I J kn e kt xt mu kr gr mur ktw "
@@ -202,6 +410,7 @@ void PairRingContact::coeff(int narg, char **arg)
     error->all(FLERR, "pair_coeff ring/contact: shape parameter beta = {} must be in (0, 1]", arg[14]);
 
   Params p;
+  memset(&p, 0, sizeof(p));
   p.kn = value[0];
   p.restitution = value[1];
   const double logcor = log(p.restitution);
@@ -245,25 +454,26 @@ void PairRingContact::init_style()
 
   // first init: the history fix replaces the placeholder; a restart file's history for this ID and
   // style is unpacked into it when it is created
+  const char *history_id = law == PKDGRAV ? PKDGRAV_HISTORY_ID : HISTORY_ID;
   if (fix_history == nullptr) {
-    if (modify->get_fix_by_id(HISTORY_ID))
+    if (modify->get_fix_by_id(history_id))
       error->all(FLERR, "Pair style ring/contact: fix {} exists already (pair granular in the same run?)",
-                 HISTORY_ID);
+                 history_id);
     Fix *fix = modify->replace_fix(DUMMY_ID,
-                                   std::string(HISTORY_ID) + " all NEIGH_HISTORY " + std::to_string(SIZE_HISTORY), 1);
+                                   std::string(history_id) + " all NEIGH_HISTORY " + std::to_string(size_history), 1);
     NeighHistoryLayout *layout = history_of(fix);
     // a fresh FixNeighHistory has pair == nullptr and use_bit_flag == 1 (restart data may already have
     // been unpacked, so its per-neighbor pointers are not checked)
     if (strcmp(fix->style, "NEIGH_HISTORY") != 0 || layout->pair != nullptr || layout->use_bit_flag != 1 ||
-        layout->dnum != SIZE_HISTORY || layout->dnumbytes != SIZE_HISTORY * (int) sizeof(double) ||
+        layout->dnum != size_history || layout->dnumbytes != size_history * (int) sizeof(double) ||
         layout->newton_pair != force->newton_pair)
       error->all(FLERR, "Pair style ring/contact: fix NEIGH_HISTORY of this LAMMPS build does not have the "
                  "data layout of LAMMPS 22 Jul 2025 (plugins/pair_ring_contact.cpp)");
     layout->pair = this;
     fix_history = fix;
   } else {
-    fix_history = modify->get_fix_by_id(HISTORY_ID);
-    if (!fix_history) error->all(FLERR, "Pair style ring/contact: could not find its fix {}", HISTORY_ID);
+    fix_history = modify->get_fix_by_id(history_id);
+    if (!fix_history) error->all(FLERR, "Pair style ring/contact: could not find its fix {}", history_id);
   }
 
   auto freezes = modify->get_fix_by_style("^freeze");
@@ -290,6 +500,7 @@ double PairRingContact::init_one(int i, int j)
     if (a.per_pair != b.per_pair)
       error->all(FLERR, "Pair ring/contact coefficients of types {} and {}: both or neither need 'reff'", i, j);
     Params p;
+    memset(&p, 0, sizeof(p));
     p.kn = sqrt(a.kn * b.kn);
     p.restitution = sqrt(a.restitution * b.restitution);
     const double logcor = log(p.restitution);
@@ -306,6 +517,10 @@ double PairRingContact::init_one(int i, int j)
     p.strength = sqrt(a.strength * b.strength);
     p.beta = sqrt(a.beta * b.beta);
     p.per_pair = a.per_pair;
+    p.restitution_t = sqrt(a.restitution_t * b.restitution_t);
+    p.mu_roll = sqrt(a.mu_roll * b.mu_roll);
+    p.mu_twist = sqrt(a.mu_twist * b.mu_twist);
+    if (law == PKDGRAV) pkdgrav_dashpots(p);
     params[i][j] = p;
   }
   params[j][i] = params[i][j];
@@ -319,12 +534,10 @@ void PairRingContact::compute(int eflag, int vflag)
   ev_init(eflag, vflag);
 
   const bool history_update = update->setupflag == 0;
-  const double dt = update->dt;
+  const double dt = law == PKDGRAV ? update->dt / inner : update->dt;
 
   double **x = atom->x;
-  double **v = atom->v;
   double **f = atom->f;
-  double **omega = atom->omega;
   double **torque = atom->torque;
   const double *radius = atom->radius;
   const double *rmass = atom->rmass;
@@ -342,12 +555,16 @@ void PairRingContact::compute(int eflag, int vflag)
   NeighHistoryLayout *hist = history_of(fix_history);
   int **firsttouch = hist->firstflag;
   double **firsthistory = hist->firstvalue;
+  const int nhistory = size_history;
 
   const bool tally = eflag_global;
   double ncontact = 0.0, nslide = 0.0, nroll = 0.0, ntwist = 0.0;
   double weight = 1.0;
   const bool stress = stress_tally && history_update;    // not in setup: its forces repeat the last step's
   double stress_local[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  Contact c;
+  c.advance = history_update;
+  c.dt = dt;
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
@@ -367,17 +584,20 @@ void PairRingContact::compute(int eflag, int vflag)
       if (factor_lj == 0) continue;
 
       const double *xj = x[j];
-      double dx[3] = {xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]};
-      const double rsq = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+      double *dx = c.dx;
+      dx[0] = xi[0] - xj[0];
+      dx[1] = xi[1] - xj[1];
+      dx[2] = xi[2] - xj[2];
+      c.rsq = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
       const double radj = radius[j];
       const double radsum = radi + radj;
-      double *history = &allhistory[SIZE_HISTORY * jj];
+      double *history = &allhistory[nhistory * jj];
 
-      if (!(rsq < radsum * radsum)) {
+      if (!(c.rsq < radsum * radsum)) {
         // not in contact: forget the history (it is already zero if the pair was not touching)
         if (touch[jj]) {
           touch[jj] = 0;
-          for (int k = 0; k < SIZE_HISTORY; k++) history[k] = 0.0;
+          for (int k = 0; k < nhistory; k++) history[k] = 0.0;
         }
         continue;
       }
@@ -387,195 +607,29 @@ void PairRingContact::compute(int eflag, int vflag)
         ncontact += weight;
       }
 
-      const Params &p = prow[type[j]];
-      const double Reff = radi * radj / radsum;
-
-      double meff;
+      c.i = i;
+      c.j = j;
+      c.radi = radi;
+      c.radj = radj;
+      c.history = history;
       {
         const double mi = rmass[i];
         const double mj = rmass[j];
-        meff = mi * mj / (mi + mj);
-        if (mask[i] & freeze_bit) meff = mj;
-        if (mask[j] & freeze_bit) meff = mi;
+        c.mi = mi;
+        c.mj = mj;
+        c.frozen_i = (mask[i] & freeze_bit) != 0;
+        c.frozen_j = (mask[j] & freeze_bit) != 0;
+      }
+      const Params &p = prow[type[j]];
+      if (law == PKDGRAV) contact_pkdgrav(p, c);
+      else contact_granular(p, c);
+      if (tally) {
+        if (c.sliding) nslide += weight;
+        if (c.rolling) nroll += weight;
+        if (c.twisting) ntwist += weight;
       }
 
-      // geometry and relative velocities (GranularModel::calculate_forces)
-      const double r = sqrt(rsq);
-      const double rinv = 1.0 / r;
-      const double delta = radsum - r;
-      const double nx[3] = {rinv * dx[0], rinv * dx[1], rinv * dx[2]};
-      const double *vi = v[i];
-      const double *vj = v[j];
-      const double vr[3] = {vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]};
-      const double vnnr = dot3(vr, nx);
-      const double vt[3] = {vr[0] - vnnr * nx[0], vr[1] - vnnr * nx[1], vr[2] - vnnr * nx[2]};
-      const double *wi = omega[i];
-      const double *wj = omega[j];
-      const double wr[3] = {radi * wi[0] + radj * wj[0], radi * wi[1] + radj * wj[1],
-                            radi * wi[2] + radj * wj[2]};
-      double temp[3];
-      cross3(wr, nx, temp);
-      const double vtr[3] = {vt[0] - temp[0], vt[1] - temp[1], vt[2] - temp[2]};
-
-      // normal: hooke + coeff_restitution damping
-      const double Fnormal = p.kn * delta;
-      double sqrt1;
-      if (delta > 0.0) sqrt1 = MAX(0.0, meff * Fnormal / delta);
-      else sqrt1 = 0.0;
-      const double damp_prefactor = p.damp * sqrt(sqrt1);
-      const double Fdamp = -damp_prefactor * vnnr;
-      const double Fntot = Fnormal + Fdamp;
-      const double Fncrit = fabs(Fntot);
-
-      // tangential: linear_history with Coulomb cap mu |F_n|
-      double fs[3];
-      {
-        const double damp = p.xt * damp_prefactor;
-        const double Fscrit = Fncrit * p.mu;
-        const double k = p.kt;
-        double *h = history;
-        if (history_update) {
-          const double rsht = dot3(h, nx);
-          if ((fabs(rsht) * k) > (EPSILON * Fscrit)) rotate_rescale(h, nx);
-          h[0] = h[0] + dt * vtr[0];
-          h[1] = h[1] + dt * vtr[1];
-          h[2] = h[2] + dt * vtr[2];
-        }
-        const double fdamp[3] = {-damp * vtr[0], -damp * vtr[1], -damp * vtr[2]};
-        fs[0] = -k * h[0] + fdamp[0];
-        fs[1] = -k * h[1] + fdamp[1];
-        fs[2] = -k * h[2] + fdamp[2];
-        const double magfs = len3(fs);
-        if (magfs > Fscrit) {
-          if (tally) nslide += weight;
-          if (len3(h) != 0.0) {
-            const double scale = Fscrit * (1.0 / magfs);    // the wheel's granular: Fscrit * magfs_inv
-            fs[0] *= scale;
-            fs[1] *= scale;
-            fs[2] *= scale;
-            const double kinv = -1.0 / k;
-            h[0] = (fs[0] - fdamp[0]) * kinv;
-            h[1] = (fs[1] - fdamp[1]) * kinv;
-            h[2] = (fs[2] - fdamp[2]) * kinv;
-          } else {
-            fs[0] = fs[1] = fs[2] = 0.0;
-          }
-        }
-      }
-
-      // force on i: normal (with the bridge cohesion, outside the caps) + tangential
-      // (beta R_eff from the R_eff above: cohesion/bridge's own beta R_i R_j / (R_i + R_j) differs by round-off)
-      const double beta_reff = p.beta * Reff;
-      const double fcohesion = RingLMP::bridge_force(p.strength, beta_reff);
-      double forces[3];
-      if (fcohesion > 0.0) {
-        const double fn = Fntot - fcohesion;
-        forces[0] = fn * nx[0] + fs[0];
-        forces[1] = fn * nx[1] + fs[1];
-        forces[2] = fn * nx[2] + fs[2];
-      } else {
-        forces[0] = Fntot * nx[0] + fs[0];
-        forces[1] = Fntot * nx[1] + fs[1];
-        forces[2] = Fntot * nx[2] + fs[2];
-      }
-
-      // torques of the tangential force about each centre (lever arm to the contact point)
-      double torquesi[3], torquesj[3];
-      cross3(nx, fs, temp);
-      {
-        const double di = radi - 0.5 * delta;
-        const double dj = radj - 0.5 * delta;
-        torquesi[0] = -temp[0] * di;
-        torquesi[1] = -temp[1] * di;
-        torquesi[2] = -temp[2] * di;
-        torquesj[0] = -temp[0] * dj;
-        torquesj[1] = -temp[1] * dj;
-        torquesj[2] = -temp[2] * dj;
-      }
-
-      const double relrot[3] = {wi[0] - wj[0], wi[1] - wj[1], wi[2] - wj[2]};
-
-      // rolling: sds
-      {
-        const double vrl[3] = {Reff * (relrot[1] * nx[2] - relrot[2] * nx[1]),
-                               Reff * (relrot[2] * nx[0] - relrot[0] * nx[2]),
-                               Reff * (relrot[0] * nx[1] - relrot[1] * nx[0])};
-        const double k = p.kr;
-        const double gamma = p.per_pair ? p.gr * damp_prefactor : p.gr;
-        const double Frcrit = p.mur * Fncrit;
-        double h[3] = {history[3], history[4], history[5]};
-        if (history_update) {
-          const double rolldotn = dot3(h, nx);
-          if ((fabs(rolldotn) * k) > (EPSILON * Frcrit)) rotate_rescale(h, nx);
-          h[0] = h[0] + dt * vrl[0];
-          h[1] = h[1] + dt * vrl[1];
-          h[2] = h[2] + dt * vrl[2];
-        }
-        double fr[3] = {-k * h[0] + -gamma * vrl[0], -k * h[1] + -gamma * vrl[1], -k * h[2] + -gamma * vrl[2]};
-        const double magfr = len3(fr);
-        if (magfr > Frcrit) {
-          if (tally) nroll += weight;
-          if (len3(h) != 0.0) {
-            const double k_inv = 1.0 / k;
-            const double magfr_inv = 1.0 / magfr;
-            const double s = -Frcrit * k_inv * magfr_inv;
-            const double g = -gamma * k_inv;
-            h[0] = s * fr[0] + g * vrl[0];
-            h[1] = s * fr[1] + g * vrl[1];
-            h[2] = s * fr[2] + g * vrl[2];
-            const double scale = Frcrit * magfr_inv;
-            fr[0] *= scale;
-            fr[1] *= scale;
-            fr[2] *= scale;
-          } else {
-            fr[0] = fr[1] = fr[2] = 0.0;
-          }
-        }
-        if (history_update) {
-          history[3] = h[0];
-          history[4] = h[1];
-          history[5] = h[2];
-        }
-        double torroll[3];
-        cross3(nx, fr, torroll);
-        torroll[0] *= Reff;
-        torroll[1] *= Reff;
-        torroll[2] *= Reff;
-        torquesi[0] = torquesi[0] + torroll[0];
-        torquesi[1] = torquesi[1] + torroll[1];
-        torquesi[2] = torquesi[2] + torroll[2];
-        torquesj[0] = torquesj[0] - torroll[0];
-        torquesj[1] = torquesj[1] - torroll[1];
-        torquesj[2] = torquesj[2] - torroll[2];
-      }
-
-      // twisting: sds
-      {
-        double ktw = p.ktw, gtw = p.gtw, mutw = p.mutw;
-        if (p.per_pair) {
-          const double reffsq = Reff * Reff;
-          ktw *= reffsq;
-          gtw *= damp_prefactor * reffsq;
-          mutw *= Reff;
-        }
-        const double magtwist = dot3(relrot, nx);
-        if (history_update) history[6] += magtwist * dt;
-        double magtortwist = -ktw * history[6] - gtw * magtwist;
-        const double signtwist = (magtwist > 0) - (magtwist < 0);
-        const double Mtcrit = mutw * Fncrit;
-        if (fabs(magtortwist) > Mtcrit) {
-          if (tally) ntwist += weight;
-          history[6] = (Mtcrit * signtwist - gtw * magtwist) / ktw;
-          magtortwist = -Mtcrit * signtwist;
-        }
-        torquesi[0] = torquesi[0] + magtortwist * nx[0];
-        torquesi[1] = torquesi[1] + magtortwist * nx[1];
-        torquesi[2] = torquesi[2] + magtortwist * nx[2];
-        torquesj[0] = torquesj[0] - magtortwist * nx[0];
-        torquesj[1] = torquesj[1] - magtortwist * nx[1];
-        torquesj[2] = torquesj[2] - magtortwist * nx[2];
-      }
-
+      double *forces = c.forces, *torquesi = c.torquesi, *torquesj = c.torquesj;
       if (factor_lj != 1.0) {
         for (int k = 0; k < 3; k++) {
           forces[k] *= factor_lj;
@@ -614,7 +668,7 @@ void PairRingContact::compute(int eflag, int vflag)
       }
 
       if (evflag) {
-        const double evdwl = eflag ? -fcohesion * delta * factor_lj : 0.0;
+        const double evdwl = eflag ? -c.cohesion_energy * factor_lj : 0.0;
         ev_tally_xyz(i, j, nlocal, newton_pair, evdwl, 0.0, forces[0], forces[1], forces[2], dx[0], dx[1],
                      dx[2]);
       }
@@ -631,6 +685,313 @@ void PairRingContact::compute(int eflag, int vflag)
     pvector[1] = nslide;
     pvector[2] = nroll;
     pvector[3] = ntwist;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   one contact of the granular law (pair granular's arithmetic)
+------------------------------------------------------------------------- */
+
+void PairRingContact::contact_granular(const Params &p, Contact &c)
+{
+  const int i = c.i, j = c.j;
+  const double radi = c.radi, radj = c.radj;
+  const double *dx = c.dx;
+  double *history = c.history;
+  const double *vi = atom->v[i];
+  const double *vj = atom->v[j];
+  const double *wi = atom->omega[i];
+  const double *wj = atom->omega[j];
+  const double radsum = radi + radj;
+  const double Reff = radi * radj / radsum;
+  double meff = c.mi * c.mj / (c.mi + c.mj);
+  if (c.frozen_i) meff = c.mj;
+  if (c.frozen_j) meff = c.mi;
+
+  // geometry and relative velocities (GranularModel::calculate_forces)
+  const double r = sqrt(c.rsq);
+  const double rinv = 1.0 / r;
+  const double delta = radsum - r;
+  const double nx[3] = {rinv * dx[0], rinv * dx[1], rinv * dx[2]};
+  const double vr[3] = {vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]};
+  const double vnnr = dot3(vr, nx);
+  const double vt[3] = {vr[0] - vnnr * nx[0], vr[1] - vnnr * nx[1], vr[2] - vnnr * nx[2]};
+  const double wr[3] = {radi * wi[0] + radj * wj[0], radi * wi[1] + radj * wj[1], radi * wi[2] + radj * wj[2]};
+  double temp[3];
+  cross3(wr, nx, temp);
+  const double vtr[3] = {vt[0] - temp[0], vt[1] - temp[1], vt[2] - temp[2]};
+
+  // normal: hooke + coeff_restitution damping
+  const double Fnormal = p.kn * delta;
+  double sqrt1;
+  if (delta > 0.0) sqrt1 = MAX(0.0, meff * Fnormal / delta);
+  else sqrt1 = 0.0;
+  const double damp_prefactor = p.damp * sqrt(sqrt1);
+  const double Fdamp = -damp_prefactor * vnnr;
+  const double Fntot = Fnormal + Fdamp;
+  const double Fncrit = fabs(Fntot);
+  const AtLimit rotational = limits_hold ? HOLD : RESCALE;
+
+  // tangential: linear_history with Coulomb cap mu |F_n| (the history is reset at the cap also in setup)
+  double fs[3];
+  {
+    const double Fscrit = Fncrit * p.mu;
+    double *h = history;
+    if (c.advance) {
+      const double rsht = dot3(h, nx);
+      if ((fabs(rsht) * p.kt) > (EPSILON * Fscrit)) rotate_rescale(h, nx);
+    }
+    c.sliding = slide(h, vtr, p.kt, p.xt * damp_prefactor, Fscrit, c.dt, c.advance, true,
+                      slide_reset ? RESET : RESCALE, fs);
+  }
+
+  // force on i: normal (with the bridge cohesion, outside the caps) + tangential
+  // (beta R_eff from the R_eff above: cohesion/bridge's own beta R_i R_j / (R_i + R_j) differs by round-off)
+  const double beta_reff = p.beta * Reff;
+  const double fcohesion = RingLMP::bridge_force(p.strength, beta_reff);
+  double *forces = c.forces;
+  if (fcohesion > 0.0) {
+    const double fn = Fntot - fcohesion;
+    forces[0] = fn * nx[0] + fs[0];
+    forces[1] = fn * nx[1] + fs[1];
+    forces[2] = fn * nx[2] + fs[2];
+  } else {
+    forces[0] = Fntot * nx[0] + fs[0];
+    forces[1] = Fntot * nx[1] + fs[1];
+    forces[2] = Fntot * nx[2] + fs[2];
+  }
+  c.cohesion_energy = fcohesion * delta;
+
+  // torques of the tangential force about each centre (lever arm to the contact point)
+  double *torquesi = c.torquesi, *torquesj = c.torquesj;
+  cross3(nx, fs, temp);
+  {
+    const double di = radi - 0.5 * delta;
+    const double dj = radj - 0.5 * delta;
+    torquesi[0] = -temp[0] * di;
+    torquesi[1] = -temp[1] * di;
+    torquesi[2] = -temp[2] * di;
+    torquesj[0] = -temp[0] * dj;
+    torquesj[1] = -temp[1] * dj;
+    torquesj[2] = -temp[2] * dj;
+  }
+
+  const double relrot[3] = {wi[0] - wj[0], wi[1] - wj[1], wi[2] - wj[2]};
+
+  // rolling: sds (the history changes at the cap only outside setup)
+  {
+    const double vrl[3] = {Reff * (relrot[1] * nx[2] - relrot[2] * nx[1]),
+                           Reff * (relrot[2] * nx[0] - relrot[0] * nx[2]),
+                           Reff * (relrot[0] * nx[1] - relrot[1] * nx[0])};
+    const double gamma = p.per_pair ? p.gr * damp_prefactor : p.gr;
+    const double Frcrit = p.mur * Fncrit;
+    double *h = &history[3];
+    if (c.advance) {
+      const double rolldotn = dot3(h, nx);
+      if ((fabs(rolldotn) * p.kr) > (EPSILON * Frcrit)) rotate_rescale(h, nx);
+    }
+    double fr[3];
+    c.rolling = slide(h, vrl, p.kr, gamma, Frcrit, c.dt, c.advance, c.advance, rotational, fr);
+    double torroll[3];
+    cross3(nx, fr, torroll);
+    torroll[0] *= Reff;
+    torroll[1] *= Reff;
+    torroll[2] *= Reff;
+    torquesi[0] = torquesi[0] + torroll[0];
+    torquesi[1] = torquesi[1] + torroll[1];
+    torquesi[2] = torquesi[2] + torroll[2];
+    torquesj[0] = torquesj[0] - torroll[0];
+    torquesj[1] = torquesj[1] - torroll[1];
+    torquesj[2] = torquesj[2] - torroll[2];
+  }
+
+  // twisting: sds
+  {
+    double ktw = p.ktw, gtw = p.gtw, mutw = p.mutw;
+    if (p.per_pair) {
+      const double reffsq = Reff * Reff;
+      ktw *= reffsq;
+      gtw *= damp_prefactor * reffsq;
+      mutw *= Reff;
+    }
+    const double magtwist = dot3(relrot, nx);
+    if (c.advance) history[6] += magtwist * c.dt;
+    const double Mtcrit = mutw * Fncrit;
+    double magtortwist;
+    if (limits_hold) {
+      const double spring = -ktw * history[6];
+      c.twisting = fabs(spring) > Mtcrit;
+      if (c.twisting) {
+        magtortwist = spring > 0.0 ? Mtcrit : -Mtcrit;
+        if (c.advance) history[6] -= magtwist * c.dt;
+      } else {
+        magtortwist = spring - gtw * magtwist;
+      }
+    } else {
+      magtortwist = -ktw * history[6] - gtw * magtwist;
+      const double signtwist = (magtwist > 0) - (magtwist < 0);
+      c.twisting = fabs(magtortwist) > Mtcrit;
+      if (c.twisting) {
+        history[6] = (Mtcrit * signtwist - gtw * magtwist) / ktw;
+        magtortwist = -Mtcrit * signtwist;
+      }
+    }
+    torquesi[0] = torquesi[0] + magtortwist * nx[0];
+    torquesi[1] = torquesi[1] + magtortwist * nx[1];
+    torquesi[2] = torquesi[2] + magtortwist * nx[2];
+    torquesj[0] = torquesj[0] - magtortwist * nx[0];
+    torquesj[1] = torquesj[1] - magtortwist * nx[1];
+    torquesj[2] = torquesj[2] - magtortwist * nx[2];
+  }
+}
+
+/* ----------------------------------------------------------------------
+   one contact of the pkdgrav law (DoDEM, smoothfcn.c; p = i, pn = j)
+------------------------------------------------------------------------- */
+
+void PairRingContact::contact_pkdgrav(const Params &p, Contact &c)
+{
+  const int i = c.i, j = c.j;
+  const double ri = c.radi, rj = c.radj;
+  double *history = c.history;
+  double *shear = &history[0], *roll = &history[3], *twist = &history[6], *normal_old = &history[7];
+  const double *vi = atom->v[i];
+  const double *vj = atom->v[j];
+  const double *wi = atom->omega[i];
+  const double *wj = atom->omega[j];
+  const double dt = c.dt;
+
+  double m_red = c.mi == c.mj ? 0.5 * c.mi : c.mi * c.mj / (c.mi + c.mj);
+  if (c.frozen_i) m_red = c.mj;
+  if (c.frozen_j) m_red = c.mi;
+  const double root_mass = sqrt(m_red);
+  const double d = sqrt(c.rsq);
+  double li, lj;
+  if (ri == rj) {
+    li = lj = 0.5 * d;
+  } else {
+    li = (ri * ri - rj * rj + c.rsq) / (d + d);
+    lj = d - li;
+  }
+  const double overlap = ri + rj - d;
+  const double inv_d = 1.0 / d;
+  const double n[3] = {-c.dx[0] * inv_d, -c.dx[1] * inv_d, -c.dx[2] * inv_d};    // from i towards j
+
+  // contact-point velocity of j relative to i
+  double si[3], sj[3];
+  cross3(wi, n, si);
+  cross3(wj, n, sj);
+  double u[3];
+  for (int k = 0; k < 3; k++) u[k] = vj[k] - vi[k] + (-lj * sj[k] - li * si[k]);
+  const double un_mag = dot3(u, n);
+  const double un[3] = {un_mag * n[0], un_mag * n[1], un_mag * n[2]};
+  const double ut[3] = {u[0] - un[0], u[1] - un[1], u[2] - un[2]};
+  const double ut_mag = len3(ut);
+
+  const double cn = p.cn_per_root_mass * root_mass;
+  const double ct = p.ct_per_root_mass * root_mass;
+  const double reduced_radius = ri * rj / (ri + rj);
+  const double lever = p.beta * reduced_radius;
+  const double lever_sq = lever * lever;
+  const double kr = p.kn * lever_sq, cr = cn * lever_sq;
+  const double kq = p.kt * (2.0 * lever_sq), cq = ct * (2.0 * lever_sq);
+  const double w_rel[3] = {wj[0] - wi[0], wj[1] - wi[1], wj[2] - wi[2]};
+  const double twist_rate = dot3(n, w_rel);
+  double n_cross_u[3];
+  cross3(n, u, n_cross_u);
+  const double unequal = 0.5 * (lj - li) / (li * lj);
+  double w_roll[3];
+  for (int k = 0; k < 3; k++) w_roll[k] = w_rel[k] - twist_rate * n[k] + unequal * n_cross_u[k];
+
+  if (c.advance) {
+    // carry the springs with the pair: about the mean normal by the mean spin, then from the last normal to n
+    if (dot3(normal_old, normal_old) != 0.0) {
+      double axis[3] = {normal_old[0] + n[0], normal_old[1] + n[1], normal_old[2] + n[2]};
+      const double inv = 1.0 / len3(axis);
+      for (double &a : axis) a *= inv;
+      const double w_sum[3] = {wi[0] + wj[0], wi[1] + wj[1], wi[2] + wj[2]};
+      const double angle = 0.5 * dt * dot3(w_sum, axis);
+      const double sine = sin(angle), cosine = cos(angle);
+      rotate_about(shear, axis, sine, cosine);
+      rotate_about(roll, axis, sine, cosine);
+      double turn[3];
+      cross3(normal_old, n, turn);
+      const double turn_sq = dot3(turn, turn);
+      if (turn_sq != 0.0) {
+        const double turn_sine = sqrt(turn_sq);
+        for (double &a : turn) a /= turn_sine;
+        const double turn_cosine = dot3(n, normal_old);
+        rotate_about(shear, turn, turn_sine, turn_cosine);
+        rotate_about(roll, turn, turn_sine, turn_cosine);
+      }
+    }
+    normal_old[0] = n[0];
+    normal_old[1] = n[1];
+    normal_old[2] = n[2];
+    for (int k = 0; k < 3; k++) {
+      shear[k] += ut[k] * dt;
+      roll[k] += w_roll[k] * dt;
+    }
+    twist[0] += twist_rate * dt;
+  }
+
+  double fn[3], ft[3];
+  for (int k = 0; k < 3; k++) {
+    fn[k] = -(p.kn * overlap) * n[k] + cn * un[k];
+    ft[k] = p.kt * shear[k] + ct * ut[k];
+  }
+  const double normal_sq = dot3(fn, fn);
+  const double tangential_sq = dot3(ft, ft);
+  const double normal_force = sqrt(normal_sq);
+
+  // sliding: the spring is zeroed and the friction is the dashpot, at most mu_s N, along the slip
+  c.sliding = normal_sq * p.mu * p.mu < tangential_sq;
+  if (c.sliding) {
+    if (c.advance) shear[0] = shear[1] = shear[2] = 0.0;
+    const double friction = MIN(normal_force * p.mu, ct * ut_mag);
+    const double scale = ut_mag != 0.0 ? friction / ut_mag : 0.0;
+    for (int k = 0; k < 3; k++) ft[k] = ut[k] * scale;
+  }
+
+  // rolling: past mu_r beta R N the torque is the limit along the spring, which keeps last step's angle
+  const double roll_limit = p.mu_roll * lever * normal_force;
+  double m_roll[3] = {kr * roll[0], kr * roll[1], kr * roll[2]};
+  const double m_roll_mag = len3(m_roll);
+  c.rolling = m_roll_mag > roll_limit;
+  if (c.rolling) {
+    const double scale = roll_limit / m_roll_mag;
+    for (int k = 0; k < 3; k++) {
+      m_roll[k] *= scale;
+      if (c.advance) roll[k] -= w_roll[k] * dt;
+    }
+  } else {
+    for (int k = 0; k < 3; k++) m_roll[k] += cr * w_roll[k];
+  }
+
+  // twisting: the same with the limit mu_t beta R mu_s N
+  const double twist_limit = p.mu_twist * lever * p.mu * normal_force;
+  double m_twist = kq * twist[0];
+  c.twisting = fabs(m_twist) > twist_limit;
+  if (c.twisting) {
+    m_twist = m_twist > 0.0 ? twist_limit : -twist_limit;
+    if (c.advance) twist[0] -= twist_rate * dt;
+  } else {
+    m_twist += cq * twist_rate;
+  }
+
+  // cohesion, after the limits: c 4 (beta R)^2 towards j
+  const double fcohesion = RingLMP::bridge_force(p.strength, lever);
+  for (int k = 0; k < 3; k++) {
+    fn[k] += fcohesion * n[k];
+    c.forces[k] = fn[k] + ft[k];
+  }
+  c.cohesion_energy = fcohesion * overlap;
+
+  double n_cross_ft[3];
+  cross3(n, ft, n_cross_ft);
+  for (int k = 0; k < 3; k++) {
+    c.torquesi[k] = li * n_cross_ft[k] + m_roll[k] + m_twist * n[k];
+    c.torquesj[k] = lj * n_cross_ft[k] - m_roll[k] - m_twist * n[k];
   }
 }
 

@@ -52,8 +52,22 @@
    mu, mu_r [1], g_r [N s/m], k_tw [N m/rad], g_tw [N m s/rad], mu_tw [m],
    c [Pa], beta [1].
 
-   Syntax:   pair_style ring/contact
-             pair_coeff I J kn e kt xt mu kr gr mur ktw gtw mutw c beta [reff]
+   Syntax (the granular law above):
+     pair_style ring/contact [sliding held|reset] [limits rescale|hold]
+                             [transfer lammps|symmetric]
+     pair_coeff I J kn e kt xt mu kr gr mur ktw gtw mutw c beta [reff]
+   The keywords take one part of the pkdgrav law below each (for
+   attribution; defaults are pair granular's):
+     sliding reset: past the Coulomb limit xi_t = 0 and
+       F_t = -min(mu |F_n|, x_t eta |v_t|) v_t/|v_t|;
+     limits hold: rolling and twisting compare the spring alone with
+       the limit; past it the torque is the limit along the spring, no
+       dashpot, and the step's spring increment is taken back;
+     transfer symmetric: when the neighbor list hands a contact to the
+       other atom, the rolling and twisting springs keep their sign
+       (pair granular negates them, which is right only for the
+       tangential spring: R_eff w_r x n and w_r . n do not change when
+       i and j swap).
 
    reff (size distributions): the coefficients that depend on the pair
    are given per unit, and each contact scales them with its own
@@ -61,7 +75,41 @@
      g_r = gr eta_n, k_tw = ktw R_eff^2, g_tw = gtw eta_n R_eff^2,
      mu_tw = mutw R_eff  (gr, gtw, mutw [1], ktw [N/m]);
    kr and mur are R_eff-free in both modes. Without reff every number is
-   used as given (equal particles), with the same arithmetic as before.
+   used as given (equal particles).
+
+   The pkdgrav law (DoDEM of pkdgrav's smoothfcn.c, DEM_ROTATION_DASHPOT,
+   DEM_COHESION, dTangentialSpringDrag = 0, reduced radius; docs/
+   contact_model.md has the line-by-line table):
+     pair_style ring/contact pkdgrav [inner M]
+     pair_coeff I J kn kt en et mu_s mu_r mu_t beta c
+   With p = i, pn = j: n = (x_j - x_i)/r, x = R_i + R_j - r,
+   l_i = (R_i^2 - R_j^2 + r^2)/(2r), l_j = r - l_i,
+   m = m_i m_j/(m_i + m_j), R = R_i R_j/(R_i + R_j),
+   C_n = 2|ln en| sqrt(kn m/(pi^2 + ln^2 en)), C_t likewise from kt, et,
+   u = v_j - v_i - (l_i w_i + l_j w_j) x n, u_n = (u.n) n, u_t = u - u_n;
+   w = w_j - w_i, twist rate w_n = w.n,
+   w_roll = w - w_n n + (l_j - l_i)/(2 l_i l_j) n x u;
+   springs carried: rotated about the mean normal by the pair's mean
+   spin about it, (dt/2)(w_i + w_j).n', then by the rotation taking the
+   last step's normal onto n; then xi += u_t dt, theta += w_roll dt,
+   psi += w_n dt;
+   F_n = -kn x n + C_n u_n, N = |F_n|;
+   F_t = kt xi + C_t u_t; if |F_t| > mu_s N: xi = 0,
+     F_t = min(mu_s N, C_t |u_t|) u_t/|u_t|;
+   M_r = kn (beta R)^2 theta; if |M_r| > mu_r beta R N: M_r scaled to it,
+     theta -= w_roll dt; else M_r += C_n (beta R)^2 w_roll;
+   M_t = 2 kt (beta R)^2 psi; if |M_t| > mu_t beta R mu_s N:
+     M_t = sign(M_t) mu_t beta R mu_s N, psi -= w_n dt;
+     else M_t += 2 C_t (beta R)^2 w_n;
+   cohesion after the caps: F_n += c 4 (beta R)^2 n.
+   Force on i: F_n + F_t, on j the opposite; torque on i
+   l_i n x F_t + M_r + M_t n, on j l_j n x F_t - M_r - M_t n.
+   dt is the contact step, update->dt / M (M = inner, the rRESPA inner
+   steps of a LAMMPS step; no stiffness is divided by M). History: 10
+   values (xi 0-2, theta 3-5, psi 6, last normal 7-9) in its own fix
+   NEIGH_HISTORY_RING_PKDGRAV; a contact handed to the other atom keeps
+   psi and negates the rest. Every coefficient is per pair (any sizes). Units: kn, kt [N/m], en, et, mu_s, mu_r,
+   mu_t, beta [1], c [Pa].
 
    Collisional stress (for fix ring/stress): once a caller has asked for
    it with extract("collisional_stress", dim), every compute() outside
@@ -103,6 +151,7 @@ class PairRingContact : public Pair {
   double init_one(int, int) override;
   double memory_usage() override;
   void *extract(const char *, int &) override;
+  void transfer_history(double *, double *, int, int) override;
 
   // per type pair coefficients, as given (springs already divided by M under rRESPA)
   struct Params {
@@ -112,10 +161,21 @@ class PairRingContact : public Pair {
     double ktw, gtw, mutw;
     double strength, beta;
     int per_pair;    // "reff" keyword: gr, gtw scale with the pair's eta_n; ktw, gtw with R_eff^2, mutw with R_eff
+    // the pkdgrav law (with kn, kt, mu, strength, beta, restitution above): its tangential restitution, C_n and
+    // C_t per sqrt(reduced mass) [kg^1/2 s^-1], rolling and twisting friction
+    double restitution_t, cn_per_root_mass, ct_per_root_mass, mu_roll, mu_twist;
   };
+
+  enum Law { GRANULAR, PKDGRAV };
 
  protected:
   Params **params;
+  Law law;
+  bool slide_reset;          // granular law: sliding zeroes the tangential spring (pkdgrav's rule)
+  bool limits_hold;          // granular law: rolling/twisting limits as pkdgrav (spring held, no dashpot)
+  bool symmetric_transfer;   // granular law: rolling/twisting springs keep their sign when the pair is handed over
+  int inner;                 // pkdgrav law: contact steps per LAMMPS step (rRESPA inner level)
+  int size_history;
   double max_radius;         // largest radius of any atom at init
   class Fix *fix_history;    // the fix NEIGH_HISTORY holding the contact history
   int freeze_group_bit;
@@ -123,6 +183,20 @@ class PairRingContact : public Pair {
   double stress_sum[10];      // sum dx_a F_b, row-major 3x3 (LAMMPS axes), then the number of compute() calls
 
   void allocate();
+  void coeff_pkdgrav(int, char **);
+  // one contact in, its forces and torques out
+  struct Contact {
+    int i, j;
+    double dx[3], rsq, radi, radj, mi, mj;
+    bool frozen_i, frozen_j, advance;    // advance: update the history (not in setup)
+    double dt;                           // contact step
+    double *history;
+    double forces[3], torquesi[3], torquesj[3];    // on i; torque on j
+    double cohesion_energy;                        // F_C x overlap, J
+    bool sliding, rolling, twisting;               // at the limits
+  };
+  void contact_granular(const Params &, Contact &);
+  void contact_pkdgrav(const Params &, Contact &);
 };
 
 }    // namespace LAMMPS_NS

@@ -28,9 +28,14 @@ from ringlmp.physics.ring import hill_radius_ratio, mean_sphere_volume, sphere_m
 from ringlmp.physics.sizes import radius_moment
 
 COHESION_MODELS = ("none", "bridge", "jkr")
+CONTACT_LAWS = ("pkdgrav", "granular")  # pkdgrav's DoDEM (the paper's code), LAMMPS pair granular's sub-models
+# parts of pkdgrav's law the granular law can take one at a time (attribution runs; docs/contact_model.md)
+PKDGRAV_PARTS = ("sliding", "tangential_damping", "rolling_limit", "twisting_limit", "limit_springs", "history_transfer")
 CONTACT_KERNELS = ("auto", "fused", "granular")  # the same forces (ring/contact = granular + cohesion/bridge)
 PACKING_LIMIT_TAU = 10.0  # largest dynamical optical depth accepted (a multi-layer, very dense ring)
 MAX_INITIAL_FILLING = 0.3  # largest volume fraction of the initial layer the jittered-lattice placement fills
+VELOCITY_DISTRIBUTIONS = ("gaussian", "uniform")  # a fresh start's velocity about the shear, per Hill axis
+INITIAL_SPINS = ("hill", "inertial")  # the frame in which a fresh start's spins are zero
 STEPS_PER_CONTACT = 30.0  # "auto" timestep: the paper's 30 steps per contact (0.074 s for its k_n)
 MIN_STEPS_PER_CONTACT = 10.0  # a given timestep must resolve a contact with at least this many steps
 MAX_OVERLAP_RADII = 0.1  # the spring must keep the overlap at the collision speed scale below this many radii
@@ -40,6 +45,18 @@ _SAFE_PATH = re.compile(r"^[A-Za-z0-9_./+@:=,~ -]+$")
 
 
 DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent / "presets" / "default.toml"  # `ringlmp run`'s built-in patch
+
+# Physics fields added after run records existed, with the value that reproduces the physics of the records written
+# before them: a record without the field (a run folder's config.toml, a trajectory's /parameters, a campaign's
+# statepoint.json) has that value (from_record), and the statepoint id omits the field at that value, so the ids of
+# those records stay (ringlmp.statepoint).
+RECORD_DEFAULTS: dict[tuple[str, str], Any] = {
+    ("contact", "law"): "granular",
+    ("contact", "pkdgrav_parts"): (),
+    ("patch", "velocity_distribution"): "gaussian",
+    ("patch", "velocity_half_width"): 2.0 * math.sqrt(3.0),  # Patch's default, the only value 'gaussian' accepts
+    ("patch", "initial_spin"): "hill",
+}
 
 
 class ConfigError(ValueError):
@@ -196,6 +213,9 @@ class Patch:
     size_m: tuple[float, float] | None = None  # [radial, azimuthal] in m; overrides size_lambda
     height_factor: float | str = "auto"  # with self-gravity: L_z / larger in-plane side, "auto" = just enough
     velocity_dispersion: float = 2.0  # initial Gaussian dispersion per axis, in units of Omega R
+    velocity_distribution: str = "gaussian"  # "gaussian" (sigma velocity_dispersion) | "uniform" (in +-half width)
+    velocity_half_width: float = 2.0 * math.sqrt(3.0)  # "uniform" only: w per axis, Omega R (rms w/sqrt(3) = 2)
+    initial_spin: str = "hill"  # zero spin in the "hill" frame, or in the "inertial" one (-Omega z-hat in Hill)
     initial_thickness: float = 10.0  # initial layer full thickness, in particle radii
     seed: int = 1
     initial_state: str | None = None  # H5MD file whose last frame is the starting state
@@ -210,10 +230,27 @@ class Patch:
             raise ConfigError("patch: one of size_lambda or size_m must be given")
         _auto_or_number("patch.height_factor", self.height_factor, low=0.2, high=20.0)
         _number("patch.velocity_dispersion", self.velocity_dispersion, 0.0, 1.0e3)
+        _choice("patch.velocity_distribution", self.velocity_distribution, VELOCITY_DISTRIBUTIONS)
+        _number("patch.velocity_half_width", self.velocity_half_width, 0.0, 1.0e3)
+        self._check_velocity_width_applies()
+        _choice("patch.initial_spin", self.initial_spin, INITIAL_SPINS)
         _number("patch.initial_thickness", self.initial_thickness, 2.0, 1.0e4)
         _integer("patch.seed", self.seed, 0, 2**31 - 1)
         if self.initial_state is not None:
             _safe_path("patch.initial_state", self.initial_state)
+
+    def _check_velocity_width_applies(self) -> None:
+        """Each distribution has its own width field; the other one, given at a value of its own, would be
+        silently ignored: ConfigError naming it (the class attributes hold the field defaults). The defaults are
+        therefore fixed: every recorded config carries both fields, and a changed default would reject it."""
+        if self.velocity_distribution == "gaussian" and self.velocity_half_width != Patch.velocity_half_width:
+            raise ConfigError(f"patch.velocity_half_width = {self.velocity_half_width:g} with "
+                              "patch.velocity_distribution = 'gaussian': it applies to 'uniform' only (the Gaussian's "
+                              "width is patch.velocity_dispersion)")
+        if self.velocity_distribution == "uniform" and self.velocity_dispersion != Patch.velocity_dispersion:
+            raise ConfigError(f"patch.velocity_dispersion = {self.velocity_dispersion:g} with "
+                              "patch.velocity_distribution = 'uniform': it applies to 'gaussian' only (the uniform "
+                              "draw's width is patch.velocity_half_width)")
 
 
 @dataclass(frozen=True)
@@ -230,8 +267,21 @@ class Contact:
     mu_t: float = 1.3  # twisting friction
     beta: float = 0.5  # shape parameter
     softening: float = 1.0  # k_n divided by softening^2 (dt auto grows by softening); cohesion rescaled, see below
+    law: str = "pkdgrav"  # "pkdgrav" (DoDEM, the paper's code) or "granular" (LAMMPS pair granular's sub-models)
+    pkdgrav_parts: tuple[str, ...] = ()  # law "granular" only: the parts of pkdgrav's law it takes (PKDGRAV_PARTS)
 
     def __post_init__(self):
+        _choice("contact.law", self.law, CONTACT_LAWS)
+        if not isinstance(self.pkdgrav_parts, (list, tuple)) or not all(isinstance(p, str) for p in self.pkdgrav_parts):
+            raise ConfigError(f"contact.pkdgrav_parts = {self.pkdgrav_parts!r}: must be a list of names from "
+                              f"{', '.join(repr(p) for p in PKDGRAV_PARTS)}")
+        for part in self.pkdgrav_parts:
+            _choice("contact.pkdgrav_parts[]", part, PKDGRAV_PARTS)
+        if self.pkdgrav_parts and self.law != "granular":
+            raise ConfigError(f"contact.pkdgrav_parts = {list(self.pkdgrav_parts)!r} with contact.law = {self.law!r}: "
+                              "the parts apply to law 'granular' only (the pkdgrav law has all of them)")
+        # canonical: each part once, in PKDGRAV_PARTS order (the config is hashed)
+        object.__setattr__(self, "pkdgrav_parts", tuple(p for p in PKDGRAV_PARTS if p in self.pkdgrav_parts))
         _auto_or_number("contact.k_n", self.k_n, low=0.0, low_open=True)
         _number("contact.v_max", self.v_max, 0.0, low_open=True)
         _number("contact.x_max", self.x_max, 0.0, 0.5, low_open=True)
@@ -627,6 +677,16 @@ def from_dict(data: dict[str, Any], base_dir: str | Path | None = None) -> Confi
     return Config(physics=Physics(**sections), run=run)
 
 
+def from_record(data: dict[str, Any], base_dir: str | Path | None = None) -> Config:
+    """`from_dict` for a config a run recorded: a field it lacks because it was written before the field existed
+    gets the value that reproduces its physics (RECORD_DEFAULTS), not today's default."""
+    data = {name: dict(values) if isinstance(values, dict) else values for name, values in data.items()}
+    for (section, key), value in RECORD_DEFAULTS.items():
+        if isinstance(data.get(section, {}), dict):
+            data.setdefault(section, {}).setdefault(key, value)
+    return from_dict(data, base_dir=base_dir)
+
+
 def read_toml(path: str | Path, what: str = "config", error: type[ConfigError] = ConfigError) -> dict:
     """The tables of a TOML file; `error` (naming `what` and the file) if it cannot be read or parsed."""
     path = Path(path)
@@ -646,3 +706,9 @@ def load(path: str | Path) -> Config:
     """Read and validate a TOML config file (relative paths in it are relative to its folder)."""
     path = Path(path)
     return from_dict(read_toml(path), base_dir=path.resolve().parent)
+
+
+def load_record(path: str | Path) -> Config:
+    """Read a config a run recorded (a run folder's config.toml): `load` with `from_record`'s missing fields."""
+    path = Path(path)
+    return from_record(read_toml(path), base_dir=path.resolve().parent)

@@ -13,8 +13,8 @@ import jinja2
 import numpy as np
 
 from ringlmp._version import __version__
-from ringlmp.config import Config, ConfigError
-from ringlmp.contacts import ContactParameters, contact_parameters, jkr_parameters
+from ringlmp.config import Config
+from ringlmp.contacts import ContactCommands, contact_commands
 from ringlmp.gravity import NEIGHBOR_SKIN_RADII, PPPMSettings, charge_per_mass
 from ringlmp.initial_state import ParticleState
 from ringlmp.io.dump import DUMP_COLUMNS
@@ -58,103 +58,6 @@ def _fmt(value: float) -> str:
     return repr(float(value))
 
 
-def _coefficient(value: float) -> str:
-    return f"{value:.17g}"
-
-
-# ---- contacts ------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class ContactCommands:
-    """What a deck needs for contacts.
-
-    pair_style: sub-styles to put inside ``pair_style hybrid/overlay ... [coul/long rc]``.
-    pair_coeffs: arguments of each ``pair_coeff`` line (without the word pair_coeff).
-    respa_levels: rRESPA level of each sub-style in pair_style order (contacts on the inner level 1).
-    requirements: other commands contacts need, once, before the run.
-    """
-
-    pair_style: str
-    pair_coeffs: tuple[str, ...]
-    respa_levels: tuple[int, ...]
-    requirements: tuple[str, ...]
-    parameters: ContactParameters
-
-    def lines(self) -> list[str]:
-        """Full commands for a stand-alone deck with contacts only (pair_style hybrid/overlay + pair_coeff)."""
-        return ([f"pair_style hybrid/overlay {self.pair_style}"]
-                + [f"pair_coeff {line}" for line in self.pair_coeffs] + list(self.requirements))
-
-
-def contact_commands(config: Config, respa_inner: int = 1, parameters: ContactParameters | None = None
-                     ) -> ContactCommands:
-    """LAMMPS pair sub-styles and pair_coeff lines for `config`'s contacts and cohesion.
-
-    respa_inner: contact steps per LAMMPS step M (1 for Verlet); the history spring stiffnesses are divided by M
-    (ringlmp.contacts). parameters: the plan's numbers, if already made.
-    """
-    p = parameters or contact_parameters(config, respa_inner)
-    if p.per_pair is not None:
-        raise ConfigError("a size distribution needs run.contact_kernel = 'fused' or 'auto': pair granular takes "
-                          "one pair's rolling damping and twisting law")
-    contact = config.contact
-    model = config.cohesion.model
-    c = _coefficient
-    tangential = f"tangential linear_history {c(p.k_t)} {c(p.tangential_damping_ratio)} {c(p.mu_s)}"
-    rolling = f"rolling sds {c(p.k_roll)} {c(p.gamma_roll)} {c(p.mu_roll)}"
-    twisting = f"twisting sds {c(p.k_twist)} {c(p.gamma_twist)} {c(p.mu_twist)}"
-    if model == "jkr":
-        youngs, poisson, gamma, damp = jkr_parameters(config)
-        normal = f"jkr {c(youngs)} {c(damp)} {c(poisson)} {c(gamma)} damping viscoelastic"
-    else:
-        normal = f"hooke {c(p.k_n)} {c(contact.restitution_n)} damping coeff_restitution"
-    coeffs = [f"* * granular {normal} {tangential} {rolling} {twisting}"]
-    substyles = ["granular"]
-    if model == "bridge":
-        substyles.append("cohesion/bridge")
-        coeffs.append(f"* * cohesion/bridge {c(config.cohesion_strength)} {c(contact.beta)}")
-    return ContactCommands(pair_style=" ".join(substyles), pair_coeffs=tuple(coeffs),
-                           respa_levels=tuple(1 for _ in substyles), requirements=("comm_modify vel yes",),
-                           parameters=p)
-
-
-def fused_contact_commands(config: Config, respa_inner: int = 1, parameters: ContactParameters | None = None
-                           ) -> ContactCommands:
-    """The same contacts as `contact_commands`, as the one plugin pair style ``ring/contact``.
-
-    ``pair_style ring/contact`` computes hooke + coeff_restitution, linear_history, rolling sds, twisting sds and the
-    bridge cohesion of ``granular cohesion/bridge`` in one neighbor loop (plugins/pair_ring_contact.h). Its pair_coeff
-    takes the same numbers as the granular line (history springs already divided by `respa_inner`), then c and beta:
-    ``* * ring/contact kn e kt xt mu kr gr mur ktw gtw mutw c beta``. Without cohesion c = 0. JKR cohesion has no
-    fused form (ConfigError). For a size distribution gr, ktw, gtw and mutw are the per-pair coefficients
-    (contacts.PerPairCoefficients) and the line ends in ``reff``.
-    """
-    model = config.cohesion.model
-    if model not in ("none", "bridge"):
-        raise ConfigError(f"cohesion.model = {model!r}: pair ring/contact has the bridge cohesion only "
-                          "(set run.contact_kernel = \"granular\" for 'jkr')")
-    p = parameters or contact_parameters(config, respa_inner)
-    strength = config.cohesion_strength if model == "bridge" else 0.0
-    rolling_damping, twist = p.gamma_roll, (p.k_twist, p.gamma_twist, p.mu_twist)
-    if p.per_pair is not None:  # a size distribution: ring/contact scales these with each pair's R_eff, eta_n
-        rolling_damping = p.per_pair.gamma_roll_factor
-        twist = (p.per_pair.k_twist_per_area, p.per_pair.gamma_twist_factor, p.per_pair.mu_twist_per_length)
-    numbers = (p.k_n, config.contact.restitution_n, p.k_t, p.tangential_damping_ratio, p.mu_s, p.k_roll,
-               rolling_damping, p.mu_roll, *twist, strength, config.contact.beta)
-    coeff = "* * ring/contact " + " ".join(_coefficient(value) for value in numbers)
-    if p.per_pair is not None:
-        coeff += " reff"
-    return ContactCommands(pair_style="ring/contact", pair_coeffs=(coeff,), respa_levels=(1,),
-                           requirements=("comm_modify vel yes",), parameters=p)
-
-
-def run_contact_commands(config: Config, respa_inner: int, parameters: ContactParameters) -> ContactCommands:
-    """The contacts of a run: ring/contact unless run.contact_kernel = "granular" (or "auto" with JKR)."""
-    kernel = config.run.contact_kernel
-    if kernel == "granular" or (kernel == "auto" and config.cohesion.model == "jkr"):
-        return contact_commands(config, respa_inner, parameters)
-    return fused_contact_commands(config, respa_inner, parameters)
-
-
 # ---- self-gravity (Coulomb with a flipped sign, ringlmp.gravity) --------------------------------------------------
 def gravity_pair_substyle(settings: PPPMSettings) -> str:
     """The pair sub-style of gravity's real-space part: ``coul/long rc``."""
@@ -189,10 +92,10 @@ def stress_fix_command(plan: RunPlan, contact: ContactCommands) -> str:
     """``fix stress all ring/stress Omega N contact ... [gravity coul/long [gravity_every K]] [respa M]``: interval
     means of the momentum-flux tensor parts over each output interval of N LAMMPS steps."""
     command = (f"fix             {STRESS_FIX_ID} all ring/stress {_fmt(plan.config.omega_orbit)} "
-               f"{plan.schedule.output_every} contact {contact.pair_style}")
+               f"{plan.schedule.output_every} contact {' '.join(contact.styles)}")
     if plan.gravity is not None:
         command += " gravity coul/long"
-        if contact.pair_style == "ring/contact":  # other contact styles need the LAMMPS virial on every step
+        if contact.fused:  # other contact styles need the LAMMPS virial on every step
             command += f" gravity_every {plan.schedule.gravity_virial_every}"
     if plan.respa_inner > 1:
         command += f" respa {plan.respa_inner}"
@@ -286,7 +189,7 @@ def render_deck(plan: RunPlan, *, standalone: bool, restart_file: str | None = N
     driver renders standalone=False, with `directory` (the run folder) naming its files, and runs the same deck in
     chunks. restart_file: a checkpoint name to start from instead of the data file."""
     config, steps = plan.config, plan.schedule
-    contact = run_contact_commands(config, plan.respa_inner, plan.contact)
+    contact = contact_commands(config, plan.respa_inner, plan.contact)
     pair_style = f"hybrid/overlay {contact.pair_style}"
     pair_coeffs = list(contact.pair_coeffs)
     levels = list(contact.respa_levels)

@@ -37,8 +37,8 @@ class ParticleState:
 
 def jittered_lattice(config: Config) -> ParticleState:
     """N = config.n_particles non-overlapping spheres at tau_dyn: random sites of a cubic lattice filling the patch
-    in a layer `patch.initial_thickness` radii thick, each jittered inside its cell; Keplerian shear plus a Gaussian
-    velocity dispersion `patch.velocity_dispersion` * Omega R per axis."""
+    in a layer `patch.initial_thickness` radii thick, each jittered inside its cell; Keplerian shear plus the
+    patch's peculiar velocities (_peculiar_velocities) and spins (_initial_spins)."""
     radius = config.particles.radius
     length_x, length_y = config.patch_size
     thickness = config.patch.initial_thickness * radius
@@ -62,10 +62,30 @@ def jittered_lattice(config: Config) -> ParticleState:
     centres = origin + (index + 0.5) * cell
     play = 0.5 * (cell - 2.0 * radius * _CLEARANCE)
     positions = centres + rng.uniform(-1.0, 1.0, size=(n_wanted, 3)) * play
-    sigma_v = config.patch.velocity_dispersion * config.omega_orbit * radius
-    velocities = shear_velocity_hill(positions, config.omega_orbit) + rng.normal(0.0, sigma_v, size=(n_wanted, 3))
-    return ParticleState(positions=positions, velocities=velocities, spins=np.zeros((n_wanted, 3)),
+    velocities = shear_velocity_hill(positions, config.omega_orbit) + _peculiar_velocities(config, rng, n_wanted)
+    return ParticleState(positions=positions, velocities=velocities, spins=_initial_spins(config, n_wanted),
                          radii=np.full(n_wanted, radius), masses=np.full(n_wanted, config.particle_mass))
+
+
+def _peculiar_velocities(config: Config, rng: np.random.Generator, n: int) -> np.ndarray:
+    """A fresh start's velocities about the Keplerian shear, (n, 3) m/s, independent per Hill axis: Gaussian of
+    sigma `patch.velocity_dispersion` * Omega R_ref, or ("uniform", pkdgrav patchic's default) uniform in
+    +-`patch.velocity_half_width` * Omega R_ref; R_ref = config.reference_radius (R, or R_max)."""
+    patch = config.patch
+    omega_r = config.omega_orbit * config.reference_radius
+    if patch.velocity_distribution == "uniform":
+        half_width = patch.velocity_half_width * omega_r
+        return rng.uniform(-half_width, half_width, size=(n, 3))
+    return rng.normal(0.0, patch.velocity_dispersion * omega_r, size=(n, 3))
+
+
+def _initial_spins(config: Config, n: int) -> np.ndarray:
+    """A fresh start's spins in the Hill frame, (n, 3) rad/s: zero ("hill"), or zero in the inertial frame
+    ("inertial"), which the Hill frame, turning at +Omega z-hat, sees as -Omega z-hat."""
+    spins = np.zeros((n, 3))
+    if config.patch.initial_spin == "inertial":
+        spins[:, 2] = -config.omega_orbit
+    return spins
 
 
 def _tau_tolerance(config: Config) -> float:
@@ -80,8 +100,8 @@ def _tau_tolerance(config: Config) -> float:
 def random_packing(config: Config) -> ParticleState:
     """A size distribution's particles: N radii drawn from dN/dR ~ R^-q (stratified inverse-CDF sampling with the
     config's seed), placed largest first at uniformly random non-overlapping positions (gap >= 2 % of the pair's
-    radius sum) in the patch (periodic in x and y) and a layer `patch.initial_thickness` R_max thick; velocities as
-    jittered_lattice's, with the dispersion in units of Omega R_max.
+    radius sum) in the patch (periodic in x and y) and a layer `patch.initial_thickness` R_max thick; velocities and
+    spins as jittered_lattice's, with the velocity widths in units of Omega R_max.
 
     The drawn optical depth sum(pi R_i^2) / (L_x L_y) is within _tau_tolerance of tau_dyn (checked)."""
     particles = config.particles
@@ -127,11 +147,10 @@ def random_packing(config: Config) -> ParticleState:
                               f"{n_wanted} (radius {radius:.3g} m) found no free place; raise it")
     order = rng.permutation(n_wanted)  # no ordering by size in the particle ids
     positions, radii = positions[order], radii[order]
-    sigma_v = config.patch.velocity_dispersion * config.omega_orbit * config.reference_radius
-    velocities = shear_velocity_hill(positions, config.omega_orbit) + rng.normal(0.0, sigma_v, size=(n_wanted, 3))
+    velocities = shear_velocity_hill(positions, config.omega_orbit) + _peculiar_velocities(config, rng, n_wanted)
     masses = np.asarray(sphere_mass(radii, particles.density), dtype=float)
-    return ParticleState(positions=positions, velocities=velocities, spins=np.zeros((n_wanted, 3)), radii=radii,
-                         masses=masses)
+    return ParticleState(positions=positions, velocities=velocities, spins=_initial_spins(config, n_wanted),
+                         radii=radii, masses=masses)
 
 
 def from_h5md(config: Config, path: str | Path) -> ParticleState:

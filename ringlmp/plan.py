@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 from ringlmp import contacts, gravity
 from ringlmp.config import Config, ConfigError
-from ringlmp.contacts import ContactParameters
+from ringlmp.contacts.granular import ContactParameters
+from ringlmp.contacts.pkdgrav import PkdgravParameters
 from ringlmp.gravity import PPPMSettings
 
 
@@ -83,7 +84,7 @@ class RunPlan:
 
     config: Config
     box_height: float
-    contact: ContactParameters
+    contact: ContactParameters | PkdgravParameters  # the numbers of the config's contact law
     gravity: PPPMSettings | None
     schedule: StepSchedule
 

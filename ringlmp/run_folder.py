@@ -16,7 +16,7 @@ import shutil
 import tomllib
 from pathlib import Path
 
-from ringlmp.config import Config, ConfigError, from_dict, load
+from ringlmp.config import Config, ConfigError, from_record, load_record
 from ringlmp.io.h5md import recorded_config_toml
 from ringlmp.statepoint import statepoint_id
 
@@ -195,7 +195,7 @@ def resumed_config(out_dir: Path, requested: Config | None) -> Config:
     if not saved.is_file():
         raise RunFolderError(f"cannot resume: {saved} does not exist (no run was started in {out_dir})")
     try:
-        stored = load(saved)
+        stored = load_record(saved)
     except ConfigError as err:
         raise RunFolderError(f"cannot resume {out_dir}: its {CONFIG_NAME} is invalid: {err}") from None
     recorded = _recorded_config(out_dir)
@@ -219,7 +219,7 @@ def _recorded_config(out_dir: Path) -> Config | None:
     if text is None:
         return None
     try:
-        return from_dict(tomllib.loads(text))
+        return from_record(tomllib.loads(text))
     except Exception:  # noqa: BLE001 - an unreadable record is checked no further (the trajectory is rebuilt)
         return None
 

@@ -24,6 +24,7 @@ import numpy as np
 from ringlmp import deck
 from ringlmp._version import __version__
 from ringlmp.config import Config, ConfigError
+from ringlmp.contacts import contact_commands
 from ringlmp.initial_state import initial_particles
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
@@ -174,10 +175,8 @@ class Simulation:
     def _required_styles(self):
         from ringlmp.lammps_runtime import CORE_STYLES
         styles = list(CORE_STYLES) + [("fix", "hill")]
-        if "ring/contact" in deck.run_contact_commands(self.config, self.plan.respa_inner, self.plan.contact).pair_style:
-            styles.append(("pair", "ring/contact"))
-        elif self.config.cohesion.model == "bridge":
-            styles.append(("pair", "cohesion/bridge"))
+        contact = contact_commands(self.config, self.plan.respa_inner, self.plan.contact)
+        styles += [("pair", style) for style in contact.styles]
         if self.config.gravity.enabled:
             styles += [("pair", "coul/long"), ("kspace", "pppm")]
         return tuple(styles)

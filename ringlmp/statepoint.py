@@ -12,7 +12,7 @@ import hashlib
 import json
 from typing import Any
 
-from ringlmp.config import PHYSICS_SECTIONS, Config
+from ringlmp.config import PHYSICS_SECTIONS, RECORD_DEFAULTS, Config
 
 RUN_CONTROL = "run"
 HASH_LENGTH = 12
@@ -40,9 +40,20 @@ def physics_dict(config: Config) -> dict[str, dict[str, Any]]:
     return data
 
 
+def _hashed(physics: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """The canonical physics without the fields added after records existed where they hold the records' value
+    (config.RECORD_DEFAULTS): the physics the records had hashes as it did before those fields existed."""
+    data = _canonical(physics)
+    for (section, key), value in RECORD_DEFAULTS.items():
+        values = data.get(section)
+        if isinstance(values, dict) and key in values and values[key] == _canonical(value):
+            del values[key]
+    return data
+
+
 def statepoint_id(config: Config) -> str:
     """Stable hash (sha256, first 12 hex digits) of the config's whole physics in canonical JSON."""
-    text = json.dumps(_canonical(physics_dict(config)), sort_keys=True, separators=(",", ":"))
+    text = json.dumps(_hashed(physics_dict(config)), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
 
 
@@ -57,7 +68,7 @@ def legacy_statepoint_id(config: Config) -> str:
     """The id campaign folders had before ringlmp hashed the whole statepoint: the non-default fields only."""
     defaults = _defaults()
     hashed = {}
-    for name, values in _canonical(physics_dict(config)).items():
+    for name, values in _hashed(physics_dict(config)).items():
         changed = {key: value for key, value in values.items() if defaults.get(name, {}).get(key, object()) != value}
         if changed:
             hashed[name] = changed
@@ -66,5 +77,6 @@ def legacy_statepoint_id(config: Config) -> str:
 
 
 def same_physics(a: dict, b: dict) -> bool:
-    """Whether two physics dicts (to_dict form, e.g. from statepoint.json) describe the same statepoint."""
-    return _canonical(a) == _canonical(b)
+    """Whether two physics dicts (to_dict form, e.g. from statepoint.json) describe the same statepoint (a field
+    one lacks because it was recorded before the field existed counts at its records' value)."""
+    return _hashed(a) == _hashed(b)

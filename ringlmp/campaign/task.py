@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ringlmp.campaign import store
 from ringlmp.campaign.spec import Statepoint
-from ringlmp.config import load
+from ringlmp.config import load_record
 from ringlmp.run_folder import CONFIG_NAME
 
 
@@ -25,7 +25,7 @@ def run_task(manifest_path: Path, index: int, python: str = sys.executable) -> i
         return 2
     directory = Path(runs[index]["directory"])
     statepoint_file = store.read_json(directory / store.STATEPOINT_NAME)
-    statepoint = Statepoint(index, load(directory / CONFIG_NAME), statepoint_file.get("values", {}))
+    statepoint = Statepoint(index, load_record(directory / CONFIG_NAME), statepoint_file.get("values", {}))
     run = store.directory_state(directory, statepoint)
     print(f"ringlmp task {index}: {directory} is {run.state} ({run.progress})", flush=True)
     if run.state in ("done", "running"):

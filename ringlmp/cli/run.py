@@ -42,6 +42,7 @@ def _orbits_or_false(text: str) -> float | bool:
 def _cmd_run(args) -> int:
     from ringlmp.config import ConfigError
     from ringlmp.config import load as load_config
+    from ringlmp.config import load_record
     from ringlmp.initial_state import particle_count
     from ringlmp.run_folder import CONFIG_NAME
     from ringlmp.simulation import Simulation
@@ -57,7 +58,7 @@ def _cmd_run(args) -> int:
         if given is not None:
             requested = load_config(given).replace(run=overrides)
         elif overrides and (out / CONFIG_NAME).is_file():
-            requested = load_config(out / CONFIG_NAME).replace(run=overrides)
+            requested = load_record(out / CONFIG_NAME).replace(run=overrides)
         simulation = Simulation(requested, out, resume=True)
     else:
         config = _config(args.config, _run_overrides(args))

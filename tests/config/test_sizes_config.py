@@ -41,15 +41,20 @@ def test_a_distribution_refuses_the_granular_kernel_and_jkr():
 
 
 def test_identical_particle_statepoints_are_unchanged():
-    """The ids of main (33ff522) before size distributions existed, and no size field in their TOML."""
-    assert statepoint_id(Config()) == "857f4dec75e2"
+    """The ids of main (33ff522) before size distributions existed, and no size field in their TOML. Their contact
+    law was the granular one (contact.law, added later, keeps those ids at 'granular'; the pkdgrav law is new
+    physics with new ids)."""
+    granular = {"contact": {"law": "granular"}}
+    assert statepoint_id(from_dict(granular)) == "857f4dec75e2"
+    assert statepoint_id(Config()) != "857f4dec75e2"
     # the built-in default patch of 33ff522 (50 m x 50 m, rho 1000; the default has changed since)
-    old_default = from_dict({"patch": {"tau_dyn": 1.4, "size_m": [50.0, 50.0], "velocity_dispersion": 2.0, "seed": 1},
+    old_default = from_dict({**granular,
+                             "patch": {"tau_dyn": 1.4, "size_m": [50.0, 50.0], "velocity_dispersion": 2.0, "seed": 1},
                              "gravity": {"enabled": True, "accuracy": 1e-3},
                              "run": {"orbits": 0.5, "output_interval": "0.01 orbits",
                                      "checkpoint_interval": "0.1 orbits"}})
     assert statepoint_id(old_default) == "ace4a8d629ed"
-    bridge = from_dict({"particles": {"radius": 2.5}, "gravity": {"enabled": False},
+    bridge = from_dict({**granular, "particles": {"radius": 2.5}, "gravity": {"enabled": False},
                         "patch": {"size_m": [60.0, 60.0]}, "cohesion": {"model": "bridge", "strength": 0.5}})
     assert statepoint_id(bridge) == "c2ce00f5b09b"
     assert Config().to_dict()["particles"] == {"radius": 1.0, "density": 1000.0}

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ringlmp.deck import ContactCommands
+from ringlmp.contacts import ContactCommands
 
 SCRATCH_PLUGIN = Path(os.environ.get("RINGLMP_BRIDGE_PLUGIN", "/tmp/contacts_build/bridgeplugin.so"))
 

@@ -7,14 +7,14 @@ import pytest
 
 import two_body_reference as reference
 from lammps_two_body import Body, run_bodies
-from ringlmp.config import from_dict
-from ringlmp.deck import contact_commands
+from granular_law import granular_config
+from ringlmp.contacts.granular import granular_commands as contact_commands
 
 STRENGTH = 2.0  # Pa: near the paper's transition, v_esc ~ Omega R
 
 
 def make_config(restitution, model="bridge", strength=STRENGTH):
-    return from_dict({"contact": {"restitution_n": restitution, "restitution_t": restitution},
+    return granular_config({"contact": {"restitution_n": restitution, "restitution_t": restitution},
                       "cohesion": {"model": model, "strength": strength}, "gravity": {"enabled": False}})
 
 

@@ -5,15 +5,15 @@ import pytest
 
 import two_body_reference as reference
 from lammps_two_body import Body, oblique_start, run_bodies
-from ringlmp.config import from_dict
-from ringlmp.deck import contact_commands
+from granular_law import granular_config
+from ringlmp.contacts.granular import granular_commands as contact_commands
 
 SPEEDS = (0.001, 0.003, 0.01)  # relative impact speeds, m/s (v_max = 0.01 for k_n = "auto")
 PHASES = np.linspace(0.02, 0.98, 9)  # where in a timestep contact begins
 
 
 def make_config(restitution):
-    return from_dict({"contact": {"restitution_n": restitution, "restitution_t": restitution},
+    return granular_config({"contact": {"restitution_n": restitution, "restitution_t": restitution},
                       "gravity": {"enabled": False}})
 
 

@@ -4,28 +4,29 @@ import math
 
 import pytest
 
-from ringlmp.config import Config, ConfigError, from_dict
-from ringlmp.contacts import contact_parameters, jkr_parameters
-from ringlmp.deck import contact_commands
+from granular_law import granular_config
+from ringlmp.config import ConfigError
+from ringlmp.contacts.granular import contact_parameters, jkr_parameters
+from ringlmp.contacts.granular import granular_commands as contact_commands
 
 
 def test_defaults_reproduce_papers_spring_and_timestep():
-    config = Config()
+    config = granular_config({})
     assert config.k_n == pytest.approx(4.2e3, rel=0.01)  # paper Sect. 2.3: 4.2e3 kg s^-2
     assert config.contact_timestep == pytest.approx(0.074, rel=0.01)  # 0.074 s, 30 steps per contact
 
 
 def test_granular_line_for_defaults():
-    commands = contact_commands(Config())
+    commands = contact_commands(granular_config({}))
     assert commands.pair_style == "granular"
     (line,) = commands.pair_coeffs
     words = line.split()
     assert words[:4] == ["*", "*", "granular", "hooke"]
-    assert float(words[4]) == pytest.approx(Config().k_n)
+    assert float(words[4]) == pytest.approx(granular_config({}).k_n)
     assert float(words[5]) == 0.8 and words[6:8] == ["damping", "coeff_restitution"]
     tangential = words[words.index("tangential") + 1:]
     assert tangential[0] == "linear_history"
-    assert float(tangential[1]) == pytest.approx(2.0 / 7.0 * Config().k_n)
+    assert float(tangential[1]) == pytest.approx(2.0 / 7.0 * granular_config({}).k_n)
     assert float(tangential[2]) == pytest.approx(2.0 / 7.0)  # eta_t / eta_n for e_t = e_n
     assert float(tangential[3]) == 1.0
     assert "rolling sds" in line and "twisting sds" in line
@@ -33,7 +34,7 @@ def test_granular_line_for_defaults():
 
 
 def test_rotational_resistance_follows_zhang_2017():
-    config = Config()
+    config = granular_config({})
     p = contact_parameters(config)
     b = 0.5 * 2 * 0.5  # contact disc radius beta * (common radius 2 R_eff), m
     # torque laws: K_R = k_n (beta r)^2 / 4 on the relative rotation; LAMMPS's spring acts on R_eff * rotation
@@ -44,7 +45,7 @@ def test_rotational_resistance_follows_zhang_2017():
 
 
 def test_respa_divides_history_springs_only():
-    config = Config()
+    config = granular_config({})
     verlet, respa = contact_parameters(config, 1), contact_parameters(config, 4)
     assert respa.k_t == pytest.approx(verlet.k_t / 4)
     assert respa.k_roll == pytest.approx(verlet.k_roll / 4)
@@ -56,7 +57,7 @@ def test_respa_divides_history_springs_only():
 
 
 def test_bridge_adds_plugin_substyle():
-    config = from_dict({"cohesion": {"model": "bridge", "strength": 2.0}})
+    config = granular_config({"cohesion": {"model": "bridge", "strength": 2.0}})
     commands = contact_commands(config)
     assert commands.pair_style == "granular cohesion/bridge"
     assert commands.pair_coeffs[1].split() == ["*", "*", "cohesion/bridge", "2", "0.5"]
@@ -65,7 +66,7 @@ def test_bridge_adds_plugin_substyle():
 
 
 def test_jkr_pulloff_matches_bridge_force():
-    config = from_dict({"cohesion": {"model": "jkr", "strength": 2.0}})
+    config = granular_config({"cohesion": {"model": "jkr", "strength": 2.0}})
     youngs, poisson, gamma, damp = jkr_parameters(config)
     f_c = 2.0 * 4 * 0.25**2
     assert 3 * math.pi * gamma * 0.5 == pytest.approx(f_c)  # LAMMPS JKR pull-off 3 pi gamma R_eff
@@ -86,9 +87,9 @@ def test_bad_contact_values_name_their_field(section, field, value):
     if section == "cohesion":
         data["cohesion"]["model"] = "bridge"
     with pytest.raises(ConfigError, match=f"{section}.{field}"):
-        from_dict(data)
+        granular_config(data)
 
 
 def test_unknown_cohesion_model_is_rejected():
     with pytest.raises(ConfigError, match="cohesion.model"):
-        from_dict({"cohesion": {"model": "glue", "strength": 1.0}})
+        granular_config({"cohesion": {"model": "glue", "strength": 1.0}})

@@ -18,9 +18,11 @@ import pytest
 
 import two_body_reference as reference
 from lammps_two_body import Body, new_lammps, oblique_start, run_bodies
-from ringlmp import Simulation, from_dict
+from granular_law import granular_config
+from ringlmp import Simulation
 from ringlmp.config import ConfigError
-from ringlmp.deck import contact_commands, fused_contact_commands
+from ringlmp.contacts.granular import fused_commands as fused_contact_commands
+from ringlmp.contacts.granular import granular_commands as contact_commands
 
 IMPLEMENTATIONS = {"granular": contact_commands, "fused": fused_contact_commands}
 
@@ -33,7 +35,7 @@ def relative(a: np.ndarray, b: np.ndarray) -> float:
 # ---------------------------------------------------------------- the commands
 
 def test_fused_coefficients_are_the_granular_numbers():
-    config = from_dict({"cohesion": {"model": "bridge", "strength": 2.0}, "gravity": {"enabled": False}})
+    config = granular_config({"cohesion": {"model": "bridge", "strength": 2.0}, "gravity": {"enabled": False}})
     for m in (1, 4):
         granular, fused = contact_commands(config, m), fused_contact_commands(config, m)
         assert fused.pair_style == "ring/contact" and fused.respa_levels == (1,)
@@ -44,10 +46,10 @@ def test_fused_coefficients_are_the_granular_numbers():
         # kn e | kt xt mu | kr gr mur | ktw gtw mutw: the same text as in the granular line
         assert numbers[:11] == [g[k] for k in (4, 5, 10, 11, 12, 15, 16, 17, 20, 21, 22)]
         assert numbers[11:] == granular.pair_coeffs[1].split()[3:]    # c beta of cohesion/bridge
-    no_cohesion = fused_contact_commands(from_dict({"gravity": {"enabled": False}}))
+    no_cohesion = fused_contact_commands(granular_config({"gravity": {"enabled": False}}))
     assert float(no_cohesion.pair_coeffs[0].split()[-2]) == 0.0
     with pytest.raises(ConfigError, match="cohesion.model"):
-        fused_contact_commands(from_dict({"cohesion": {"model": "jkr", "strength": 2.0},
+        fused_contact_commands(granular_config({"cohesion": {"model": "jkr", "strength": 2.0},
                                           "gravity": {"enabled": False}}))
 
 
@@ -135,7 +137,7 @@ def test_forces_and_torques_equal_granular_plus_bridge_on_a_clumpy_state(tmp_pat
     """Dense (12 contacts per particle), cohesive (c = 7 Pa), sheared: after 300 warm-up steps the springs are
     loaded and ~20% of the contacts slide at the Coulomb limit. From the same restart files (written along the
     warm-up, history included) both implementations give the same forces and torques after 0 to 3 steps."""
-    config = from_dict({"cohesion": {"model": "bridge", "strength": STRENGTH}, "gravity": {"enabled": False}})
+    config = granular_config({"cohesion": {"model": "bridge", "strength": STRENGTH}, "gravity": {"enabled": False}})
     n = write_packing(tmp_path / "packing.data")
     dt = config.contact_timestep
     warm = packing_lammps(contact_commands(config), f"read_data {tmp_path / 'packing.data'}", dt)
@@ -174,7 +176,7 @@ def test_newton_on(tmp_path):
     follows granular + bridge over 20 steps, and at setup gives the newton-off forces. (Over the 20 steps newton on
     and off part for both styles alike, by 6e-3: the order of the sums differs and the cohesive step force makes
     round-off grow.)"""
-    config = from_dict({"cohesion": {"model": "bridge", "strength": STRENGTH}, "gravity": {"enabled": False}})
+    config = granular_config({"cohesion": {"model": "bridge", "strength": STRENGTH}, "gravity": {"enabled": False}})
     n = write_packing(tmp_path / "packing.data", cells=3)
     result = {}
     for name, make in IMPLEMENTATIONS.items():
@@ -198,8 +200,8 @@ def ring_config(gravity: bool):
                 "patch": {"size_m": [40.0, 40.0], "tau_dyn": 1.2, "seed": 5, "initial_thickness": 5.5,
                           "velocity_dispersion": 20.0},
                 "gravity": {"enabled": gravity, "respa_inner": 4 if gravity else "auto"}}
-    probe = from_dict(sections)
-    return from_dict(dict(sections, run={"orbits": 1000 * probe.contact_timestep / probe.orbital_period,
+    probe = granular_config(sections)
+    return granular_config(dict(sections, run={"orbits": 1000 * probe.contact_timestep / probe.orbital_period,
                                          "output_interval": 200, "checkpoint_interval": 100000}))
 
 
@@ -273,7 +275,7 @@ def test_ring_patch_trajectory_equals_granular(tmp_path, gravity, ranks):
 # ---------------------------------------------------------------- 3. two bodies: the existing scenarios, both styles
 
 def paper_config(restitution, model="none", strength=0.0):
-    return from_dict({"contact": {"restitution_n": restitution, "restitution_t": restitution},
+    return granular_config({"contact": {"restitution_n": restitution, "restitution_t": restitution},
                       "cohesion": {"model": model, "strength": strength}, "gravity": {"enabled": False}})
 
 
@@ -354,7 +356,7 @@ def test_bridge_force_and_energy_for_unequal_radii():
 @pytest.mark.parametrize("mode", ["rolling", "twisting"])
 def test_relative_spin_decays_at_the_limiting_torque(mode):
     """A pressed (10 N), counter-spinning pair: the same spins as granular, decaying at 2 M_max / I."""
-    config = from_dict({"gravity": {"enabled": False}})
+    config = granular_config({"gravity": {"enabled": False}})
     c = config.contact
     inertia = 0.4 * config.particle_mass * config.particles.radius**2
     beta_r = c.beta * 2 * 0.5
@@ -402,7 +404,7 @@ def test_restart_restores_the_contact_history(tmp_path):
     into a new LAMMPS with pair_style/pair_coeff re-issued (as ringlmp resumes), 150 more steps, equals the same
     commands in one LAMMPS (to round-off: read_restart wraps positions into the box). A restart written by pair granular continues under ring/contact as under granular. Negative
     control: through write_data (which keeps no history) the run ends visibly elsewhere."""
-    config = from_dict({"gravity": {"enabled": False}})
+    config = granular_config({"gravity": {"enabled": False}})
     fused = fused_contact_commands(config)
     granular = contact_commands(config)
     n = write_packing(tmp_path / "packing.data")

@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 
 from lammps_two_body import new_lammps
-from ringlmp.config import from_dict
-from ringlmp.deck import contact_commands
+from granular_law import granular_config
+from ringlmp.contacts.granular import granular_commands as contact_commands
 
 GRAVITY = 5e-4  # m s^-2
 TUBE_RADIUS = 15.0  # m
@@ -69,7 +69,7 @@ def flank_angle(centres: np.ndarray, tops: np.ndarray) -> float:
 
 def heap(rotational: bool = True, seed: int = 3) -> Heap:
     """Build a heap by lifting a filled tube; rotational=False drops rolling and twisting resistance."""
-    config = from_dict({"gravity": {"enabled": False}})
+    config = granular_config({"gravity": {"enabled": False}})
     commands = contact_commands(config)
     lines = commands.lines()
     if not rotational:

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from lammps_two_body import Body, run_bodies
-from ringlmp.config import from_dict
-from ringlmp.deck import contact_commands
+from granular_law import granular_config
+from ringlmp.contacts.granular import granular_commands as contact_commands
 
 INNER = 4
 
@@ -25,7 +25,7 @@ def relative_difference(a, b):
 @pytest.mark.parametrize("model", ["none", "bridge"])
 def test_respa_matches_verlet(model):
     cohesion = {"model": model, "strength": 0.5 if model == "bridge" else 0.0}
-    config = from_dict({"contact": {"restitution_n": 0.55, "restitution_t": 0.55}, "cohesion": cohesion,
+    config = granular_config({"contact": {"restitution_n": 0.55, "restitution_t": 0.55}, "cohesion": cohesion,
                         "gravity": {"enabled": False}})
     dt = config.contact_timestep / INNER  # the inner step of the respa run equals the Verlet step
     steps = 4 * 40 * INNER  # several contact times (the pair stays in contact, rolling and sliding)
@@ -39,7 +39,7 @@ def test_respa_matches_verlet(model):
 
 def test_uncompensated_respa_differs():
     """Without dividing by M the tangential and rotational springs are M times too stiff: visibly different."""
-    config = from_dict({"contact": {"restitution_n": 0.55, "restitution_t": 0.55}, "gravity": {"enabled": False}})
+    config = granular_config({"contact": {"restitution_n": 0.55, "restitution_t": 0.55}, "gravity": {"enabled": False}})
     dt = config.contact_timestep / INNER
     steps = 40 * INNER
     verlet = run_bodies(contact_commands(config, 1), oblique_bodies(), dt, steps, record=False)

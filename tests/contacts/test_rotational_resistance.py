@@ -5,15 +5,15 @@ import pytest
 
 import two_body_reference as reference
 from lammps_two_body import Body, run_bodies
-from ringlmp.config import from_dict
-from ringlmp.deck import contact_commands
+from granular_law import granular_config
+from ringlmp.contacts.granular import granular_commands as contact_commands
 
 PRESS = 10.0  # N, external force pressing the pair together
 
 
 @pytest.mark.parametrize("mode", ["rolling", "twisting"])
 def test_relative_spin_decays_at_the_limiting_torque(mode):
-    config = from_dict({"gravity": {"enabled": False}})
+    config = granular_config({"gravity": {"enabled": False}})
     c = config.contact
     mass = config.particle_mass
     inertia = 0.4 * mass * config.particles.radius**2

@@ -11,14 +11,14 @@ import pytest
 
 import two_body_reference as reference
 from lammps_two_body import Body, run_bodies
-from ringlmp import from_dict
-from ringlmp.deck import fused_contact_commands
+from granular_law import granular_config
+from ringlmp.contacts.granular import fused_commands as fused_contact_commands
 
 DENSITY = 1000.0
 
 
 def sizes_config(model="none", strength=0.0, restitution=0.8):
-    return from_dict({"particles": {"radius_min": 0.5, "radius_max": 2.0},
+    return granular_config({"particles": {"radius_min": 0.5, "radius_max": 2.0},
                       "contact": {"restitution_n": restitution, "restitution_t": restitution},
                       "cohesion": {"model": model, "strength": strength}, "gravity": {"enabled": False},
                       "patch": {"size_m": [40.0, 40.0]}})
@@ -37,7 +37,7 @@ def pair_for(config, r_i, r_j):
 
 def test_the_deck_line_is_per_pair_only_for_a_distribution():
     assert fused_contact_commands(sizes_config()).pair_coeffs[0].endswith(" reff")
-    identical = from_dict({"gravity": {"enabled": False}})
+    identical = granular_config({"gravity": {"enabled": False}})
     assert "reff" not in fused_contact_commands(identical).pair_coeffs[0]
 
 

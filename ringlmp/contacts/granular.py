@@ -1,10 +1,11 @@
-"""The numbers of the contact and cohesion model of a ring patch, from a validated Config (no LAMMPS text: the deck
-module writes it).
+"""The granular contact law (contact.law = "granular"): LAMMPS pair granular's sub-models with the paper's
+parameters, the law of ringlmp's runs before the pkdgrav law; its numbers, LAMMPS words and styles.
 
 The paper's soft-sphere model (Lu et al. 2018 Eq. 4; Schwartz et al. 2012; Zhang et al. 2017) maps onto
-``pair_style granular`` sub-models, and its constant-force cohesion (Eqs. 5-6) onto our plugin pair style
-``cohesion/bridge`` (or LAMMPS's native JKR normal model). docs/contact_model.md derives every number below and lists
-where LAMMPS differs from the paper.
+``pair_style granular`` sub-models (hooke + coeff_restitution, linear_history, rolling sds, twisting sds), and its
+constant-force cohesion (Eqs. 5-6) onto our plugin pair style ``cohesion/bridge`` (or LAMMPS's native JKR normal
+model); the plugin pair style ``ring/contact`` computes the same in one loop (the default kernel). contact.pkdgrav_parts
+takes parts of pkdgrav's law one at a time (for attribution). docs/contact_model.md derives every number below.
 """
 
 from __future__ import annotations
@@ -13,7 +14,13 @@ import math
 from dataclasses import dataclass
 
 from ringlmp.config import Config, ConfigError
+from ringlmp.contacts.commands import ContactCommands, coefficient
+from ringlmp.contacts.dashpot import restitution_damping
 from ringlmp.physics.cohesion import binding_energy, bridge_force
+
+STYLES = (("pair", "ring/contact"), ("pair", "granular"), ("pair", "cohesion/bridge"))  # what the law may use
+# the pkdgrav parts that are rules of the ring/contact kernel (the others change numbers only): its keywords
+KERNEL_PARTS = {"sliding": "sliding reset", "limit_springs": "limits hold", "history_transfer": "transfer symmetric"}
 
 # Rotational resistance after Zhang et al. 2017 / Jiang et al. 2015: a contact disc of radius beta r carrying the normal
 # springs (rolling: second moment 1/4) and the tangential springs (twisting: polar moment 1/2, full-slip limit ~2/3).
@@ -29,19 +36,12 @@ TWISTING_DAMPING_FACTOR = 0.5  # C_T,tw = 1/2 C_T (beta R)^2
 TWISTING_LIMIT_FACTOR = 0.65  # M_T,max = 0.65 mu_T beta R |F_N|
 TANGENTIAL_STIFFNESS_RATIO = 2.0 / 7.0  # k_t / k_n (paper Sect. 2.3)
 TANGENTIAL_MASS_RATIO = 2.0 / 7.0  # m_t / m_eff for the contact point of two uniform spheres
+# pkdgrav's parts (contact.pkdgrav_parts): its tangential dashpot from the reduced mass, its rolling limit
+# mu_R beta R_eff |F_N| and twisting limit mu_T beta R_eff mu_s |F_N| (docs/contact_model.md)
+PKDGRAV_ROLLING_LIMIT_FACTOR = 1.0  # M_R,max = mu_R beta R_eff |F_N|: mu_roll = mu_R beta
+PKDGRAV_TWISTING_LIMIT_FACTOR = 1.0  # M_T,max = mu_T beta R_eff mu_s |F_N|
 
 JKR_POISSON = 0.3  # Poisson ratio handed to the JKR model (its stiffness is fixed by matching k_n, below)
-
-
-def restitution_damping(restitution: float, mass: float, stiffness: float) -> float:
-    """Dashpot coefficient that gives restitution e to a linear spring-dashpot contact, kg s^-1.
-
-    eta = sqrt(4 m k / (1 + (pi / ln e)^2)); e = 1 gives 0.
-    """
-    if restitution >= 1.0:
-        return 0.0
-    log_e = math.log(restitution)
-    return math.sqrt(4.0 * mass * stiffness / (1.0 + (math.pi / log_e) ** 2))
 
 
 @dataclass(frozen=True)
@@ -92,13 +92,17 @@ def contact_parameters(config: Config, respa_inner: int = 1) -> ContactParameter
     if isinstance(respa_inner, bool) or not isinstance(respa_inner, int) or respa_inner < 1:
         raise ConfigError(f"respa_inner = {respa_inner!r}: must be an integer >= 1")
     contact = config.contact
+    if contact.law != "granular":
+        raise ConfigError(f"contact.law = {contact.law!r}: these are the numbers of the law 'granular'")
+    parts = contact.pkdgrav_parts
     radius = config.reference_radius  # R; for a size distribution R_max: the numbers below are for the largest pair
     m_eff = config.reduced_mass  # kg, two equal particles
     r_eff = 0.5 * radius  # m
     k_n = config.k_n
     eta_n = restitution_damping(contact.restitution_n, m_eff, k_n)
     k_t = TANGENTIAL_STIFFNESS_RATIO * k_n
-    eta_t = restitution_damping(contact.restitution_t, TANGENTIAL_MASS_RATIO * m_eff, k_t)
+    tangential_mass = m_eff if "tangential_damping" in parts else TANGENTIAL_MASS_RATIO * m_eff
+    eta_t = restitution_damping(contact.restitution_t, tangential_mass, k_t)
     if eta_n > 0.0:
         ratio = eta_t / eta_n
     elif eta_t == 0.0:
@@ -114,9 +118,14 @@ def contact_parameters(config: Config, respa_inner: int = 1) -> ContactParameter
     k_roll = ROLLING_STIFFNESS_FACTOR * disc**2 * k_n
     gamma_roll = ROLLING_DAMPING_FACTOR * disc**2 * eta_n
     mu_roll = ROLLING_LIMIT_FACTOR * disc * contact.mu_r
+    if "rolling_limit" in parts:
+        mu_roll = PKDGRAV_ROLLING_LIMIT_FACTOR * beta * contact.mu_r
     k_twist = TWISTING_STIFFNESS_FACTOR * k_t * (disc * r_eff) ** 2
     gamma_twist = TWISTING_DAMPING_FACTOR * eta_t * (disc * r_eff) ** 2
-    mu_twist = TWISTING_LIMIT_FACTOR * contact.mu_t * disc * r_eff
+    twist_limit_per_length = TWISTING_LIMIT_FACTOR * contact.mu_t * disc  # of R_eff
+    if "twisting_limit" in parts:
+        twist_limit_per_length = PKDGRAV_TWISTING_LIMIT_FACTOR * contact.mu_t * beta * contact.mu_s
+    mu_twist = twist_limit_per_length * r_eff
     cohesion_force = 0.0
     if config.cohesion.model != "none":
         cohesion_force = bridge_force(config.cohesion_strength, beta, radius, radius)
@@ -130,7 +139,7 @@ def contact_parameters(config: Config, respa_inner: int = 1) -> ContactParameter
             gamma_roll_factor=ROLLING_DAMPING_FACTOR * disc**2,
             k_twist_per_area=TWISTING_STIFFNESS_FACTOR * k_t * disc**2 * scale,
             gamma_twist_factor=TWISTING_DAMPING_FACTOR * ratio * disc**2,
-            mu_twist_per_length=TWISTING_LIMIT_FACTOR * contact.mu_t * disc)
+            mu_twist_per_length=twist_limit_per_length)
     return ContactParameters(k_n=k_n, eta_n=eta_n, k_t=k_t * scale, eta_t=eta_t, tangential_damping_ratio=ratio,
                              mu_s=contact.mu_s, k_roll=k_roll * scale, gamma_roll=gamma_roll, mu_roll=mu_roll,
                              k_twist=k_twist * scale, gamma_twist=gamma_twist, mu_twist=mu_twist,
@@ -158,3 +167,82 @@ def jkr_parameters(config: Config) -> tuple[float, float, float, float]:
     eta_n = restitution_damping(config.contact.restitution_n, m_eff, config.k_n)
     damp = eta_n / (m_eff * math.sqrt(r_eff * x_peak))
     return youngs, JKR_POISSON, gamma, damp
+
+
+def granular_commands(config: Config, respa_inner: int = 1, parameters: ContactParameters | None = None
+                      ) -> ContactCommands:
+    """LAMMPS's own ``pair_style granular`` (+ ``cohesion/bridge``) sub-styles and pair_coeff lines for `config`.
+
+    respa_inner: contact steps per LAMMPS step M (1 for Verlet); the history spring stiffnesses are divided by M
+    (see contact_parameters). parameters: the plan's numbers, if already made.
+    """
+    p = parameters or contact_parameters(config, respa_inner)
+    if p.per_pair is not None:
+        raise ConfigError("a size distribution needs run.contact_kernel = 'fused' or 'auto': pair granular takes "
+                          "one pair's rolling damping and twisting law")
+    rules = [part for part in config.contact.pkdgrav_parts if part in KERNEL_PARTS]
+    if rules:
+        raise ConfigError(f"contact.pkdgrav_parts = {list(config.contact.pkdgrav_parts)!r} with run.contact_kernel = "
+                          f"'granular': pair granular has no rule {rules[0]!r}; use run.contact_kernel = 'auto'")
+    contact = config.contact
+    model = config.cohesion.model
+    c = coefficient
+    tangential = f"tangential linear_history {c(p.k_t)} {c(p.tangential_damping_ratio)} {c(p.mu_s)}"
+    rolling = f"rolling sds {c(p.k_roll)} {c(p.gamma_roll)} {c(p.mu_roll)}"
+    twisting = f"twisting sds {c(p.k_twist)} {c(p.gamma_twist)} {c(p.mu_twist)}"
+    if model == "jkr":
+        youngs, poisson, gamma, damp = jkr_parameters(config)
+        normal = f"jkr {c(youngs)} {c(damp)} {c(poisson)} {c(gamma)} damping viscoelastic"
+    else:
+        normal = f"hooke {c(p.k_n)} {c(contact.restitution_n)} damping coeff_restitution"
+    coeffs = [f"* * granular {normal} {tangential} {rolling} {twisting}"]
+    styles = ["granular"]
+    if model == "bridge":
+        styles.append("cohesion/bridge")
+        coeffs.append(f"* * cohesion/bridge {c(config.cohesion_strength)} {c(contact.beta)}")
+    return ContactCommands(styles=tuple(styles), pair_style=" ".join(styles), pair_coeffs=tuple(coeffs),
+                           respa_levels=tuple(1 for _ in styles), requirements=("comm_modify vel yes",),
+                           parameters=p)
+
+
+def fused_commands(config: Config, respa_inner: int = 1, parameters: ContactParameters | None = None
+                   ) -> ContactCommands:
+    """The same contacts as `granular_commands`, as the one plugin pair style ``ring/contact``.
+
+    ``pair_style ring/contact`` computes hooke + coeff_restitution, linear_history, rolling sds, twisting sds and the
+    bridge cohesion of ``granular cohesion/bridge`` in one neighbor loop (plugins/pair_ring_contact.h). Its pair_coeff
+    takes the same numbers as the granular line (history springs already divided by `respa_inner`), then c and beta:
+    ``* * ring/contact kn e kt xt mu kr gr mur ktw gtw mutw c beta``. Without cohesion c = 0. JKR cohesion has no
+    fused form (ConfigError). For a size distribution gr, ktw, gtw and mutw are the per-pair coefficients
+    (PerPairCoefficients) and the line ends in ``reff``. The pkdgrav parts that are rules (KERNEL_PARTS) are
+    pair_style keywords.
+    """
+    model = config.cohesion.model
+    if model not in ("none", "bridge"):
+        raise ConfigError(f"cohesion.model = {model!r}: pair ring/contact has the bridge cohesion only "
+                          "(set run.contact_kernel = \"granular\" for 'jkr')")
+    p = parameters or contact_parameters(config, respa_inner)
+    strength = config.cohesion_strength if model == "bridge" else 0.0
+    rolling_damping, twist = p.gamma_roll, (p.k_twist, p.gamma_twist, p.mu_twist)
+    if p.per_pair is not None:  # a size distribution: ring/contact scales these with each pair's R_eff, eta_n
+        rolling_damping = p.per_pair.gamma_roll_factor
+        twist = (p.per_pair.k_twist_per_area, p.per_pair.gamma_twist_factor, p.per_pair.mu_twist_per_length)
+    numbers = (p.k_n, config.contact.restitution_n, p.k_t, p.tangential_damping_ratio, p.mu_s, p.k_roll,
+               rolling_damping, p.mu_roll, *twist, strength, config.contact.beta)
+    coeff = "* * ring/contact " + " ".join(coefficient(value) for value in numbers)
+    if p.per_pair is not None:
+        coeff += " reff"
+    style = " ".join(["ring/contact"] + [KERNEL_PARTS[part] for part in config.contact.pkdgrav_parts
+                                         if part in KERNEL_PARTS])
+    return ContactCommands(styles=("ring/contact",), pair_style=style, pair_coeffs=(coeff,), respa_levels=(1,),
+                           requirements=("comm_modify vel yes",), parameters=p)
+
+
+def contact_commands(config: Config, respa_inner: int = 1, parameters: ContactParameters | None = None
+                     ) -> ContactCommands:
+    """The granular law's contacts of a run: ring/contact unless run.contact_kernel = "granular" (or "auto" with
+    JKR cohesion, which only pair granular has)."""
+    kernel = config.run.contact_kernel
+    if kernel == "granular" or (kernel == "auto" and config.cohesion.model == "jkr"):
+        return granular_commands(config, respa_inner, parameters)
+    return fused_commands(config, respa_inner, parameters)
