@@ -30,7 +30,9 @@ from ringlmp.physics.sizes import radius_moment
 COHESION_MODELS = ("none", "bridge", "jkr")
 CONTACT_LAWS = ("pkdgrav", "granular")  # pkdgrav's DoDEM (the paper's code), LAMMPS pair granular's sub-models
 # parts of pkdgrav's law the granular law can take one at a time (attribution runs; docs/contact_model.md)
-PKDGRAV_PARTS = ("sliding", "tangential_damping", "rolling_limit", "twisting_limit", "limit_springs", "history_transfer")
+PKDGRAV_PARTS = ("sliding", "tangential_damping", "rolling_limit", "twisting_limit", "limit_springs",
+                 "history_transfer")
+KERNEL_RULE_PARTS = ("sliding", "limit_springs", "history_transfer")  # rules of pair ring/contact, not numbers
 CONTACT_KERNELS = ("auto", "fused", "granular")  # the same forces (ring/contact = granular + cohesion/bridge)
 PACKING_LIMIT_TAU = 10.0  # largest dynamical optical depth accepted (a multi-layer, very dense ring)
 MAX_INITIAL_FILLING = 0.3  # largest volume fraction of the initial layer the jittered-lattice placement fills
@@ -375,6 +377,9 @@ class Physics:
         if self.cohesion.model == "none" and self.cohesion.strength != 0.0:
             raise ConfigError(f"cohesion.strength = {self.cohesion.strength:g} with cohesion.model = 'none': "
                               "choose model 'bridge' or 'jkr', or set strength = 0")
+        if self.contact.law == "pkdgrav" and self.cohesion.model == "jkr":
+            raise ConfigError("cohesion.model = 'jkr' with contact.law = 'pkdgrav': pkdgrav's law has the paper's "
+                              "bridge cohesion only; use cohesion.model = 'bridge' (or contact.law = 'granular')")
         if self.particles.polydisperse and self.cohesion.model == "jkr":
             raise ConfigError("cohesion.model = 'jkr' with a size distribution (particles.radius_min/radius_max): "
                               "the JKR path (pair granular) has the rolling and twisting laws of one pair only; use "
@@ -497,11 +502,13 @@ class Physics:
 
     @property
     def collision_speed_scale(self) -> float:
-        """The largest impact speed the contacts must hold, m/s: max(contact.v_max, the initial dispersion, the
-        shear across one diameter SHEAR_RATE Omega 2R, at which neighbours meet even in a cold layer)."""
+        """The largest impact speed the contacts must hold, m/s: max(contact.v_max, the initial dispersion (the
+        Gaussian's sigma or the uniform start's half width per axis), the shear across one diameter
+        SHEAR_RATE Omega 2R, at which neighbours meet even in a cold layer)."""
         shear_impact = SHEAR_RATE * self.omega_orbit * 2.0 * self.reference_radius
-        return max(self.contact.v_max, self.patch.velocity_dispersion * self.omega_orbit * self.reference_radius,
-                   shear_impact)
+        spread = (self.patch.velocity_half_width if self.patch.velocity_distribution == "uniform"
+                  else self.patch.velocity_dispersion)
+        return max(self.contact.v_max, spread * self.omega_orbit * self.reference_radius, shear_impact)
 
     @property
     def k_n(self) -> float:
@@ -588,6 +595,15 @@ class Config:
             raise ConfigError("run.contact_kernel = 'granular' with a size distribution: pair granular takes the "
                               "rolling damping and twisting coefficients of one pair, not per R_eff; use 'fused' or "
                               "'auto' (pair ring/contact computes them per pair)")
+        contact = self.physics.contact
+        if self.run.contact_kernel == "granular" and contact.law == "pkdgrav":
+            raise ConfigError("run.contact_kernel = 'granular' with contact.law = 'pkdgrav': LAMMPS's pair granular "
+                              "cannot compute pkdgrav's law; use run.contact_kernel = 'auto' (or contact.law = "
+                              "'granular')")
+        rules = [part for part in contact.pkdgrav_parts if part in KERNEL_RULE_PARTS]
+        if self.run.contact_kernel == "granular" and rules:
+            raise ConfigError(f"contact.pkdgrav_parts = {list(contact.pkdgrav_parts)!r} with run.contact_kernel = "
+                              f"'granular': pair granular has no rule {rules[0]!r}; use run.contact_kernel = 'auto'")
         if self.run.timestep != "auto":
             duration = self.physics.contact_duration
             if float(self.run.timestep) > duration / MIN_STEPS_PER_CONTACT:

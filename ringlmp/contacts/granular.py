@@ -19,7 +19,8 @@ from ringlmp.contacts.dashpot import restitution_damping
 from ringlmp.physics.cohesion import binding_energy, bridge_force
 
 STYLES = (("pair", "ring/contact"), ("pair", "granular"), ("pair", "cohesion/bridge"))  # what the law may use
-# the pkdgrav parts that are rules of the ring/contact kernel (the others change numbers only): its keywords
+# the pkdgrav parts that are rules of the ring/contact kernel (config.KERNEL_RULE_PARTS; the others change numbers
+# only): their pair_style keywords
 KERNEL_PARTS = {"sliding": "sliding reset", "limit_springs": "limits hold", "history_transfer": "transfer symmetric"}
 
 # Rotational resistance after Zhang et al. 2017 / Jiang et al. 2015: a contact disc of radius beta r carrying the normal
@@ -182,8 +183,8 @@ def granular_commands(config: Config, respa_inner: int = 1, parameters: ContactP
                           "one pair's rolling damping and twisting law")
     rules = [part for part in config.contact.pkdgrav_parts if part in KERNEL_PARTS]
     if rules:
-        raise ConfigError(f"contact.pkdgrav_parts = {list(config.contact.pkdgrav_parts)!r} with run.contact_kernel = "
-                          f"'granular': pair granular has no rule {rules[0]!r}; use run.contact_kernel = 'auto'")
+        raise ConfigError(f"contact.pkdgrav_parts = {list(config.contact.pkdgrav_parts)!r}: pair granular has no rule "
+                          f"{rules[0]!r}; use pair ring/contact (run.contact_kernel = 'auto')")
     contact = config.contact
     model = config.cohesion.model
     c = coefficient

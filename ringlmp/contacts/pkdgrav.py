@@ -52,9 +52,6 @@ def contact_parameters(config: Config, respa_inner: int = 1) -> PkdgravParameter
     contact = config.contact
     if contact.law != "pkdgrav":
         raise ConfigError(f"contact.law = {contact.law!r}: these are the numbers of the law 'pkdgrav'")
-    if config.cohesion.model == "jkr":
-        raise ConfigError("cohesion.model = 'jkr' with contact.law = 'pkdgrav': pkdgrav's law has the paper's bridge "
-                          "cohesion only; use cohesion.model = 'bridge' (or contact.law = 'granular' for JKR)")
     k_n = config.k_n
     k_t = TANGENTIAL_STIFFNESS_RATIO * k_n
     m_eff = config.reduced_mass
@@ -69,10 +66,8 @@ def contact_parameters(config: Config, respa_inner: int = 1) -> PkdgravParameter
 def contact_commands(config: Config, respa_inner: int = 1, parameters: PkdgravParameters | None = None
                      ) -> ContactCommands:
     """``pair_style ring/contact pkdgrav [inner M]`` and ``pair_coeff * * ring/contact kn kt en et mu_s mu_r mu_t
-    beta c``. run.contact_kernel 'granular' (LAMMPS's pair granular) cannot compute this law (ConfigError)."""
-    if config.run.contact_kernel == "granular":
-        raise ConfigError("run.contact_kernel = 'granular' with contact.law = 'pkdgrav': pair granular cannot compute "
-                          "pkdgrav's law; use run.contact_kernel = 'auto' (or contact.law = 'granular')")
+    beta c`` (Config refuses run.contact_kernel = 'granular' with this law: LAMMPS's pair granular cannot compute
+    it)."""
     p = parameters or contact_parameters(config, respa_inner)
     numbers = (p.k_n, p.k_t, p.restitution_n, p.restitution_t, p.mu_s, p.mu_r, p.mu_t, p.beta, p.cohesion_strength)
     style = "ring/contact pkdgrav" + (f" inner {p.respa_inner}" if p.respa_inner > 1 else "")

@@ -51,7 +51,9 @@ def test_hash_is_stable_and_ignores_run_control_and_spelling():
     assert statepoint_id(config) == campaign({}).statepoints[0].id
     # Pinned: the id hashes the whole statepoint since 0.1 (docs/campaign.md); a change of it (a new physics field
     # or a changed default) gives new run directories, which is intended for changed physics.
-    assert statepoint_id(config) == "1071cea2e306"
+    assert statepoint_id(config) == "9b2c6b541cfa"
+    # the granular contact law's statepoints keep the ids they had before contact.law existed
+    assert statepoint_id(from_dict({**BASE, "contact": {"law": "granular"}})) == "1071cea2e306"
     # the id folders had before (non-default fields only) stays computable, for migrating those folders
     assert legacy_statepoint_id(config) == "df89b7a42dc1"
 
