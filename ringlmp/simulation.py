@@ -31,6 +31,7 @@ from ringlmp.io.h5md import TrajectoryError
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import hill_box_edges, lammps_to_hill, wrap_into_patch
 from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
+from ringlmp.parked_run import expand as expand_parked_checkpoint
 from ringlmp.plan import RunPlan, make_plan
 from ringlmp.progress import Progress
 from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,
@@ -282,6 +283,7 @@ class Simulation:
         """Advance until LAMMPS step `target_step` (see run)."""
         self._refuse_if_closed()
         if self.resume and not self.worker and self.lmp is None:
+            expand_parked_checkpoint(self.out_dir)  # a parked folder (committed resume state) goes on from it
             self._set_aside_unreadable_checkpoints()
         if self.config.run.ranks > 1 and not self.worker:
             return self._run_under_mpiexec(target_step)

@@ -73,7 +73,7 @@ def run_local(campaign: Campaign, max_cores: int | None = None, retry_failed: bo
                         continue
                     verb = "resuming" if run.state == "killed" else "starting"
                     log(f"ringlmp sweep: {verb} {run.statepoint.id} ({run.statepoint.values}, {ranks} ranks)")
-                    running[store.launch(run, python, "local")] = run
+                    running[store.launch(run, python, "local", executor_pid=os.getpid())] = run
                     used += ranks
             time.sleep(POLL_SECONDS)
             for process, run in list(running.items()):

@@ -1,5 +1,7 @@
-"""`ringlmp sweep [run|status|report] CAMPAIGN.toml | --preset NAME`; `sweep report A.toml B.toml --out DIR` reports
-several campaigns together (status imports neither MDAnalysis nor matplotlib)."""
+"""`ringlmp sweep [run|status|report|park] CAMPAIGN.toml | --preset NAME`; `sweep report A.toml B.toml --out DIR`
+reports several campaigns together (status imports neither MDAnalysis nor matplotlib); `sweep park` stops the
+campaign's runs at their checkpoints and writes their resume states where git keeps them, `sweep run` takes them
+back first (ringlmp.campaign.parking)."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ from pathlib import Path
 
 from ringlmp.cli import subcommand
 
-ACTIONS = ("run", "status", "report")
+ACTIONS = ("run", "status", "report", "park")
 
 
 def _campaign(args):
@@ -63,12 +65,21 @@ def _cmd_sweep(args) -> int:
                             f"ringlmp sweep {action} takes one CAMPAIGN.toml (report takes several)")
     if args.out is not None and action != "report":
         raise CampaignError("--out is an option of `ringlmp sweep report`")
+    if args.parked is not None and action not in ("run", "park"):
+        raise CampaignError("--parked is an option of `ringlmp sweep run` and `ringlmp sweep park`")
     if action == "report":
         return _report(args, words)
     args.campaign = words[0] if words else None
     campaign = _campaign(args)
     if action == "status":
         return _status(campaign, args.executor)
+    from ringlmp.campaign import parking
+    parked = None if args.parked is None else Path(args.parked).resolve()
+    if action == "park":
+        parking.park(campaign, parked)
+        return 0
+    store.prepare(campaign)
+    parking.unpark(campaign, parked)
     print(presets.describe_estimate(campaign, presets.estimate_cost(campaign)))
     if args.executor == "slurm":
         from ringlmp.campaign.slurm import submit
@@ -106,15 +117,20 @@ def _report(args, words) -> int:
     return 0
 
 
-@subcommand("sweep", help="run a campaign of statepoints (sweep [run|status|report] CAMPAIGN.toml)")
+@subcommand("sweep", help="run a campaign of statepoints (sweep [run|status|report|park] CAMPAIGN.toml)")
 def _configure_sweep(sweep) -> None:
     sweep.description = ("Expand a campaign file (base config + swept keys) into one run directory per statepoint; run "
                     "them locally or as a Slurm job array; re-running the same command resumes (finished runs are "
-                    "skipped, killed ones resumed from their checkpoints). See docs/campaign.md.")
-    sweep.add_argument("words", nargs="*", metavar="[run|status|report] CAMPAIGN.toml",
+                    "skipped, killed ones resumed from their checkpoints); `park` stops the runs at their checkpoints and "
+                    "writes their resume states to commit, which `run` takes back on another machine. See "
+                    "docs/campaign.md.")
+    sweep.add_argument("words", nargs="*", metavar="[run|status|report|park] CAMPAIGN.toml",
                        help="action (default run) and the campaign file (report: one or more)")
     sweep.add_argument("--preset", help="a shipped campaign instead of a file: paper or mini")
     sweep.add_argument("--dir", help="campaign directory (default: campaign.directory of the file, or ./PRESET)")
+    sweep.add_argument("--parked", metavar="DIR",
+                       help="where the campaign's parked resume states are (park: written; run: taken back first); "
+                            "default: parked/<campaign name> beside the campaign file")
     sweep.add_argument("--executor", choices=("local", "slurm"), default="local",
                        help="local subprocesses (default) or a Slurm job array")
     sweep.add_argument("--max-cores", type=int, help="local core budget (default: os.cpu_count())")

@@ -2,9 +2,9 @@
 and the styles it needs: ``pkdgrav`` (pkdgrav's DoDEM, the law of the paper's runs; the default) and ``granular``
 (LAMMPS pair granular's sub-models, ringlmp's law before it). docs/contact_model.md has both laws line by line.
 
-Adding a law: a module here with STYLES, contact_parameters(config, respa_inner) and contact_commands(config,
-respa_inner, parameters), its name in config.CONTACT_LAWS and LAWS below, its branch in plugins/pair_ring_contact.cpp,
-and its tests.
+Adding a law: a module here with contact_parameters(config, respa_inner) and contact_commands(config, respa_inner,
+parameters) (the commands name the pair styles they need), its name in config.CONTACT_LAWS and in LAWS below, its
+branch in plugins/pair_ring_contact.cpp, and its tests.
 """
 
 from __future__ import annotations

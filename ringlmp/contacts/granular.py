@@ -18,7 +18,6 @@ from ringlmp.contacts.commands import ContactCommands, coefficient
 from ringlmp.contacts.dashpot import restitution_damping
 from ringlmp.physics.cohesion import binding_energy, bridge_force
 
-STYLES = (("pair", "ring/contact"), ("pair", "granular"), ("pair", "cohesion/bridge"))  # what the law may use
 # the pkdgrav parts that are rules of the ring/contact kernel (config.KERNEL_RULE_PARTS; the others change numbers
 # only): their pair_style keywords
 KERNEL_PARTS = {"sliding": "sliding reset", "limit_springs": "limits hold", "history_transfer": "transfer symmetric"}

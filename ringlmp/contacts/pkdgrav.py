@@ -16,7 +16,6 @@ from ringlmp.contacts.commands import ContactCommands, coefficient
 from ringlmp.contacts.dashpot import restitution_damping
 from ringlmp.physics.cohesion import binding_energy
 
-STYLES = (("pair", "ring/contact"),)
 TANGENTIAL_STIFFNESS_RATIO = 2.0 / 7.0  # k_t / k_n (paper Sect. 2.3)
 
 

@@ -1,4 +1,7 @@
-"""Cohesion: capture speed, binding energy and static pull-off, LAMMPS against the reference and against F_C."""
+"""Cohesion: capture speed, binding energy and static pull-off, LAMMPS against the reference and against F_C.
+
+The normal law and the bridge cohesion are the same in both contact laws, so these run for both (JKR: granular only).
+"""
 
 import math
 
@@ -7,15 +10,15 @@ import pytest
 
 import two_body_reference as reference
 from lammps_two_body import Body, run_bodies
-from granular_law import granular_config
-from ringlmp.contacts.granular import granular_commands as contact_commands
+from granular_law import law_commands, law_config
+from ringlmp.config import CONTACT_LAWS
 
 STRENGTH = 2.0  # Pa: near the paper's transition, v_esc ~ Omega R
 
 
-def make_config(restitution, model="bridge", strength=STRENGTH):
-    return granular_config({"contact": {"restitution_n": restitution, "restitution_t": restitution},
-                      "cohesion": {"model": model, "strength": strength}, "gravity": {"enabled": False}})
+def make_config(restitution, model="bridge", strength=STRENGTH, law="granular"):
+    return law_config({"contact": {"restitution_n": restitution, "restitution_t": restitution},
+                       "cohesion": {"model": model, "strength": strength}, "gravity": {"enabled": False}}, law)
 
 
 def reference_pair(config):
@@ -39,14 +42,15 @@ def bisect(predicate, low, high, rel_tol=2e-3):
     return 0.5 * (low + high)
 
 
+@pytest.mark.parametrize("law", CONTACT_LAWS)
 @pytest.mark.parametrize("restitution, step_fraction", [(0.8, 1.0), (0.55, 0.5)])
-def test_capture_speed_matches_reference(restitution, step_fraction):
+def test_capture_speed_matches_reference(restitution, step_fraction, law):
     """Head-on impacts: the speed below which the pair stays bound, averaged over impact phase, within 2%.
 
     (e = 0.55 at the auto step is +1.9%, first order in the step; checked here at half the step.)
     """
-    config = make_config(restitution)
-    commands = contact_commands(config)
+    config = make_config(restitution, law=law)
+    commands = law_commands(config)
     dt = config.contact_timestep * step_fraction
     v_reference = reference.capture_speed(reference_pair(config), 1e-6, 1e-2)
 
@@ -59,10 +63,11 @@ def test_capture_speed_matches_reference(restitution, step_fraction):
     assert np.mean(speeds) == pytest.approx(v_reference, rel=0.02)
 
 
-def test_undamped_escape_speed_is_binding_energy():
+@pytest.mark.parametrize("law", CONTACT_LAWS)
+def test_undamped_escape_speed_is_binding_energy(law):
     """Without damping a pair resting at the bottom of the well escapes iff m_eff u^2 / 2 > F_C^2 / (2 k_n)."""
-    config = make_config(1.0)
-    commands = contact_commands(config)
+    config = make_config(1.0, law=law)
+    commands = law_commands(config)
     f_c = commands.parameters.cohesion_force
     m_eff = 0.5 * config.particle_mass
     v_escape = f_c / math.sqrt(config.k_n * m_eff)
@@ -84,7 +89,7 @@ def test_undamped_escape_speed_is_binding_energy():
 
 def pull_apart(config, force):
     """Settle a touching pair, ramp an equal and opposite separating force to `force`, hold; True if still bound."""
-    commands = contact_commands(config)
+    commands = law_commands(config)
     f_c = commands.parameters.cohesion_force
     half = 1.0 - 0.5 * f_c / config.k_n
     ramp = 1500
@@ -94,26 +99,27 @@ def pull_apart(config, force):
                        ramp_start=settle)
 
 
-@pytest.mark.parametrize("model", ["bridge", "jkr"])
-def test_static_pull_off(model):
+@pytest.mark.parametrize("law, model", [("granular", "bridge"), ("granular", "jkr"), ("pkdgrav", "bridge")])
+def test_static_pull_off(law, model):
     """A separating force 2% below F_C keeps the pair together, 2% above it separates them (JKR: 3 pi gamma R_eff)."""
     margin = 0.02
-    config = make_config(0.55, model=model)
-    f_c = contact_commands(make_config(0.55)).parameters.cohesion_force
+    config = make_config(0.55, model=model, law=law)
+    f_c = law_commands(make_config(0.55, law=law)).parameters.cohesion_force
     assert pull_apart(config, (1 - margin) * f_c)
     assert not pull_apart(config, (1 + margin) * f_c)
 
 
-def test_bridge_force_and_energy_for_unequal_radii():
+@pytest.mark.parametrize("law", CONTACT_LAWS)
+def test_bridge_force_and_energy_for_unequal_radii(law):
     """F_C = c 4 (beta R_eff)^2 for any radii, attractive; pair energy -F_C x."""
-    config = make_config(0.8)
-    commands = contact_commands(config)
+    config = make_config(0.8, law=law)
+    commands = law_commands(config)
     r_i, r_j, overlap = 1.0, 0.4, 0.003
     bodies = [Body((0.0, 0.0, 0.0), radius=r_i), Body((r_i + r_j - overlap, 0.0, 0.0), radius=r_j)]
     trajectory = run_bodies(commands, bodies, config.contact_timestep, 0, record=False)
     r_eff = r_i * r_j / (r_i + r_j)
     f_c = STRENGTH * 4 * (0.5 * r_eff) ** 2
-    f_spring = config.k_n * overlap  # repulsive Hookean part from pair granular
+    f_spring = config.k_n * overlap  # repulsive Hookean part
     assert trajectory.energy[0] == pytest.approx(-f_c * overlap, rel=1e-9)
     assert trajectory.force[0, 0, 0] == pytest.approx(-(f_spring - f_c), rel=1e-9)
     assert trajectory.force[0, 1, 0] == pytest.approx(f_spring - f_c, rel=1e-9)

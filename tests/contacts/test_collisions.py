@@ -1,20 +1,25 @@
-"""Head-on and oblique two-body collisions in LAMMPS against the independent reference integrator."""
+"""Head-on and oblique two-body collisions in LAMMPS against the independent reference integrator.
+
+Head-on collisions feel the normal law only, the same in both contact laws, so they run for both; oblique ones run
+for the granular law, whose tangential, rolling and twisting laws the reference has (test_pkdgrav_law.py checks the
+pkdgrav law's against its own transcription of pkdgrav).
+"""
 
 import numpy as np
 import pytest
 
 import two_body_reference as reference
 from lammps_two_body import Body, oblique_start, run_bodies
-from granular_law import granular_config
-from ringlmp.contacts.granular import granular_commands as contact_commands
+from granular_law import law_commands, law_config
+from ringlmp.config import CONTACT_LAWS
 
 SPEEDS = (0.001, 0.003, 0.01)  # relative impact speeds, m/s (v_max = 0.01 for k_n = "auto")
 PHASES = np.linspace(0.02, 0.98, 9)  # where in a timestep contact begins
 
 
-def make_config(restitution):
-    return granular_config({"contact": {"restitution_n": restitution, "restitution_t": restitution},
-                      "gravity": {"enabled": False}})
+def make_config(restitution, law="granular"):
+    return law_config({"contact": {"restitution_n": restitution, "restitution_t": restitution},
+                       "gravity": {"enabled": False}}, law)
 
 
 def reference_pair(config):
@@ -28,16 +33,17 @@ def head_on_lammps(config, speed, phase, timestep):
     bodies = [Body((-1.0 - gap / 2, 0.0, 0.0), (speed / 2, 0.0, 0.0)),
               Body((1.0 + gap / 2, 0.0, 0.0), (-speed / 2, 0.0, 0.0))]
     steps = int(round(45 * config.contact_duration / 30 / timestep))
-    trajectory = run_bodies(contact_commands(config), bodies, timestep, steps)
+    trajectory = run_bodies(law_commands(config), bodies, timestep, steps)
     overlap = trajectory.overlap()
     restitution = (trajectory.v[-1, 1, 0] - trajectory.v[-1, 0, 0]) / speed
     return restitution, int((overlap > 0).sum()), overlap.max()
 
 
+@pytest.mark.parametrize("law", CONTACT_LAWS)
 @pytest.mark.parametrize("restitution", [0.8, 0.55])
 @pytest.mark.parametrize("speed", SPEEDS)
-def test_head_on_restitution_duration_and_overlap(restitution, speed):
-    config = make_config(restitution)
+def test_head_on_restitution_duration_and_overlap(restitution, speed, law):
+    config = make_config(restitution, law)
     exact = reference.head_on(reference_pair(config), speed)
     assert exact.restitution == pytest.approx(restitution, rel=1e-6)
     results = np.array([head_on_lammps(config, speed, phase, config.contact_timestep) for phase in PHASES])
@@ -56,10 +62,11 @@ def test_head_on_restitution_duration_and_overlap(restitution, speed):
     assert np.all(np.abs(results[:, 2] / exact.peak_overlap - 1) < 0.035)
 
 
+@pytest.mark.parametrize("law", CONTACT_LAWS)
 @pytest.mark.parametrize("restitution", [0.8, 0.55])
-def test_single_collisions_converge_with_the_step(restitution):
+def test_single_collisions_converge_with_the_step(restitution, law):
     """At a quarter of the auto step every single collision's restitution is within 1%."""
-    config = make_config(restitution)
+    config = make_config(restitution, law)
     results = [head_on_lammps(config, 0.003, phase, config.contact_timestep / 4)[0] for phase in PHASES[::2]]
     assert np.all(np.abs(np.array(results) / restitution - 1) < 0.01)
 
@@ -72,8 +79,8 @@ def test_oblique_frictional_collision(restitution, angle_deg):
     angle = np.radians(angle_deg)
     x0, v0, w0 = oblique_start(angle_deg, dt)
     steps = 50
-    trajectory = run_bodies(contact_commands(config), [Body(tuple(x0[0]), tuple(v0[0]), tuple(w0[0])),
-                                                       Body(tuple(x0[1]), tuple(v0[1]), tuple(w0[1]))],
+    trajectory = run_bodies(law_commands(config), [Body(tuple(x0[0]), tuple(v0[0]), tuple(w0[0])),
+                                                   Body(tuple(x0[1]), tuple(v0[1]), tuple(w0[1]))],
                             dt, steps, record=False)
     state, _ = reference.integrate(reference_pair(config), reference.State(x0, v0, w0), steps * dt, dt / 100)
     tangent = np.array([-np.sin(angle), np.cos(angle), 0.0])

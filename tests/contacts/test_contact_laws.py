@@ -10,7 +10,7 @@ import pytest
 
 from lammps_two_body import Body, run_bodies
 from ringlmp import contacts, from_dict
-from ringlmp.config import PKDGRAV_PARTS, ConfigError
+from ringlmp.config import CONTACT_LAWS, PKDGRAV_PARTS, ConfigError
 from ringlmp.contacts import granular
 from ringlmp.statepoint import statepoint_id
 
@@ -22,6 +22,12 @@ def config_with(law: str, parts=(), **run):
 
 
 # ---------------------------------------------------------------- the config
+
+def test_every_law_of_the_config_has_its_module():
+    assert set(contacts.LAWS) == set(CONTACT_LAWS)
+    for name, module in contacts.LAWS.items():
+        commands = module.contact_commands(config_with(name))
+        assert commands.styles and commands.pair_coeffs and commands.parameters.k_n > 0
 
 @pytest.mark.parametrize("contact, run, words", [
     ({"law": "dodem"}, {}, ["contact.law", "'pkdgrav'", "'granular'"]),

@@ -7,8 +7,12 @@ of the grains' flow speed sqrt(g d)), the heap settles, and the flank slope is f
 speeds near 3 v_max and the static overlap at the bottom below 1% of R with k_n = "auto". docs/contact_model.md
 records why the earlier column-collapse version measured 9 degrees (a test artefact) and what this one measures.
 
-Run: python -m pytest -m slow tests/contacts/test_repose_validation.py (about 2 minutes on one core), or run this file
-directly: python tests/contacts/test_repose_validation.py [--no-rotational] [--seed N]
+Both contact laws build the heap (contact.law "granular" and "pkdgrav"); without rotational resistance the granular
+law's rolling and twisting sub-models are dropped, the pkdgrav law gets mu_r = mu_t = 0 (no rolling or twisting torque).
+
+Run: python -m pytest -m slow tests/contacts/test_repose_validation.py (about 1 minute per heap on one core), or run
+this file directly: python tests/contacts/test_repose_validation.py [--law granular|pkdgrav] [--no-rotational]
+[--seed N]
 """
 
 from __future__ import annotations
@@ -22,8 +26,8 @@ import numpy as np
 import pytest
 
 from lammps_two_body import new_lammps
-from granular_law import granular_config
-from ringlmp.contacts.granular import granular_commands as contact_commands
+from granular_law import law_commands, law_config
+from ringlmp.config import CONTACT_LAWS
 
 GRAVITY = 5e-4  # m s^-2
 TUBE_RADIUS = 15.0  # m
@@ -67,12 +71,16 @@ def flank_angle(centres: np.ndarray, tops: np.ndarray) -> float:
     return math.degrees(math.atan(slope))
 
 
-def heap(rotational: bool = True, seed: int = 3) -> Heap:
-    """Build a heap by lifting a filled tube; rotational=False drops rolling and twisting resistance."""
-    config = granular_config({"gravity": {"enabled": False}})
-    commands = contact_commands(config)
+def heap(law: str, rotational: bool = True, seed: int = 3) -> Heap:
+    """Build a heap of contact law `law` by lifting a filled tube; rotational=False drops rolling and twisting
+    resistance."""
+    sections = {"gravity": {"enabled": False}}
+    if law == "pkdgrav" and not rotational:
+        sections["contact"] = {"mu_r": 0.0, "mu_t": 0.0}
+    config = law_config(sections, law)
+    commands = law_commands(config)
     lines = commands.lines()
-    if not rotational:
+    if law == "granular" and not rotational:
         lines = [re.sub(r" (rolling|twisting) sds \S+ \S+ \S+", "", line) for line in lines]
     p = commands.parameters
     fill_top = SPACING * (LAYERS + 0.5) + 2.0  # m
@@ -137,20 +145,29 @@ def _check_valid(result: Heap) -> None:
 
 
 @pytest.mark.slow
-def test_heap_without_rotational_resistance_near_21_degrees():
-    """Frictional spheres (mu_s = 1) without rolling resistance: ~20-22 degrees; checks the test itself."""
-    result = heap(rotational=False)
+@pytest.mark.parametrize("law", CONTACT_LAWS)
+def test_heap_without_rotational_resistance_near_21_degrees(law):
+    """Frictional spheres (mu_s = 1) without rolling resistance: ~20-22 degrees; checks the test itself.
+
+    Measured (seeds 3, 7): granular 21.3, 19.4 degrees; pkdgrav 20.6, 20.3 degrees.
+    """
+    result = heap(law, rotational=False)
     _check_valid(result)
     assert 18.0 <= result.angle <= 26.0, result
 
 
 @pytest.mark.slow
-def test_angle_of_repose_near_30_degrees():
-    result = heap()
+@pytest.mark.parametrize("law", CONTACT_LAWS)
+def test_angle_of_repose_near_30_degrees(law):
+    """The paper's parameters: ~30 degrees. Measured (seeds 3, 7, 11, 19): granular 27.1, 31.7, 29.9, 29.1 degrees
+    (mean 29.4); pkdgrav 32.4, 27.4, 27.2, 32.8 degrees (mean 29.9). One heap scatters by +-3 degrees with the seed.
+    """
+    result = heap(law)
     _check_valid(result)
     assert 26.0 <= result.angle <= 34.0, result
 
 
 if __name__ == "__main__":
     seed = int(sys.argv[sys.argv.index("--seed") + 1]) if "--seed" in sys.argv else 3
-    print(heap(rotational="--no-rotational" not in sys.argv, seed=seed))
+    law = sys.argv[sys.argv.index("--law") + 1] if "--law" in sys.argv else "pkdgrav"
+    print(heap(law, rotational="--no-rotational" not in sys.argv, seed=seed))

@@ -75,11 +75,11 @@ def test_translational_part_is_the_kinetic_tensor_of_the_frames_velocities(tmp_p
     assert np.all(frames["viscosity_gravitational"][1:] == 0.0)  # no gravity: exactly zero, not unknown
 
 
-@pytest.mark.parametrize("kernel", ["fused", "granular"])
-def test_collisional_part_is_the_contact_virial_of_the_frames_positions(tmp_path, kernel):
+@pytest.mark.parametrize("law, kernel", [("pkdgrav", "fused"), ("granular", "fused"), ("granular", "granular")])
+def test_collisional_part_is_the_contact_virial_of_the_frames_positions(tmp_path, law, kernel):
     # elastic, frictionless: the contact force is k_n delta n exactly, a function of the positions alone
     config = hot_patch(120, contact={"restitution_n": 1.0, "restitution_t": 1.0, "mu_s": 0.0, "mu_r": 0.0,
-                                    "mu_t": 0.0}, run={"contact_kernel": kernel})
+                                    "mu_t": 0.0, "law": law}, run={"contact_kernel": kernel})
     frames = run_frames(config, tmp_path / "run")
     area = 30.0 * 30.0
     contacts_seen = 0
@@ -101,7 +101,8 @@ def test_fused_and_granular_kernels_give_the_same_collisional_stress(tmp_path):
     """With friction, rolling and twisting (default contacts) the two kernels compute the same forces. The fused
     one sums all 9 components dx_a F_b itself; granular's LAMMPS virial holds 6 (xx yy zz, dX F_Y, dX F_Z, dY F_Z
     in LAMMPS axes: the upper triangle, separation first), mirrored into the lower one."""
-    results = {kernel: run_frames(hot_patch(120, run={"contact_kernel": kernel}), tmp_path / kernel)
+    results = {kernel: run_frames(hot_patch(120, contact={"law": "granular"}, run={"contact_kernel": kernel}),
+                                  tmp_path / kernel)
                for kernel in ("fused", "granular")}
     to_hill = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # x = -Y, y = X, z = Z
     lammps = {kernel: to_hill.T @ frames["pressure_collisional"][1:] @ to_hill for kernel, frames in results.items()}

@@ -1,0 +1,98 @@
+"""Parking a campaign between machines: its unfinished runs stopped at their last checkpoint and their resume
+states (ringlmp.parked_run) written where git keeps them, and taken back into the run directories on the next
+machine before `ringlmp sweep` goes on. A parked state holds one checkpoint per run (the newest replaces the older),
+so what a session adds to the repository is about one compressed checkpoint per unfinished run.
+
+The parked states of a campaign file CAMPAIGN.toml live in parked/<campaign name>/<statepoint id>/ beside it, or
+where --parked says.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ringlmp import parked_run
+from ringlmp.campaign import store
+from ringlmp.campaign.spec import Campaign
+from ringlmp.run_folder import RunFolderError
+
+PARKED_DIRECTORY = "parked"
+STOP_POLL_SECONDS = 2.0
+
+
+@dataclass(frozen=True)
+class ParkedRun:
+    """One run's parked state: its statepoint id, the compressed checkpoint and its size in bytes."""
+
+    statepoint: str
+    checkpoint: Path
+    size: int
+
+
+def default_directory(campaign: Campaign) -> Path:
+    """parked/<name> beside the campaign file (beside the campaign directory for an in-memory campaign)."""
+    base = campaign.source.parent if campaign.source is not None else campaign.directory.parent
+    return base / PARKED_DIRECTORY / campaign.name
+
+
+def _process_ids(run: store.RunState) -> set[int]:
+    """The pids that may still be running the run: its own (status.json, launch.json) and its executor's."""
+    status = store.read_json(run.directory / store.STATUS_NAME)
+    launch = store.read_json(run.directory / store.LAUNCH_NAME)
+    pids = {status.get("pid"), launch.get("pid"), launch.get("executor_pid")}
+    return {int(pid) for pid in pids if isinstance(pid, int) and pid != os.getpid()}
+
+
+def stop_runs(campaign: Campaign, timeout: float, log=print) -> None:
+    """SIGTERM the campaign's live runs and their executors (a run stops after its current chunk, status
+    "killed", at its last checkpoint) and wait until none lives; RunFolderError after `timeout` seconds."""
+    live = {pid for run in store.states(campaign) if run.state == "running" for pid in _process_ids(run)
+            if store.pid_alive(pid)}
+    for pid in sorted(live):
+        log(f"ringlmp sweep park: stopping process {pid}")
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    deadline = time.monotonic() + timeout
+    while any(store.pid_alive(pid) for pid in live):
+        if time.monotonic() > deadline:
+            raise RunFolderError(f"ringlmp sweep park: processes {sorted(p for p in live if store.pid_alive(p))} "
+                                 f"still run after {timeout:g} s; stop them and park again")
+        time.sleep(STOP_POLL_SECONDS)
+
+
+def park(campaign: Campaign, into: Path | None = None, timeout: float = 3600.0, log=print) -> list[ParkedRun]:
+    """Stop the campaign's live runs and park every run that has a checkpoint and is not done into
+    `into`/<id>/ (default_directory); return what was parked."""
+    into = Path(into) if into is not None else default_directory(campaign)
+    stop_runs(campaign, timeout, log)
+    parked = []
+    for run in store.states(campaign):
+        if run.state == "done" or not run.has_checkpoint:
+            continue
+        checkpoint = parked_run.park(run.directory, into / run.statepoint.id)
+        parked.append(ParkedRun(run.statepoint.id, checkpoint, checkpoint.stat().st_size))
+        log(f"ringlmp sweep park: {run.statepoint.id} at {run.orbits_done:.3g} of {run.orbits_total:g} orbits -> "
+            f"{checkpoint} ({checkpoint.stat().st_size / 1e6:.1f} MB)")
+    total = sum(run.size for run in parked)
+    log(f"ringlmp sweep park: {len(parked)} runs parked in {into}, {total / 1e6:.1f} MB")
+    return parked
+
+
+def unpark(campaign: Campaign, source: Path | None = None, log=print) -> int:
+    """Give each run directory of the campaign its parked state from `source`/<id>/ (default_directory) unless it
+    already holds a checkpoint as new; return how many were taken back."""
+    source = Path(source) if source is not None else default_directory(campaign)
+    taken = 0
+    for statepoint in campaign.statepoints:
+        folder = source / statepoint.id
+        if folder.is_dir() and parked_run.unpark(folder, campaign.run_directory(statepoint)):
+            taken += 1
+            log(f"ringlmp sweep: {statepoint.id} resumes from its parked state at step "
+                f"{parked_run.parked_step(folder)} ({folder})")
+    return taken

@@ -1,0 +1,117 @@
+"""A run's resume state, small enough to commit: a *parked* run folder holds the run's config.toml, its status.json
+(without the process that wrote it) and its newest checkpoint compressed (checkpoint.<step>.restart.xz). It is a
+run folder: `ringlmp run --resume` on it (or on a run folder it was unparked into) expands the checkpoint and goes
+on from that step with the same statepoint id, on any machine; the trajectory's frames before the step stay where
+they were committed (the campaign's per-frame rows), the resumed trajectory starts at the step.
+
+Parking again replaces the folder's checkpoint with the newer one, so a folder kept in git holds one state per run.
+"""
+
+from __future__ import annotations
+
+import lzma
+import os
+import shutil
+from pathlib import Path
+
+from ringlmp.run_folder import (CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, checkpoint_step,
+                                newest_checkpoint, read_status, write_json_atomic)
+
+PARKED_SUFFIX = ".xz"
+PARKED_GLOB = "checkpoint.*.restart" + PARKED_SUFFIX
+PROCESS_FIELDS = ("pid", "host")  # status.json fields of the process that wrote it: meaningless on another machine
+CHUNK_BYTES = 1 << 22
+
+
+def parked_checkpoint(folder: Path) -> Path | None:
+    """The newest compressed checkpoint in `folder` (None if there is none)."""
+    found = [(checkpoint_step(p.with_suffix("")), p) for p in Path(folder).glob(PARKED_GLOB)]
+    found = [(step, p) for step, p in found if step is not None]
+    return max(found)[1] if found else None
+
+
+def parked_step(folder: Path) -> int | None:
+    """The LAMMPS step of the folder's parked checkpoint (None if there is none)."""
+    path = parked_checkpoint(folder)
+    return None if path is None else checkpoint_step(path.with_suffix(""))
+
+
+def _copy_compressed(source: Path, target: Path) -> None:
+    partial = target.with_name(target.name + ".partial")
+    with open(source, "rb") as raw, lzma.open(partial, "wb", preset=6) as packed:
+        shutil.copyfileobj(raw, packed, CHUNK_BYTES)
+    os.replace(partial, target)
+
+
+def _copy_expanded(source: Path, target: Path) -> None:
+    partial = target.with_name(target.name + ".partial")
+    with lzma.open(source, "rb") as packed, open(partial, "wb") as raw:
+        shutil.copyfileobj(packed, raw, CHUNK_BYTES)
+    os.replace(partial, target)
+
+
+def park(run_dir: Path, into: Path) -> Path:
+    """Write the resume state of the stopped run in `run_dir` into the folder `into` (created; its older parked
+    checkpoints removed); return the compressed checkpoint. RunFolderError if a process holds the run or it has no
+    checkpoint."""
+    run_dir, into = Path(run_dir), Path(into)
+    lock = FolderLock(run_dir)
+    lock.acquire()  # refuses a run that is still going: park a stopped run (ringlmp sweep park stops it first)
+    try:
+        checkpoint = newest_checkpoint(run_dir)
+        status = read_status(run_dir)
+        if status.get("checkpoint"):
+            named = run_dir / str(status["checkpoint"])
+            checkpoint = named if named.is_file() else checkpoint
+        if checkpoint is None:
+            raise RunFolderError(f"cannot park {run_dir}: it has no checkpoint")
+        into.mkdir(parents=True, exist_ok=True)
+        target = into / (checkpoint.name + PARKED_SUFFIX)
+        if not target.is_file():
+            _copy_compressed(checkpoint, target)
+        shutil.copyfile(run_dir / CONFIG_NAME, into / CONFIG_NAME)
+        parked = {key: value for key, value in status.items() if key not in PROCESS_FIELDS}
+        parked.update(checkpoint=checkpoint.name, step=checkpoint_step(checkpoint),
+                      state="killed" if parked.get("state") != "done" else "done")
+        write_json_atomic(into / STATUS_NAME, parked)
+        for old in into.glob(PARKED_GLOB):
+            if old != target:
+                old.unlink()
+        return target
+    finally:
+        lock.release()
+
+
+def expand(run_dir: Path) -> Path | None:
+    """Decompress the folder's parked checkpoint beside it if no plain checkpoint is as new; return the plain one
+    (None if nothing was parked or a newer plain checkpoint exists)."""
+    run_dir = Path(run_dir)
+    packed = parked_checkpoint(run_dir)
+    if packed is None:
+        return None
+    plain = newest_checkpoint(run_dir)
+    if plain is not None and checkpoint_step(plain) >= checkpoint_step(packed.with_suffix("")):
+        return None
+    target = packed.with_suffix("")
+    _copy_expanded(packed, target)
+    return target
+
+
+def unpark(parked_dir: Path, run_dir: Path) -> bool:
+    """Give the run folder `run_dir` the parked state of `parked_dir` unless it already has a checkpoint at or past
+    the parked step; return whether it did. The campaign's own config.toml in run_dir, if any, is kept (its run
+    control may ask for more orbits; its physics is the parked run's, the statepoint id says so)."""
+    parked_dir, run_dir = Path(parked_dir), Path(run_dir)
+    step = parked_step(parked_dir)
+    if step is None:
+        return False
+    plain = newest_checkpoint(run_dir)
+    if plain is not None and checkpoint_step(plain) >= step:
+        return False
+    run_dir.mkdir(parents=True, exist_ok=True)
+    packed = parked_checkpoint(parked_dir)
+    _copy_expanded(packed, run_dir / packed.with_suffix("").name)
+    if not (run_dir / CONFIG_NAME).is_file():
+        shutil.copyfile(parked_dir / CONFIG_NAME, run_dir / CONFIG_NAME)
+    write_json_atomic(run_dir / STATUS_NAME, read_status(parked_dir))
+    return True

@@ -1,0 +1,104 @@
+"""Parking a campaign (ringlmp sweep park): a run stopped at its checkpoint, its resume state committed to git, a
+fresh clone resuming it with the same statepoint id from the parked step."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+
+from ringlmp import parked_run
+from ringlmp.campaign import load_campaign, states
+from ringlmp.campaign.parking import default_directory, park
+
+
+def _git(*args, cwd):
+    subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True,
+                   env=dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
+                            GIT_COMMITTER_EMAIL="t@t"))
+
+
+def _sweep(path: Path, *extra) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "ringlmp.cli", "sweep", "run", str(path), "--max-cores", "1",
+                             *extra], start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _wait_for_a_checkpoint(campaign, deadline_s: float = 90.0) -> None:
+    """Until the run has a checkpoint past its first and is not finished."""
+    status_path = campaign.run_directory(campaign.statepoints[0]) / "status.json"
+    deadline = time.monotonic() + deadline_s
+    while time.monotonic() < deadline:
+        if status_path.is_file():
+            status = json.loads(status_path.read_text())
+            if status.get("checkpoint") and 0 < status.get("step", 0) < status.get("total_steps", 1) // 2:
+                return
+        time.sleep(0.05)
+    raise AssertionError("the run never reached a checkpoint")
+
+
+def test_a_parked_run_resumes_from_a_fresh_clone(tiny_campaign, tmp_path):
+    repository = tmp_path / "repository"
+    repository.mkdir()
+    source = tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]', orbits=0.02)
+    path = repository / source.name
+    shutil.copyfile(source, path)
+    campaign = load_campaign(path)
+    executor = _sweep(path)
+    _wait_for_a_checkpoint(campaign)
+
+    parked = park(campaign, log=lambda *_: None)
+    executor.wait(timeout=60)  # park stopped the run and its executor
+    folder = default_directory(campaign) / campaign.statepoints[0].id
+    assert [p.checkpoint.parent for p in parked] == [folder]
+    assert states(campaign)[0].state == "killed"
+    status = json.loads((folder / "status.json").read_text())
+    assert "pid" not in status and status["state"] == "killed"
+    step = parked_run.parked_step(folder)
+    assert step == status["step"] and len(list(folder.glob("checkpoint.*.restart.xz"))) == 1
+    # parking again keeps one state per run
+    park(campaign, log=lambda *_: None)
+    assert len(list(folder.glob("checkpoint.*.restart.xz"))) == 1
+
+    _git("init", "-q", cwd=repository)
+    _git("add", path.name, "parked", cwd=repository)
+    _git("commit", "-q", "-m", "parked", cwd=repository)
+    clone = tmp_path / "clone"
+    _git("clone", "-q", str(repository), str(clone), cwd=tmp_path)
+    cloned = load_campaign(clone / path.name)
+    assert not cloned.runs_directory.exists()  # a fresh machine: no run folder, only what git kept
+    assert [sp.id for sp in cloned.statepoints] == [sp.id for sp in campaign.statepoints]
+
+    _sweep(clone / path.name).wait(timeout=180)
+    run = states(cloned)[0]
+    assert run.state == "done", run
+    launch = json.loads((run.directory / "launch.json").read_text())
+    assert "--resume" in launch["command"]
+    with h5py.File(run.directory / "trajectory.h5") as h5:
+        steps = list(h5["particles/ring/position/step"][:])
+    # the resumed trajectory starts with the first frame after the parked step
+    assert step < steps[0] <= step + (steps[1] - steps[0]) and steps == sorted(set(steps))
+    assert json.loads((run.directory / "status.json").read_text())["statepoint"] == campaign.statepoints[0].id
+
+
+def test_run_resume_goes_on_from_a_parked_folder(tiny_campaign, tmp_path):
+    """`ringlmp run --resume` on a parked folder itself expands its checkpoint and goes on from that step."""
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]', orbits=0.02))
+    executor = _sweep(campaign.source)
+    _wait_for_a_checkpoint(campaign)
+    park(campaign, into=tmp_path / "parked", log=lambda *_: None)
+    executor.wait(timeout=60)
+    folder = tmp_path / "parked" / campaign.statepoints[0].id
+    step = parked_run.parked_step(folder)
+    result = subprocess.run([sys.executable, "-m", "ringlmp.cli", "run", "--resume", str(folder)],
+                            capture_output=True, text=True, timeout=180)
+    assert result.returncode == 0, result.stderr[-2000:]
+    with h5py.File(folder / "trajectory.h5") as h5:
+        steps = list(h5["particles/ring/position/step"][:])
+    assert step < steps[0] <= step + (steps[1] - steps[0])
+    assert json.loads((folder / "status.json").read_text())["state"] == "done"
