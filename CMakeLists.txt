@@ -27,7 +27,8 @@ set_target_properties(ringlmpplugin PROPERTIES PREFIX "" SUFFIX ".so" CXX_STANDA
 target_include_directories(ringlmpplugin PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/plugins" "${LAMMPS_INCLUDE_DIR}"
                            "${MPI_INCLUDE_DIR}")
 target_compile_definitions(ringlmpplugin PRIVATE LAMMPS_SMALLBIG)
-target_compile_options(ringlmpplugin PRIVATE -O3 -Wall)
+# -fno-math-errno: sqrt is one instruction (the plugin never reads errno)
+target_compile_options(ringlmpplugin PRIVATE -O3 -Wall -fno-math-errno)
 # Symbols of liblammps and libmpi resolve at load time, from the process that loads the plugin.
 target_link_options(ringlmpplugin PRIVATE -Wl,--allow-shlib-undefined)
 

@@ -102,6 +102,18 @@ inline void rotate_about(double *v, const double *a, double sine, double cosine)
   for (int k = 0; k < 3; k++) v[k] = a[k] * along + (v[k] - a[k] * along) * cosine + across[k] * sine;
 }
 
+// rotate v by the rotation that takes the unit vector a onto the unit vector b, given turn = a x b,
+// cosine = a . b (not antiparallel) and inv = 1 / (1 + cosine): v' = cosine v + turn x v + (turn . v) inv turn
+inline void turn_with(double *v, const double *turn, double cosine, double inv)
+{
+  double across[3];
+  cross3(turn, v, across);
+  const double along = dot3(turn, v) * inv;
+  for (int k = 0; k < 3; k++) v[k] = cosine * v[k] + across[k] + along * turn[k];
+}
+
+constexpr double SMALL_ANGLE_SQ = 1e-6;    // below (1e-3 rad)^2 the spin turn's sine and cosine are series
+
 // what a spring-dashpot-slider does when its force passes the limit
 enum AtLimit {
   RESCALE,    // pair granular: the force is scaled to the limit, the spring set so spring + dashpot = the limit
@@ -113,8 +125,9 @@ enum AtLimit {
 // One spring-dashpot-slider of the granular law on history vector h (length units), driven by the relative
 // velocity vel: h <- h + dt vel (if advance), f = -k h - gamma vel, limited to |f| <= crit. h is changed at the
 // limit only if write_back. Returns whether the limit was reached.
+template <AtLimit rule>
 inline bool slide(double *h, const double *vel, double k, double gamma, double crit, double dt, bool advance,
-                  bool write_back, AtLimit rule, double *f)
+                  bool write_back, double *f)
 {
   if (advance) {
     h[0] = h[0] + dt * vel[0];
@@ -122,7 +135,7 @@ inline bool slide(double *h, const double *vel, double k, double gamma, double c
     h[2] = h[2] + dt * vel[2];
   }
   const double fdamp[3] = {-gamma * vel[0], -gamma * vel[1], -gamma * vel[2]};
-  if (rule == HOLD) {
+  if constexpr (rule == HOLD) {
     const double spring[3] = {-k * h[0], -k * h[1], -k * h[2]};
     const double magspring = len3(spring);
     if (magspring > crit) {
@@ -140,7 +153,7 @@ inline bool slide(double *h, const double *vel, double k, double gamma, double c
   f[2] = -k * h[2] + fdamp[2];
   const double magf = len3(f);
   if (!(magf > crit)) return false;
-  if (rule == RESET) {
+  if constexpr (rule == RESET) {
     const double magdamp = len3(fdamp);
     const double scale = magdamp > crit ? crit / magdamp : 1.0;
     for (int c = 0; c < 3; c++) f[c] = fdamp[c] * scale;
@@ -170,7 +183,7 @@ inline bool slide(double *h, const double *vel, double k, double gamma, double c
 
 PairRingContact::PairRingContact(LAMMPS *lmp) :
     Pair(lmp), params(nullptr), law(GRANULAR), slide_reset(false), limits_hold(false), symmetric_transfer(false),
-    inner(1), size_history(SIZE_HISTORY), max_radius(0.0), fix_history(nullptr), freeze_group_bit(0),
+    inner(1), root_mass_of(-1.0), root_mass(0.0), size_history(SIZE_HISTORY), max_radius(0.0), fix_history(nullptr), freeze_group_bit(0),
     stress_tally(false)
 {
   for (double &value : stress_sum) value = 0.0;
@@ -531,6 +544,14 @@ double PairRingContact::init_one(int i, int j)
 
 void PairRingContact::compute(int eflag, int vflag)
 {
+  if (law == PKDGRAV) compute_law<PKDGRAV>(eflag, vflag);
+  else compute_law<GRANULAR>(eflag, vflag);
+}
+
+/* ---------------------------------------------------------------------- */
+
+template <PairRingContact::Law LAW> void PairRingContact::compute_law(int eflag, int vflag)
+{
   ev_init(eflag, vflag);
 
   const bool history_update = update->setupflag == 0;
@@ -621,7 +642,7 @@ void PairRingContact::compute(int eflag, int vflag)
         c.frozen_j = (mask[j] & freeze_bit) != 0;
       }
       const Params &p = prow[type[j]];
-      if (law == PKDGRAV) contact_pkdgrav(p, c);
+      if constexpr (LAW == PKDGRAV) contact_pkdgrav(p, c);
       else contact_granular(p, c);
       if (tally) {
         if (c.sliding) nslide += weight;
@@ -730,7 +751,6 @@ void PairRingContact::contact_granular(const Params &p, Contact &c)
   const double Fdamp = -damp_prefactor * vnnr;
   const double Fntot = Fnormal + Fdamp;
   const double Fncrit = fabs(Fntot);
-  const AtLimit rotational = limits_hold ? HOLD : RESCALE;
 
   // tangential: linear_history with Coulomb cap mu |F_n| (the history is reset at the cap also in setup)
   double fs[3];
@@ -741,8 +761,9 @@ void PairRingContact::contact_granular(const Params &p, Contact &c)
       const double rsht = dot3(h, nx);
       if ((fabs(rsht) * p.kt) > (EPSILON * Fscrit)) rotate_rescale(h, nx);
     }
-    c.sliding = slide(h, vtr, p.kt, p.xt * damp_prefactor, Fscrit, c.dt, c.advance, true,
-                      slide_reset ? RESET : RESCALE, fs);
+    const double damp = p.xt * damp_prefactor;
+    c.sliding = slide_reset ? slide<RESET>(h, vtr, p.kt, damp, Fscrit, c.dt, c.advance, true, fs)
+                            : slide<RESCALE>(h, vtr, p.kt, damp, Fscrit, c.dt, c.advance, true, fs);
   }
 
   // force on i: normal (with the bridge cohesion, outside the caps) + tangential
@@ -791,7 +812,8 @@ void PairRingContact::contact_granular(const Params &p, Contact &c)
       if ((fabs(rolldotn) * p.kr) > (EPSILON * Frcrit)) rotate_rescale(h, nx);
     }
     double fr[3];
-    c.rolling = slide(h, vrl, p.kr, gamma, Frcrit, c.dt, c.advance, c.advance, rotational, fr);
+    c.rolling = limits_hold ? slide<HOLD>(h, vrl, p.kr, gamma, Frcrit, c.dt, c.advance, c.advance, fr)
+                            : slide<RESCALE>(h, vrl, p.kr, gamma, Frcrit, c.dt, c.advance, c.advance, fr);
     double torroll[3];
     cross3(nx, fr, torroll);
     torroll[0] *= Reff;
@@ -864,65 +886,80 @@ void PairRingContact::contact_pkdgrav(const Params &p, Contact &c)
   double m_red = c.mi == c.mj ? 0.5 * c.mi : c.mi * c.mj / (c.mi + c.mj);
   if (c.frozen_i) m_red = c.mj;
   if (c.frozen_j) m_red = c.mi;
-  const double root_mass = sqrt(m_red);
+  if (m_red != root_mass_of) {    // one sqrt per mass, not per contact, for identical particles
+    root_mass_of = m_red;
+    root_mass = sqrt(m_red);
+  }
   const double d = sqrt(c.rsq);
-  double li, lj;
-  if (ri == rj) {
+  const double inv_d = 1.0 / d;
+  const bool equal = ri == rj;
+  double li, lj, reduced_radius;
+  if (equal) {
     li = lj = 0.5 * d;
+    reduced_radius = 0.5 * ri;
   } else {
-    li = (ri * ri - rj * rj + c.rsq) / (d + d);
+    li = (ri * ri - rj * rj + c.rsq) * (0.5 * inv_d);
     lj = d - li;
+    reduced_radius = ri * rj / (ri + rj);
   }
   const double overlap = ri + rj - d;
-  const double inv_d = 1.0 / d;
   const double n[3] = {-c.dx[0] * inv_d, -c.dx[1] * inv_d, -c.dx[2] * inv_d};    // from i towards j
 
-  // contact-point velocity of j relative to i
-  double si[3], sj[3];
-  cross3(wi, n, si);
-  cross3(wj, n, sj);
+  // contact-point velocity of j relative to i: v_j - v_i - (l_i w_i + l_j w_j) x n
+  const double lw[3] = {li * wi[0] + lj * wj[0], li * wi[1] + lj * wj[1], li * wi[2] + lj * wj[2]};
+  double lw_cross_n[3];
+  cross3(lw, n, lw_cross_n);
   double u[3];
-  for (int k = 0; k < 3; k++) u[k] = vj[k] - vi[k] + (-lj * sj[k] - li * si[k]);
+  for (int k = 0; k < 3; k++) u[k] = vj[k] - vi[k] - lw_cross_n[k];
   const double un_mag = dot3(u, n);
   const double un[3] = {un_mag * n[0], un_mag * n[1], un_mag * n[2]};
   const double ut[3] = {u[0] - un[0], u[1] - un[1], u[2] - un[2]};
-  const double ut_mag = len3(ut);
 
   const double cn = p.cn_per_root_mass * root_mass;
   const double ct = p.ct_per_root_mass * root_mass;
-  const double reduced_radius = ri * rj / (ri + rj);
   const double lever = p.beta * reduced_radius;
   const double lever_sq = lever * lever;
   const double kr = p.kn * lever_sq, cr = cn * lever_sq;
   const double kq = p.kt * (2.0 * lever_sq), cq = ct * (2.0 * lever_sq);
   const double w_rel[3] = {wj[0] - wi[0], wj[1] - wi[1], wj[2] - wi[2]};
   const double twist_rate = dot3(n, w_rel);
-  double n_cross_u[3];
-  cross3(n, u, n_cross_u);
-  const double unequal = 0.5 * (lj - li) / (li * lj);
   double w_roll[3];
-  for (int k = 0; k < 3; k++) w_roll[k] = w_rel[k] - twist_rate * n[k] + unequal * n_cross_u[k];
+  for (int k = 0; k < 3; k++) w_roll[k] = w_rel[k] - twist_rate * n[k];
+  if (!equal) {    // unequal spheres: the rolling rate's (l_j - l_i)/(2 l_i l_j) n x u
+    double n_cross_u[3];
+    cross3(n, u, n_cross_u);
+    const double unequal = 0.5 * (lj - li) / (li * lj);
+    for (int k = 0; k < 3; k++) w_roll[k] += unequal * n_cross_u[k];
+  }
 
   if (c.advance) {
     // carry the springs with the pair: about the mean normal by the mean spin, then from the last normal to n
     if (dot3(normal_old, normal_old) != 0.0) {
+      const double cosine = dot3(n, normal_old);    // of the turn of the normal
+      const double inv_one_plus = 1.0 / (1.0 + cosine);
       double axis[3] = {normal_old[0] + n[0], normal_old[1] + n[1], normal_old[2] + n[2]};
-      const double inv = 1.0 / len3(axis);
+      const double inv = sqrt(0.5 * inv_one_plus);    // 1 / |last normal + n| = 1 / sqrt(2 (1 + cosine))
       for (double &a : axis) a *= inv;
       const double w_sum[3] = {wi[0] + wj[0], wi[1] + wj[1], wi[2] + wj[2]};
       const double angle = 0.5 * dt * dot3(w_sum, axis);
-      const double sine = sin(angle), cosine = cos(angle);
-      rotate_about(shear, axis, sine, cosine);
-      rotate_about(roll, axis, sine, cosine);
-      double turn[3];
+      if (angle != 0.0) {
+        double sine, cos_angle;
+        const double angle_sq = angle * angle;
+        if (angle_sq < SMALL_ANGLE_SQ) {    // the series to round-off (the next terms are below 1e-18)
+          sine = angle * (1.0 - angle_sq * (1.0 / 6.0));
+          cos_angle = 1.0 - angle_sq * (0.5 - angle_sq * (1.0 / 24.0));
+        } else {
+          sine = sin(angle);
+          cos_angle = cos(angle);
+        }
+        rotate_about(shear, axis, sine, cos_angle);
+        rotate_about(roll, axis, sine, cos_angle);
+      }
+      double turn[3];    // (last normal x n): the rotation that takes the last normal onto n, without angles
       cross3(normal_old, n, turn);
-      const double turn_sq = dot3(turn, turn);
-      if (turn_sq != 0.0) {
-        const double turn_sine = sqrt(turn_sq);
-        for (double &a : turn) a /= turn_sine;
-        const double turn_cosine = dot3(n, normal_old);
-        rotate_about(shear, turn, turn_sine, turn_cosine);
-        rotate_about(roll, turn, turn_sine, turn_cosine);
+      if (dot3(turn, turn) != 0.0) {
+        turn_with(shear, turn, cosine, inv_one_plus);
+        turn_with(roll, turn, cosine, inv_one_plus);
       }
     }
     normal_old[0] = n[0];
@@ -940,26 +977,25 @@ void PairRingContact::contact_pkdgrav(const Params &p, Contact &c)
     fn[k] = -(p.kn * overlap) * n[k] + cn * un[k];
     ft[k] = p.kt * shear[k] + ct * ut[k];
   }
-  const double normal_sq = dot3(fn, fn);
-  const double tangential_sq = dot3(ft, ft);
-  const double normal_force = sqrt(normal_sq);
+  const double normal_sq = dot3(fn, fn);    // N^2: the limits compare squares, N itself is taken at a limit
 
   // sliding: the spring is zeroed and the friction is the dashpot, at most mu_s N, along the slip
-  c.sliding = normal_sq * p.mu * p.mu < tangential_sq;
+  c.sliding = normal_sq * p.mu * p.mu < dot3(ft, ft);
   if (c.sliding) {
     if (c.advance) shear[0] = shear[1] = shear[2] = 0.0;
-    const double friction = MIN(normal_force * p.mu, ct * ut_mag);
+    const double ut_mag = len3(ut);
+    const double friction = MIN(sqrt(normal_sq) * p.mu, ct * ut_mag);
     const double scale = ut_mag != 0.0 ? friction / ut_mag : 0.0;
     for (int k = 0; k < 3; k++) ft[k] = ut[k] * scale;
   }
 
   // rolling: past mu_r beta R N the torque is the limit along the spring, which keeps last step's angle
-  const double roll_limit = p.mu_roll * lever * normal_force;
+  const double roll_limit_per_n = p.mu_roll * lever;
   double m_roll[3] = {kr * roll[0], kr * roll[1], kr * roll[2]};
-  const double m_roll_mag = len3(m_roll);
-  c.rolling = m_roll_mag > roll_limit;
+  const double m_roll_sq = dot3(m_roll, m_roll);
+  c.rolling = m_roll_sq > roll_limit_per_n * roll_limit_per_n * normal_sq;
   if (c.rolling) {
-    const double scale = roll_limit / m_roll_mag;
+    const double scale = roll_limit_per_n * sqrt(normal_sq) / sqrt(m_roll_sq);
     for (int k = 0; k < 3; k++) {
       m_roll[k] *= scale;
       if (c.advance) roll[k] -= w_roll[k] * dt;
@@ -969,11 +1005,12 @@ void PairRingContact::contact_pkdgrav(const Params &p, Contact &c)
   }
 
   // twisting: the same with the limit mu_t beta R mu_s N
-  const double twist_limit = p.mu_twist * lever * p.mu * normal_force;
+  const double twist_limit_per_n = p.mu_twist * lever * p.mu;
   double m_twist = kq * twist[0];
-  c.twisting = fabs(m_twist) > twist_limit;
+  c.twisting = m_twist * m_twist > twist_limit_per_n * twist_limit_per_n * normal_sq;
   if (c.twisting) {
-    m_twist = m_twist > 0.0 ? twist_limit : -twist_limit;
+    const double limit = twist_limit_per_n * sqrt(normal_sq);
+    m_twist = m_twist > 0.0 ? limit : -limit;
     if (c.advance) twist[0] -= twist_rate * dt;
   } else {
     m_twist += cq * twist_rate;
@@ -981,17 +1018,15 @@ void PairRingContact::contact_pkdgrav(const Params &p, Contact &c)
 
   // cohesion, after the limits: c 4 (beta R)^2 towards j
   const double fcohesion = RingLMP::bridge_force(p.strength, lever);
-  for (int k = 0; k < 3; k++) {
-    fn[k] += fcohesion * n[k];
-    c.forces[k] = fn[k] + ft[k];
-  }
+  for (int k = 0; k < 3; k++) c.forces[k] = fn[k] + fcohesion * n[k] + ft[k];
   c.cohesion_energy = fcohesion * overlap;
 
   double n_cross_ft[3];
   cross3(n, ft, n_cross_ft);
   for (int k = 0; k < 3; k++) {
-    c.torquesi[k] = li * n_cross_ft[k] + m_roll[k] + m_twist * n[k];
-    c.torquesj[k] = lj * n_cross_ft[k] - m_roll[k] - m_twist * n[k];
+    const double spin_torque = m_roll[k] + m_twist * n[k];
+    c.torquesi[k] = li * n_cross_ft[k] + spin_torque;
+    c.torquesj[k] = lj * n_cross_ft[k] - spin_torque;
   }
 }
 

@@ -175,6 +175,7 @@ class PairRingContact : public Pair {
   bool limits_hold;          // granular law: rolling/twisting limits as pkdgrav (spring held, no dashpot)
   bool symmetric_transfer;   // granular law: rolling/twisting springs keep their sign when the pair is handed over
   int inner;                 // pkdgrav law: contact steps per LAMMPS step (rRESPA inner level)
+  double root_mass_of, root_mass;    // pkdgrav law: the last reduced mass and its square root
   int size_history;
   double max_radius;         // largest radius of any atom at init
   class Fix *fix_history;    // the fix NEIGH_HISTORY holding the contact history
@@ -195,8 +196,10 @@ class PairRingContact : public Pair {
     double cohesion_energy;                        // F_C x overlap, J
     bool sliding, rolling, twisting;               // at the limits
   };
-  void contact_granular(const Params &, Contact &);
-  void contact_pkdgrav(const Params &, Contact &);
+  template <Law LAW> void compute_law(int, int);
+  // inlined into compute_law's loop (the Contact stays in registers)
+  __attribute__((always_inline)) inline void contact_granular(const Params &, Contact &);
+  __attribute__((always_inline)) inline void contact_pkdgrav(const Params &, Contact &);
 };
 
 }    // namespace LAMMPS_NS
