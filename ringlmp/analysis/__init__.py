@@ -9,10 +9,13 @@ from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.ring import toomre_q, toomre_wavelength
 
 from .aggregates import Aggregates
+from .body_energy import BodyEnergy
+from .body_mass import BodyMassFunction
 from .clumps import ClumpFinder, find_clump
 from .dispersion import VelocityDispersion
 from .energy import KineticEnergy
 from .equilibrium import EquilibriumDetector
+from .final_orbit import final_orbit_frames, final_orbit_quantity, final_orbit_selection
 from .figures import plot_snapshot
 from .optical_depth import OpticalDepth, RayTracer
 from .overlaps import OverlapStatistics
@@ -24,7 +27,9 @@ from .universe import universe, write_trajectory
 from .vertical import VerticalStructure
 from .wakes import WakeSpectrum
 
-__all__ = ["Aggregates", "ClumpFinder", "EquilibriumDetector", "Frame", "H5MDWriter", "KineticEnergy", "OpticalDepth", "OverlapStatistics",
-           "RayTracer", "ShearLattice", "SizeResolved", "ToomreQ", "Trajectory", "TrajectoryError", "TremaineLimit",
-           "VelocityDispersion", "VerticalStructure", "WakeSpectrum", "analyze", "convert_dump", "find_clump",
-           "max_structure_size", "plot_snapshot", "toomre_q", "toomre_wavelength", "universe", "write_trajectory"]
+__all__ = ["Aggregates", "BodyEnergy", "BodyMassFunction", "ClumpFinder", "EquilibriumDetector", "Frame",
+           "H5MDWriter", "KineticEnergy", "OpticalDepth", "OverlapStatistics", "RayTracer", "ShearLattice",
+           "SizeResolved", "ToomreQ", "Trajectory", "TrajectoryError", "TremaineLimit", "VelocityDispersion",
+           "VerticalStructure", "WakeSpectrum", "analyze", "convert_dump", "final_orbit_frames", "final_orbit_quantity",
+           "final_orbit_selection", "find_clump", "max_structure_size", "plot_snapshot", "toomre_q",
+           "toomre_wavelength", "universe", "write_trajectory"]

@@ -2,9 +2,10 @@
 
 The paper's clump finder (clumps.py) measures the densest projected clump from its cell and stops at a branch
 limit; it cannot say how much of the ring one body holds, nor whether that body shears. Here an aggregate is a set
-of particles connected through neighbours closer than (1 + LINK_GAP)(R_i + R_j) on the shear-periodic lattice: the
-bridge cohesion holds touching particles only, so a cohesive body is a set of touching spheres, and the small gap
-keeps a contact that is open for a moment in its body.
+of particles connected through bonds on the shear-periodic lattice, by one of BODY_DEFINITIONS: "linked" (the
+records' definition), neighbours closer than (1 + LINK_GAP)(R_i + R_j), the small gap keeping a contact that is
+open for a moment in its body; "touching", overlapping neighbours only (|x_i - x_j| < R_i + R_j), the pairs the
+bridge cohesion holds.
 
 Per frame, of the largest aggregate: its share of the particles, its radial width and azimuthal length (the extent
 of the radial and azimuthal bins of LINK_BIN_RADII radii it occupies, so a body that wraps the periodic boundary is
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from ringlmp.physics.hill import SHEAR_RATE, image_velocity_shift
 from ringlmp.physics.lattice import ShearLattice
@@ -26,22 +27,64 @@ from ringlmp.physics.overlaps import contact_pairs
 
 from .base import AnalysisBase, quantity
 
-LINK_GAP = 0.02  # neighbours closer than (1 + LINK_GAP)(R_i + R_j) belong to one aggregate
+LINK_GAP = 0.02  # "linked": neighbours closer than (1 + LINK_GAP)(R_i + R_j) belong to one aggregate
+BODY_DEFINITIONS = {"linked": LINK_GAP, "touching": 0.0}  # name -> bond gap, relative to R_i + R_j
 MIN_MEMBERS = 50  # an aggregate counted in `count` holds at least this many particles
 LINK_BIN_RADII = 2.0  # bin width (reference radii) of the occupied extent
 PERCOLATING_SHARE = 0.95  # an aggregate whose extent covers this share of a period percolates that direction
 
 
-def aggregate_labels(positions_hill, radii, lattice: ShearLattice, gap: float = LINK_GAP) -> np.ndarray:
-    """Aggregate label of each particle (0 .. n-1, largest aggregate first); positions (N, 3) m, radii (N,) m."""
-    pairs, _ = contact_pairs(positions_hill, radii, lattice, gap=gap)
-    n = len(radii)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+def link_gap(definition: str) -> float:
+    """The bond gap (relative to R_i + R_j) of a body definition, one of BODY_DEFINITIONS."""
+    if definition not in BODY_DEFINITIONS:
+        raise ValueError(f"definition must be one of {tuple(BODY_DEFINITIONS)}, got {definition!r}")
+    return BODY_DEFINITIONS[definition]
+
+
+def labels_of_bonds(pairs, n_particles: int) -> np.ndarray:
+    """Body label of each particle (0 .. n-1, largest body first) from bonded pairs (M, 2)."""
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n_particles, n_particles))
     _, labels = connected_components(graph, directed=False)
     sizes = np.bincount(labels)
     rank = np.empty_like(sizes)
     rank[np.argsort(-sizes, kind="stable")] = np.arange(len(sizes))
     return rank[labels]
+
+
+def aggregate_labels(positions_hill, radii, lattice: ShearLattice, gap: float = LINK_GAP) -> np.ndarray:
+    """Aggregate label of each particle (0 .. n-1, largest aggregate first) for bonds closer than
+    (1 + gap)(R_i + R_j); positions (N, 3) m, radii (N,) m."""
+    pairs, _ = contact_pairs(positions_hill, radii, lattice, gap=gap)
+    return labels_of_bonds(pairs, len(radii))
+
+
+def contiguous_positions(positions_hill, pairs, labels, lattice: ShearLattice) -> np.ndarray:
+    """Positions (N, 3) m with each body's particles at the images joined to its first particle through its bonds.
+
+    Each bond (pairs (M, 2), shorter than L/2) is taken at its minimum image; a spanning tree of each body (breadth
+    first from its lowest-index particle) carries the offsets, so a body of any extent short of a full period is
+    whole. A body that wraps a full period is cut where its tree closes the period. positions_hill (N, 3) m, inside
+    the fundamental rectangle; labels (N,) from labels_of_bonds."""
+    n = len(labels)
+    roots = np.full(labels.max() + 1, n)
+    np.minimum.at(roots, labels, np.arange(n))
+    # one search from a virtual node n joined to every body's root visits every body
+    rows = np.concatenate([pairs[:, 0], np.full(len(roots), n)])
+    cols = np.concatenate([pairs[:, 1], roots])
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n + 1, n + 1)).tocsr()
+    _, predecessors = breadth_first_order(graph, n, directed=False, return_predecessors=True)
+    parent = predecessors[:n].copy()
+    parent[roots] = roots
+    offset = np.zeros((n, 3))
+    dx, dy = lattice.minimum_image(positions_hill[:, 0] - positions_hill[parent, 0],
+                                   positions_hill[:, 1] - positions_hill[parent, 1])
+    offset[:, 0], offset[:, 1] = dx, dy
+    offset[:, 2] = positions_hill[:, 2] - positions_hill[parent, 2]
+    offset[roots] = 0.0
+    while np.any(parent != parent[parent]):  # pointer doubling: offsets to the root in log2(depth) passes
+        offset += offset[parent]
+        parent = parent[parent]
+    return positions_hill[parent] + offset
 
 
 def occupied_extent(coordinate, period: float, bin_width: float) -> float:
@@ -74,6 +117,8 @@ class Aggregates(AnalysisBase):
     shear across it [Omega; Keplerian -1.5, rigid 0], whether it percolates the patch, and the count and particle
     share of the aggregates of >= MIN_MEMBERS particles.
 
+    definition: what bonds a body, one of BODY_DEFINITIONS; the pipeline's (and every record's) is "linked".
+
     Results, each (F,): ``time`` [s], ``largest_share``, ``largest_width`` [m], ``largest_length`` [m],
     ``largest_shear`` [Omega], ``percolates`` (bool), ``count``, ``share_in_aggregates``.
     """
@@ -88,13 +133,18 @@ class Aggregates(AnalysisBase):
                "largest_aggregate_shear_omega": ("largest_shear", "value"),
                "aggregates_percolating_frames": ("percolates", "value")}
 
+    def __init__(self, trajectory, frames=None, definition: str = "linked"):
+        super().__init__(trajectory, frames)
+        self.gap = link_gap(definition)
+        self.definition = definition
+
     def _prepare(self):
         self._rows = []
 
     def _single_frame(self, frame):
         radii = self.trajectory.radius
         lattice = frame.lattice
-        labels = aggregate_labels(frame.positions_hill, radii, lattice)
+        labels = aggregate_labels(frame.positions_hill, radii, lattice, self.gap)
         sizes = np.bincount(labels)
         members = labels == 0
         bin_width = LINK_BIN_RADII * float(np.mean(radii))
@@ -128,6 +178,6 @@ class Aggregates(AnalysisBase):
         entry["largest_shear"]["keplerian"] = -SHEAR_RATE
         entry["percolates"] = {"value": float(np.mean(r.percolates)) if len(r.percolates) else None, "error": None,
                                "unit": "share of frames"}
-        entry["link_gap"] = LINK_GAP
+        entry["link_gap"] = self.gap
         entry["min_members"] = MIN_MEMBERS
         return entry

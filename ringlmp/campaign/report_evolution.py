@@ -8,9 +8,13 @@ fastest peculiar speed [m s-1], the strongest wave of the surface density (relat
 pitch [deg from +y, positive trailing] and the structure label, ringlmp.analysis.wakes) and the bodies of touching
 particles (ringlmp.analysis.aggregates): the largest's share of the particles, its radial width and azimuthal length
 [m] and the shear across it [Omega], and the count and particle share of the bodies of at least its MIN_MEMBERS
-particles. Written as evolution.csv, equal_time.md (the runs side by side at chosen times, each at its nearest
-frame) and evolution.png (A, the pitch, sigma_z, E/M, the fast fraction and the largest aggregate's share against
-time).
+particles, all of bodies "linked" within 1.02 (R_i + R_j) as every record's; then (BODY_COLUMNS, added later and
+absent from older records) of bodies of overlapping particles ("touching"): the kinetic energy per mass split into
+the bodies' translation and rotation, the motion inside them and the particles' spin (ringlmp.analysis.body_energy;
+the four add up to the kinetic energy), the largest body's share of the particles, the bodies of >= MIN_MEMBERS
+particles per lambda_c^2 and the largest body's radial width / L_x (ringlmp.analysis.body_mass). Written as
+evolution.csv, equal_time.md (the runs side by side at chosen times, each at its nearest frame) and evolution.png
+(A, the pitch, sigma_z, E/M, the fast fraction and the largest aggregate's share against time).
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ COLUMNS = ("orbits", "kinetic_energy_j_kg", "sigma_x_m_s", "sigma_y_m_s", "sigma
            "largest_aggregate_share",
            "largest_aggregate_width_m", "largest_aggregate_length_m", "largest_aggregate_shear_omega",
            "aggregates_count", "share_in_aggregates")
+BODY_COLUMNS = ("ke_body_translation_j_kg", "ke_body_rotation_j_kg", "ke_in_bodies_j_kg", "ke_spin_j_kg",
+                "largest_body_share", "large_bodies_per_lambda_c2", "largest_body_width_lx")  # touching bodies
 
 
 @dataclass
@@ -46,10 +52,12 @@ class RunEvolution:
 
 
 def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[dict]:
-    """Rows of single-frame quantities (COLUMNS) for up to max_frames evenly spaced frames of one trajectory, from
-    the analyses that define them (kinetic energy, velocity dispersion, vertical structure, wake spectrum,
-    aggregates)."""
+    """Rows of single-frame quantities (COLUMNS and BODY_COLUMNS) for up to max_frames evenly spaced frames of one
+    trajectory, from the analyses that define them (kinetic energy, velocity dispersion, vertical structure, wake
+    spectrum, aggregates, body energy, body mass function)."""
     from ringlmp.analysis.aggregates import Aggregates
+    from ringlmp.analysis.body_energy import BodyEnergy
+    from ringlmp.analysis.body_mass import BodyMassFunction
     from ringlmp.analysis.dispersion import VelocityDispersion
     from ringlmp.analysis.energy import KineticEnergy
     from ringlmp.analysis.vertical import VerticalStructure
@@ -65,6 +73,8 @@ def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[d
     heights = VerticalStructure(selected).run().results.scale_height
     wakes = WakeSpectrum(selected).run().results
     bodies = Aggregates(selected).run().results
+    energy_split = BodyEnergy(selected).run().results
+    touching = BodyMassFunction(selected).run().results
     orbits = selected.times * trajectory.omega_orbit / (2 * math.pi)
     return [{"orbits": float(orbits[i]), "kinetic_energy_j_kg": float(energy[i]),
              **{f"sigma_{axis}_m_s": float(dispersion.sigma[i][k]) for k, axis in enumerate("xyz")},
@@ -75,16 +85,24 @@ def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[d
              "largest_aggregate_width_m": float(bodies.largest_width[i]),
              "largest_aggregate_length_m": float(bodies.largest_length[i]),
              "largest_aggregate_shear_omega": float(bodies.largest_shear[i]),
-             "aggregates_count": int(bodies.count[i]), "share_in_aggregates": float(bodies.share_in_aggregates[i])}
+             "aggregates_count": int(bodies.count[i]), "share_in_aggregates": float(bodies.share_in_aggregates[i]),
+             "ke_body_translation_j_kg": float(energy_split.translation[i]),
+             "ke_body_rotation_j_kg": float(energy_split.rotation[i]),
+             "ke_in_bodies_j_kg": float(energy_split.internal[i]), "ke_spin_j_kg": float(energy_split.spin[i]),
+             "largest_body_share": float(touching.largest_share[i]),
+             "large_bodies_per_lambda_c2": float(touching.large_per_toomre_area[i]),
+             "largest_body_width_lx": float(touching.largest_width_share[i])}
             for i in range(len(selected))]
 
 
 def read_evolution(path: Path, run_id: str) -> list[dict]:
-    """One run's rows of an evolution.csv that write_evolution wrote, its numbers parsed (COLUMNS only)."""
+    """One run's rows of an evolution.csv that write_evolution wrote, its numbers parsed (COLUMNS, and the
+    BODY_COLUMNS the file has)."""
     with open(path, newline="") as handle:
         frames = [frame for frame in csv.DictReader(handle) if frame["id"] == run_id]
-    return [{column: frame[column] if column == "structure" else
-             int(frame[column]) if column == "aggregates_count" else float(frame[column]) for column in COLUMNS}
+    return [{**{column: frame[column] if column == "structure" else
+                int(frame[column]) if column == "aggregates_count" else float(frame[column]) for column in COLUMNS},
+             **{column: float(frame[column]) for column in BODY_COLUMNS if frame.get(column, "") != ""}}
             for frame in frames]
 
 
@@ -109,7 +127,8 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
     paths = {"csv": out_dir / "evolution.csv", "table": out_dir / "equal_time.md", "figure": out_dir / "evolution.png"}
     run_columns = list(dict.fromkeys(key for run in runs for key in run.columns))
     with open(paths["csv"], "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=run_columns + list(COLUMNS))
+        body_columns = [column for column in BODY_COLUMNS if any(column in row for run in runs for row in run.rows)]
+        writer = csv.DictWriter(handle, fieldnames=run_columns + list(COLUMNS) + body_columns)
         writer.writeheader()
         for run in runs:
             writer.writerows({**run.columns, **row} for row in run.rows)

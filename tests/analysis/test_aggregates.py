@@ -1,5 +1,6 @@
 """Aggregates of touching particles: bodies built by hand (blocks of touching spheres, one across the sheared
-radial boundary) with a known membership, extent and velocity field, against what the diagnostic finds."""
+radial boundary) with a known membership, extent and velocity field, against what the diagnostic finds; the linked
+and touching definitions; a body made whole across the sheared boundary."""
 
 from __future__ import annotations
 
@@ -8,9 +9,11 @@ import pytest
 
 from ring_synthetic import OMEGA, box_edges
 from ringlmp.analysis import Aggregates
-from ringlmp.analysis.aggregates import aggregate_labels, nearest_images, occupied_extent, shear_of
+from ringlmp.analysis.aggregates import (aggregate_labels, contiguous_positions, labels_of_bonds, link_gap,
+                                         nearest_images, occupied_extent, shear_of)
 from ringlmp.io.h5md import Trajectory
 from ringlmp.physics.lattice import ShearLattice
+from ringlmp.physics.overlaps import contact_pairs
 
 SPACING = 2.01  # centre distance of neighbours in a block of R = 1 m spheres: within the link gap, not touching
 
@@ -84,3 +87,45 @@ def test_diagnostic_over_frames(write_trajectory):
     assert summary["largest_share"]["value"] == pytest.approx(0.405)
     assert summary["largest_shear"]["value"] == pytest.approx(-1.5)
     assert summary["percolates"]["value"] == 0.0
+
+
+@pytest.mark.parametrize("spacing, n_linked, n_touching", [(2.01, 1, 48), (1.99, 1, 1)])
+def test_linked_and_touching_bodies(spacing, n_linked, n_touching):
+    """A 8 x 6 block of R = 1 m spheres across the sheared radial boundary: 2.01 m apart it is one linked body of
+    non-touching spheres (48 bodies of one when only overlaps bond), 1.99 m apart one body by either definition."""
+    lattice = ShearLattice(60.0, 80.0, 13.0, 200.0)
+    i, j = np.meshgrid(np.arange(8), np.arange(6), indexing="ij")
+    x, y, _ = lattice.wrap(25.0 + spacing * i.ravel(), 10.0 + spacing * j.ravel())
+    positions = np.column_stack([x, y, np.zeros(x.size)])
+    for definition, n_bodies in (("linked", n_linked), ("touching", n_touching)):
+        labels = aggregate_labels(positions, np.ones(len(positions)), lattice, link_gap(definition))
+        assert labels.max() + 1 == n_bodies
+
+
+def test_a_body_definition_outside_the_table_is_refused(write_trajectory):
+    path = write_trajectory(np.zeros((1, 3)), 1.0, box_edges(100.0, 100.0))
+    with pytest.raises(ValueError, match="'linked', 'touching'"):
+        Aggregates(Trajectory(path), definition="contact")
+    assert Aggregates(Trajectory(path), definition="touching").run().summary()["link_gap"] == 0.0
+
+
+def test_contiguous_positions_make_a_body_across_the_sheared_boundary_whole():
+    """A 28.5 m x 7.6 m block (half the patch radially) and a 3-sphere bent chain, both wrapped across x = L_x / 2 and
+    y = L_y / 2: their contiguous positions are the planted ones up to one lattice vector per body."""
+    lattice = ShearLattice(60.0, 80.0, 13.0, 200.0)
+    i, j = np.meshgrid(np.arange(16), np.arange(5), indexing="ij")
+    planted = np.vstack([np.column_stack([15.0 + 1.9 * i.ravel(), 35.0 + 1.9 * j.ravel(), np.zeros(i.size)]),
+                         [[-31.0, 0.0, 0.5], [-29.2, 0.4, 0.0], [-29.0, 2.2, -0.3]]])
+    x, y, _ = lattice.wrap(planted[:, 0], planted[:, 1])
+    wrapped = np.column_stack([x, y, planted[:, 2]])
+    pairs, _ = contact_pairs(wrapped, np.ones(len(wrapped)), lattice)
+    labels = labels_of_bonds(pairs, len(wrapped))
+    assert labels.max() == 1
+    whole = contiguous_positions(wrapped, pairs, labels, lattice)
+    for body in (0, 1):
+        shift = whole[labels == body] - planted[labels == body]
+        np.testing.assert_allclose(shift, np.broadcast_to(shift[0], shift.shape), atol=1e-9)
+        n_radial = shift[0, 0] / lattice.length_radial  # a lattice vector: (n L_x, -n s + k L_y, 0)
+        k_azimuthal = (shift[0, 1] + n_radial * lattice.shear_offset) / lattice.length_azimuthal
+        assert n_radial == pytest.approx(round(n_radial), abs=1e-9)
+        assert k_azimuthal == pytest.approx(round(k_azimuthal), abs=1e-9) and shift[0, 2] == 0.0
