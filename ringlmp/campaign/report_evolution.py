@@ -38,7 +38,9 @@ COLUMNS = ("orbits", "kinetic_energy_j_kg", "sigma_x_m_s", "sigma_y_m_s", "sigma
            "largest_aggregate_width_m", "largest_aggregate_length_m", "largest_aggregate_shear_omega",
            "aggregates_count", "share_in_aggregates")
 BODY_COLUMNS = ("ke_body_translation_j_kg", "ke_body_rotation_j_kg", "ke_in_bodies_j_kg", "ke_spin_j_kg",
-                "largest_body_share", "large_bodies_per_lambda_c2", "largest_body_width_lx")  # touching bodies
+                "largest_body_share", "large_bodies_per_lambda_c2", "largest_body_width_lx",  # touching bodies
+                "tau_phys")  # normal-incidence photometric optical depth (TAU_RAYS rays per frame)
+TAU_RAYS = 200_000  # rays per frame for tau_phys: binomial error ~3e-3 at tau ~ 1
 
 
 @dataclass
@@ -60,6 +62,7 @@ def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[d
     from ringlmp.analysis.body_mass import BodyMassFunction
     from ringlmp.analysis.dispersion import VelocityDispersion
     from ringlmp.analysis.energy import KineticEnergy
+    from ringlmp.analysis.optical_depth import OpticalDepth
     from ringlmp.analysis.vertical import VerticalStructure
     from ringlmp.analysis.wakes import WakeSpectrum
     from ringlmp.io.h5md import Trajectory
@@ -75,6 +78,7 @@ def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[d
     bodies = Aggregates(selected).run().results
     energy_split = BodyEnergy(selected).run().results
     touching = BodyMassFunction(selected).run().results
+    tau_phys = OpticalDepth(selected, n_rays=TAU_RAYS).run().results.tau_phys
     orbits = selected.times * trajectory.omega_orbit / (2 * math.pi)
     return [{"orbits": float(orbits[i]), "kinetic_energy_j_kg": float(energy[i]),
              **{f"sigma_{axis}_m_s": float(dispersion.sigma[i][k]) for k, axis in enumerate("xyz")},
@@ -91,7 +95,7 @@ def run_evolution(trajectory_path: Path, max_frames: int = MAX_FRAMES) -> list[d
              "ke_in_bodies_j_kg": float(energy_split.internal[i]), "ke_spin_j_kg": float(energy_split.spin[i]),
              "largest_body_share": float(touching.largest_share[i]),
              "large_bodies_per_lambda_c2": float(touching.large_per_toomre_area[i]),
-             "largest_body_width_lx": float(touching.largest_width_share[i])}
+             "largest_body_width_lx": float(touching.largest_width_share[i]), "tau_phys": float(tau_phys[i])}
             for i in range(len(selected))]
 
 
