@@ -35,10 +35,13 @@ def _key(row, columns) -> tuple:
 
 
 def label_text(name: str, value) -> str:
-    """`name=value` for legends and titles: the key's last part, numbers in %g."""
+    """`name=value` for legends and titles: the key's last part, numbers in %g; a list of numbers joined by x
+    (patch.size_lambda = 2x2), of names by + (contact.pkdgrav_parts = sliding+rolling_limit, none if empty)."""
     short = {"cohesion.strength": "c"}.get(name, name.split(".")[-1])
     if isinstance(value, (list, tuple)):
-        return f"{short}={'x'.join(f'{v:g}' for v in value)}"
+        if value and all(isinstance(v, (int, float)) for v in value):
+            return f"{short}={'x'.join(f'{v:g}' for v in value)}"
+        return f"{short}={'+'.join(str(v) for v in value) or 'none'}"
     return f"{short}={value:g}" if isinstance(value, (int, float)) else f"{short}={value}"
 
 

@@ -204,6 +204,14 @@ def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
     assert "size_lambda=3x3" in _label((0.8, 1000.0, 0.8, (3.0, 3.0)), columns)
 
 
+def test_a_swept_list_of_names_labels_with_plus():
+    """contact.pkdgrav_parts, a list of names (empty for none), labels as sliding+rolling_limit or none."""
+    from ringlmp.campaign.report_figures import label_text
+    assert label_text("contact.pkdgrav_parts", ("sliding", "rolling_limit")) == "pkdgrav_parts=sliding+rolling_limit"
+    assert label_text("contact.pkdgrav_parts", ()) == "pkdgrav_parts=none"
+    assert label_text("patch.size_lambda", (2.0, 2.0)) == "size_lambda=2x2"
+
+
 def test_trend_figure_pools_seeds_into_one_line(tmp_path, figure_has_content):
     """Two seeds at softening 4 are two points of one line whose value there is their mean."""
     from ringlmp.campaign import report_figures
