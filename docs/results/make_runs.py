@@ -28,7 +28,7 @@ def configs() -> dict:
     """Every statepoint of the campaign files in docs/campaigns, by id."""
     found = {}
     for path in sorted((DOCS / "campaigns").glob("*.toml")):
-        for statepoint in load_campaign(path).statepoints:
+        for statepoint in load_campaign(path, check_plans=False).statepoints:  # the records run nothing
             found.setdefault(statepoint.id, statepoint.config)
     return found
 

@@ -209,8 +209,11 @@ def _base_data(data: dict, source_dir: Path) -> dict:
     return json.loads(json.dumps(base))  # a deep copy
 
 
-def from_mapping(data: dict, source: Path | None = None, directory: Path | None = None) -> Campaign:
-    """Validate a parsed campaign file and expand it; every statepoint's config is validated here, before any run."""
+def from_mapping(data: dict, source: Path | None = None, directory: Path | None = None,
+                 check_plans: bool = True) -> Campaign:
+    """Validate a parsed campaign file and expand it; every statepoint's config is validated here, before any run,
+    and (check_plans) its run plan built (the PPPM choice, seconds for a large patch; a reader of records that runs
+    nothing may skip it)."""
     if not isinstance(data, dict):
         raise CampaignError("a campaign must be a table")
     for key in data:
@@ -251,7 +254,8 @@ def from_mapping(data: dict, source: Path | None = None, directory: Path | None 
         except ConfigError as err:
             swept = ", ".join(f"{key} = {value!r}" for key, value in values.items()) or "the base config"
             raise CampaignError(f"statepoint {index} ({swept}): {err}") from None
-        _check_plan(config, index, values)
+        if check_plans:
+            _check_plan(config, index, values)
         statepoints.append(Statepoint(index, config, values))
     ids = {}
     for sp in statepoints:
@@ -264,8 +268,10 @@ def from_mapping(data: dict, source: Path | None = None, directory: Path | None 
                     sweep_keys=sweep_keys, slurm=validate_slurm_table(slurm))
 
 
-def load_campaign(path: str | Path, directory: str | Path | None = None) -> Campaign:
-    """Read, validate and expand a campaign file (CampaignError naming the key on any problem)."""
+def load_campaign(path: str | Path, directory: str | Path | None = None, check_plans: bool = True) -> Campaign:
+    """Read, validate and expand a campaign file (CampaignError naming the key on any problem; check_plans: see
+    from_mapping)."""
     path = Path(path).resolve()
     data = read_toml(path, what="campaign file", error=CampaignError)
-    return from_mapping(data, source=path, directory=None if directory is None else Path(directory))
+    return from_mapping(data, source=path, directory=None if directory is None else Path(directory),
+                        check_plans=check_plans)
