@@ -21,6 +21,9 @@ SOURCES = {
     "3a6ff90b8cf2": "c7Pa_s1_s2_s4", "10bc2c49cdb5": "softening_2026-12-22", "282be79af255": "softening_2026-12-22",
     # issue 30, pkdgrav's start: the pkdgrav law (screens), the granular law alone and with pkdgrav's sliding rule
     "290f308cfecf": "issue30_2026-12-23", "fcf0faef1c53": "issue30_2026-12-23", "59e49ceafb5e": "issue30_2026-12-23",
+    # issue 30, attribution2: all six parts, pkdgrav from the Gaussian start, the parts alone
+    "edbf733cd6f1": "issue30_2026-12-23", "96d9997ac5e4": "issue30_2026-12-23", "a9a553475e21": "issue30_2026-12-23",
+    "6294126f2696": "issue30_2026-12-23", "925e604aaecc": "issue30_2026-12-23",
 }
 
 
