@@ -356,9 +356,6 @@ void PairRingContact::coeff_pkdgrav(int narg, char **arg)
     if (value[k] <= 0.0 || value[k] > 1.0)
       error->all(FLERR, "pair_coeff ring/contact: {} = {} must be in (0, 1]", names[k], arg[2 + k]);
   if (!allocated) allocate();
-  int ilo, ihi, jlo, jhi;
-  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
-  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
   Params p;
   memset(&p, 0, sizeof(p));
   p.kn = value[0];
@@ -371,15 +368,7 @@ void PairRingContact::coeff_pkdgrav(int narg, char **arg)
   p.beta = value[7];
   p.strength = value[8];
   pkdgrav_dashpots(p);
-  int count = 0;
-  for (int i = ilo; i <= ihi; i++) {
-    for (int j = MAX(jlo, i); j <= jhi; j++) {
-      params[i][j] = p;
-      setflag[i][j] = 1;
-      count++;
-    }
-  }
-  if (count == 0) error->all(FLERR, "Incorrect args for pair_coeff ring/contact: no type pairs set");
+  set_coefficients(arg, p);
 }
 
 /* ----------------------------------------------------------------------
@@ -398,9 +387,6 @@ void PairRingContact::coeff(int narg, char **arg)
                "gtw mutw c beta [reff]' ({} or {} arguments), got {}", 2 + NPARAMS, 3 + NPARAMS, narg);
   if (!allocated) allocate();
 
-  int ilo, ihi, jlo, jhi;
-  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
-  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
 
   static const char *const names[NPARAMS] = {
       "normal stiffness kn", "restitution e", "tangential stiffness kt", "tangential damping ratio xt",
@@ -440,7 +426,18 @@ void PairRingContact::coeff(int narg, char **arg)
   p.strength = value[11];
   p.beta = value[12];
   p.per_pair = per_pair ? 1 : 0;
+  set_coefficients(arg, p);
+}
 
+/* ----------------------------------------------------------------------
+   the coefficients of the type pairs pair_coeff's I J (arg[0], arg[1]) name
+------------------------------------------------------------------------- */
+
+void PairRingContact::set_coefficients(char **arg, const Params &p)
+{
+  int ilo, ihi, jlo, jhi;
+  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
+  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
   int count = 0;
   for (int i = ilo; i <= ihi; i++) {
     for (int j = MAX(jlo, i); j <= jhi; j++) {

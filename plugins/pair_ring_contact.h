@@ -185,6 +185,7 @@ class PairRingContact : public Pair {
 
   void allocate();
   void coeff_pkdgrav(int, char **);
+  void set_coefficients(char **, const Params &);
   // one contact in, its forces and torques out
   struct Contact {
     int i, j;

@@ -6,6 +6,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from ringlmp.config import ConfigError
+
 
 @dataclass(frozen=True)
 class ContactCommands:
@@ -40,3 +42,10 @@ class ContactCommands:
 def coefficient(value: float) -> str:
     """A number for a pair_coeff line, exact to the last bit."""
     return f"{value:.17g}"
+
+
+def check_respa_inner(respa_inner) -> int:
+    """The contact steps per LAMMPS step M a law's numbers are for: ConfigError unless an integer >= 1."""
+    if isinstance(respa_inner, bool) or not isinstance(respa_inner, int) or respa_inner < 1:
+        raise ConfigError(f"respa_inner = {respa_inner!r}: must be an integer >= 1")
+    return respa_inner

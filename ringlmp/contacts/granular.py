@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from ringlmp.config import Config, ConfigError
-from ringlmp.contacts.commands import ContactCommands, coefficient
+from ringlmp.contacts.commands import ContactCommands, check_respa_inner, coefficient
 from ringlmp.contacts.dashpot import restitution_damping
 from ringlmp.physics.cohesion import binding_energy, bridge_force
 
@@ -89,8 +89,7 @@ class PerPairCoefficients:
 
 def contact_parameters(config: Config, respa_inner: int = 1) -> ContactParameters:
     """The contact model's numbers for `config`; history stiffnesses divided by `respa_inner` (see module doc)."""
-    if isinstance(respa_inner, bool) or not isinstance(respa_inner, int) or respa_inner < 1:
-        raise ConfigError(f"respa_inner = {respa_inner!r}: must be an integer >= 1")
+    check_respa_inner(respa_inner)
     contact = config.contact
     if contact.law != "granular":
         raise ConfigError(f"contact.law = {contact.law!r}: these are the numbers of the law 'granular'")

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ringlmp.config import Config, ConfigError
-from ringlmp.contacts.commands import ContactCommands, coefficient
+from ringlmp.contacts.commands import ContactCommands, check_respa_inner, coefficient
 from ringlmp.contacts.dashpot import restitution_damping
 from ringlmp.physics.cohesion import binding_energy
 
@@ -46,8 +46,7 @@ class PkdgravParameters:
 
 def contact_parameters(config: Config, respa_inner: int = 1) -> PkdgravParameters:
     """pkdgrav's parameters for `config` (k_t = 2/7 k_n; c softened with the springs, Config.cohesion_strength)."""
-    if isinstance(respa_inner, bool) or not isinstance(respa_inner, int) or respa_inner < 1:
-        raise ConfigError(f"respa_inner = {respa_inner!r}: must be an integer >= 1")
+    check_respa_inner(respa_inner)
     contact = config.contact
     if contact.law != "pkdgrav":
         raise ConfigError(f"contact.law = {contact.law!r}: these are the numbers of the law 'pkdgrav'")
