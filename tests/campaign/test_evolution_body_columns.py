@@ -34,7 +34,11 @@ def test_rows_hold_the_touching_bodies_split_and_mass_function(write_trajectory,
         assert row["ke_in_bodies_j_kg"] == pytest.approx(0.0, abs=1e-12 * row["kinetic_energy_j_kg"])
         assert row["largest_body_share"] == pytest.approx(0.6)
     paths = write_evolution([RunEvolution("run", {"id": "a"}, rows, 2e-4)], tmp_path, times_orbits=(0.0,))
-    assert read_evolution(paths["csv"], "a") == pytest.approx(rows, nan_ok=True)
+    read_back = read_evolution(paths["csv"], "a")
+    assert [row["structure"] for row in read_back] == [row["structure"] for row in rows]
+    for got, wrote in zip(read_back, rows, strict=True):
+        numbers = {key: value for key, value in wrote.items() if key != "structure"}
+        assert {key: value for key, value in got.items() if key != "structure"} == pytest.approx(numbers, nan_ok=True)
 
 
 def test_rows_without_the_body_columns_round_trip(tmp_path):
