@@ -117,9 +117,10 @@ def parse_log(log_text: str) -> dict:
             "neighbor_builds": int(builds[-1]) if builds else None}
 
 
-def run_deck(directory: Path, deck_text: str, name: str, ranks: int = 1, prefix: tuple[str, ...] = ()) -> dict:
+def run_deck(directory: Path, deck_text: str, name: str, ranks: int = 1, prefix: tuple[str, ...] = (),
+             plugin_dir: Path | None = None) -> dict:
     """Run deck_text as directory/<name>.lmp with the wheel's lmp (under mpiexec if ranks > 1, after `prefix`, e.g. a
-    profiler's command line); parse its log."""
+    profiler's command line), autoloading the plugin of `plugin_dir` (default: ringlmp's); parse its log."""
     deck_path = directory / f"{name}.lmp"
     log_path = directory / f"{name}.log"
     deck_path.write_text(deck_text)
@@ -127,8 +128,11 @@ def run_deck(directory: Path, deck_text: str, name: str, ranks: int = 1, prefix:
     if ranks > 1:
         command = [str(mpiexec()), "-n", str(ranks)] + command
     command = list(prefix) + command
+    env = subprocess_environment()
+    if plugin_dir is not None:
+        env["LAMMPS_PLUGIN_PATH"] = str(plugin_dir)
     started = time.time()
-    subprocess.run(command, cwd=directory, env=subprocess_environment(), check=True,
+    subprocess.run(command, cwd=directory, env=env, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     result = parse_log(log_path.read_text())
     result["wall_s"] = time.time() - started
@@ -158,13 +162,15 @@ def best_of(results: list[dict]) -> dict:
 
 
 def side_by_side(directory: Path, cases: dict[str, tuple[str, int, int]], repeats: int) -> dict[str, dict]:
-    """Run each case {name: (deck, contact steps per LAMMPS step, ranks)} `repeats` times, interleaved."""
+    """Run each case {name: (deck, contact steps per LAMMPS step, ranks[, plugin directory])} `repeats` times,
+    interleaved."""
     samples: dict[str, list] = {name: [] for name in cases}
     for repeat in range(repeats):
         order = list(cases) if repeat % 2 == 0 else list(reversed(cases))
         for name in order:
-            text, per_step, ranks = cases[name]
-            samples[name].append(cost(run_deck(directory, text, name, ranks), per_step))
+            text, per_step, ranks, *plugin_dir = cases[name]
+            samples[name].append(cost(run_deck(directory, text, name, ranks, plugin_dir=next(iter(plugin_dir), None)),
+                                      per_step))
     return {name: best_of(values) for name, values in samples.items()}
 
 

@@ -11,7 +11,8 @@ Cases (--cases, comma-separated):
   granular_nocoh  `granular` without cohesion/bridge: its Pair time minus granular's is the cost of cohesion/bridge
   novisc          fused without fix ring/stress (run.viscosity = false): the cost of the viscosity measurement
   unbalanced      fused without fix balance: equal-volume subdomains (the decks before 2026-12-20); with --ranks 2
-With --ranks 1 2 every case also runs on 2 ranks ("<case>_2ranks").
+With --ranks 1 2 every case also runs on 2 ranks ("<case>_2ranks"). With --old-plugin SO every case also runs with
+that build of ringlmpplugin.so ("<case>_old": the code before a change, side by side with today's).
 
 Reports µs per particle per contact step (CPU time: wall × LAMMPS's %CPU, so time descheduled by other work is
 removed), LAMMPS's breakdown (Pair, Kspace, Neigh, Comm, Modify), neighbor builds and the contacts per particle of
@@ -20,7 +21,7 @@ the state (touching neighbours per particle, LAMMPS's compute contact/atom at th
 Not a test.
 
 Usage: python benchmarks/bench_states.py STATE [STATE ...] [--contact-steps 3340] [--repeat 3] [--cases fused,granular]
-       [--ranks 1 2] [--profile DIR] [--json FILE]
+       [--ranks 1 2] [--old-plugin SO] [--profile DIR] [--json FILE]
 """
 
 from __future__ import annotations
@@ -100,9 +101,9 @@ def state_label(state: Path, config) -> str:
 
 
 def bench_state(state: Path, case_names: list[str], ranks: list[int], contact_steps: int, repeats: int,
-                workdir: Path, profile_dir: Path | None) -> dict:
+                workdir: Path, profile_dir: Path | None, old_plugin: Path | None = None) -> dict:
     """The cases from the state's newest checkpoint, ~`contact_steps` contact steps each (a whole number of LAMMPS
-    steps, at least 2), interleaved."""
+    steps, at least 2), interleaved; with old_plugin, each also with that build ("<case>_old")."""
     checkpoint = newest_checkpoint(state)
     if checkpoint is None:
         raise SystemExit(f"{state}: no checkpoint to start from")
@@ -120,7 +121,10 @@ def bench_state(state: Path, case_names: list[str], ranks: list[int], contact_st
         text = DECK_EDITS.get(name, str)(deck.render_deck(case_plan, standalone=False, restart_file=checkpoint.name))
         texts[name] = timed_deck(text, lammps_steps, extra=CONTACT_PROBE)
         for n_ranks in ranks:
-            cases[name if n_ranks == 1 else f"{name}_{n_ranks}ranks"] = (texts[name], case_plan.respa_inner, n_ranks)
+            label = name if n_ranks == 1 else f"{name}_{n_ranks}ranks"
+            cases[label] = (texts[name], case_plan.respa_inner, n_ranks)
+            if old_plugin is not None:
+                cases[f"{label}_old"] = (texts[name], case_plan.respa_inner, n_ranks, old_plugin.parent)
     measured = side_by_side(directory, cases, repeats)
     contacts = contacts_from_log(directory, next(iter(cases)))
     profiles = {}
@@ -172,6 +176,15 @@ def markdown(results: list[dict], host: dict) -> str:
         balance = (f"{_ratio(c, 'unbalanced_2ranks', 'fused_2ranks', lambda x: x['us_wall']):.2f}"
                    if "unbalanced_2ranks" in c and "fused_2ranks" in c else "–")
         lines.append(f"| {r['label']} | {g} | {coh} | {visc} | {two} | {balance} |")
+    olds = [(r, name) for r in results for name in r["cases"] if name.endswith("_old")]
+    if olds:
+        lines += ["", "| state | case | old / new (CPU) | Pair | Neigh | Comm | Modify | Kspace |", "|---|---|---|---|---|---|---|---|"]
+        for r, name in olds:
+            new_case, old_case = r["cases"][name[:-4]], r["cases"][name]
+            parts = [f"{old_case['sections_us'].get(k, 0.0) / new_case['sections_us'][k]:.2f}"
+                     if new_case["sections_us"].get(k) else "–" for k in ("Pair", "Neigh", "Comm", "Modify", "Kspace")]
+            lines.append(f"| {r['label']} | {name[:-4]} | {old_case['us_cpu'] / new_case['us_cpu']:.3f} | "
+                         + " | ".join(parts) + " |")
     for r in results:
         for name, rows in r["profiles"].items():
             lines += ["", f"perf, {r['label']}, {name}: top symbols (% of samples)", ""]
@@ -187,6 +200,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--cases", default="fused,granular", help=f"comma-separated, of {', '.join(CASES)}")
     parser.add_argument("--ranks", type=int, nargs="+", default=[1], help="rank counts of every case")
+    parser.add_argument("--old-plugin", type=Path, help="a second build of ringlmpplugin.so: every case also runs "
+                        "with it (<case>_old)")
     parser.add_argument("--profile", type=Path, help="also profile each case with perf; reports go here")
     parser.add_argument("--json", type=Path, help="write the results here too")
     args = parser.parse_args(argv)
@@ -197,7 +212,8 @@ def main(argv=None) -> int:
     host = machine()
     with tempfile.TemporaryDirectory() as tmp:
         results = [bench_state(state.resolve(), case_names, args.ranks, args.contact_steps, args.repeat, Path(tmp),
-                               args.profile) for state in args.states]
+                               args.profile, args.old_plugin.resolve() if args.old_plugin else None)
+                   for state in args.states]
     if args.json:
         args.json.write_text(json.dumps({"machine": host, "results": results}, indent=1))
     print(markdown(results, host))
