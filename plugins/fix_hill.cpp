@@ -27,7 +27,8 @@ static constexpr double REBUILD_SPEED_MARGIN = 2.0;    // peculiar speeds may gr
 
 FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), omega_orbit(0.0), background(false), gravity_constant(0.0), use_respa(false),
-    inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0), deform_fix(nullptr), background_pending(false)
+    inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0), deform_fix(nullptr), background_pending(false),
+    kick_factors_nlocal(-1)
 {
   if (narg < 4) error->all(FLERR, "Illegal fix hill command: expected 'fix ID group hill Omega [keywords]'");
   omega_orbit = utils::numeric(FLERR, arg[3], false, lmp);
@@ -69,8 +70,7 @@ int FixHill::setmask()
   int mask = INITIAL_INTEGRATE | FINAL_INTEGRATE | INITIAL_INTEGRATE_RESPA | FINAL_INTEGRATE_RESPA | PRE_EXCHANGE |
       END_OF_STEP;
   if (background) mask |= POST_FORCE | POST_FORCE_RESPA;
-  mask |= POST_INTEGRATE | POST_INTEGRATE_RESPA | PRE_FORCE_RESPA;
-  if (flow_reneighbor) mask |= POST_NEIGHBOR;
+  mask |= POST_INTEGRATE | POST_INTEGRATE_RESPA | PRE_FORCE_RESPA | POST_NEIGHBOR;
   return mask;
 }
 
@@ -99,6 +99,7 @@ void FixHill::set_level_steps()
 void FixHill::reset_dt()
 {
   set_level_steps();
+  kick_factors_nlocal = -1;
 }
 
 void FixHill::setup(int vflag)
@@ -146,6 +147,7 @@ void FixHill::pre_exchange()
 // for particles that follow the shear flow.
 void FixHill::post_neighbor()
 {
+  refresh_kick_factors();
   if (!flow_reneighbor) return;
   double **x = atom->x;
   const int nlocal = atom->nlocal;
@@ -219,40 +221,68 @@ void FixHill::wrap_before_flip()
   domain->lamda2x(atom->nlocal);
 }
 
-// v += dt_half * f/m and omega += dt_half * torque / I for the atoms of the group.
-void FixHill::kick(double dt_half)
+// kick_factors for the local atoms: level_step[k]/2 * ftm2v divided by m and by 2/5 m r^2 (the divisions kick()
+// would make, so the kicks are the same to the bit)
+void FixHill::refresh_kick_factors()
 {
-  double **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
-  double *rmass = atom->rmass, *radius = atom->radius;
-  int *mask = atom->mask;
+  const double *rmass = atom->rmass, *radius = atom->radius;
   const int nlocal = atom->nlocal;
-  const double dtf = dt_half * force->ftm2v;
+  const size_t levels = level_step.size();
+  kick_factors.resize(2 * levels * (size_t) nlocal);
+  for (size_t k = 0; k < levels; k++) {
+    const double dtf = 0.5 * level_step[k] * force->ftm2v;
+    double *factor = &kick_factors[2 * k * (size_t) nlocal];
+    for (int i = 0; i < nlocal; i++) {
+      factor[2 * i] = dtf / rmass[i];
+      factor[2 * i + 1] = dtf / (MOMENT_OF_INERTIA_FACTOR * rmass[i] * radius[i] * radius[i]);
+    }
+  }
+  kick_factors_nlocal = nlocal;
+}
+
+// v += dt_level/2 * f/m and omega += dt_level/2 * torque / I for the atoms of the group.
+void FixHill::kick(int level)
+{
+  if (kick_factors_nlocal != atom->nlocal) refresh_kick_factors();
+  double **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const double *factor = &kick_factors[2 * (size_t) level * (size_t) nlocal];
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
-    const double dtfm = dtf / rmass[i];
+    const double dtfm = factor[2 * i], dtirot = factor[2 * i + 1];
     v[i][0] += dtfm * f[i][0];
     v[i][1] += dtfm * f[i][1];
     v[i][2] += dtfm * f[i][2];
-    const double dtirot = dtf / (MOMENT_OF_INERTIA_FACTOR * rmass[i] * radius[i] * radius[i]);
     omega[i][0] += dtirot * torque[i][0];
     omega[i][1] += dtirot * torque[i][1];
     omega[i][2] += dtirot * torque[i][2];
   }
 }
 
-// Exact solution of the force-free Hill equations over dt, written in Hill coordinates x = -Y, y = X:
+// The innermost level's half kick followed by the exact solution of the force-free Hill equations over dt, in one
+// pass over the atoms. The flow, written in Hill coordinates x = -Y, y = X:
 //   A = v_y + 2 Omega x (conserved),  x_c = 2A/Omega (guiding centre),  guiding-centre drift dy/dt = -3A.
-void FixHill::hill_flow(double dt)
+void FixHill::kick_and_flow(double dt)
 {
-  double **x = atom->x, **v = atom->v;
-  int *mask = atom->mask;
+  if (kick_factors_nlocal != atom->nlocal) refresh_kick_factors();
+  double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
+  const double *factor = kick_factors.data();    // level 0
   const double w = omega_orbit;
   const double c = cos(w * dt), s = sin(w * dt);
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
+    const double dtfm = factor[2 * i], dtirot = factor[2 * i + 1];
+    omega[i][0] += dtirot * torque[i][0];
+    omega[i][1] += dtirot * torque[i][1];
+    omega[i][2] += dtirot * torque[i][2];
+    const double v0 = v[i][0] + dtfm * f[i][0];
+    const double v1 = v[i][1] + dtfm * f[i][1];
+    const double v2 = v[i][2] + dtfm * f[i][2];
     const double xh = -x[i][1], yh = x[i][0];
-    const double vxh = -v[i][1], vyh = v[i][0];
+    const double vxh = -v1, vyh = v0;
     const double a_const = vyh + 2.0 * w * xh;
     const double x_centre = 2.0 * a_const / w;
     const double dx0 = xh - x_centre;
@@ -264,22 +294,21 @@ void FixHill::hill_flow(double dt)
     x[i][1] = -xh_new;
     v[i][0] = vyh_new;
     v[i][1] = -vxh_new;
-    const double z = x[i][2], vz = v[i][2];
-    x[i][2] = z * c + (vz / w) * s;
-    v[i][2] = -w * z * s + vz * c;
+    const double z = x[i][2];
+    x[i][2] = z * c + (v2 / w) * s;
+    v[i][2] = -w * z * s + v2 * c;
   }
 }
 
 void FixHill::initial_integrate(int /*vflag*/)
 {
-  kick(0.5 * update->dt);
-  hill_flow(update->dt);
+  kick_and_flow(update->dt);
   advance_tilt(update->dt);
 }
 
 void FixHill::final_integrate()
 {
-  kick(0.5 * update->dt);
+  kick(0);
 }
 
 void FixHill::initial_integrate_respa(int vflag, int ilevel, int /*iloop*/)
@@ -298,17 +327,18 @@ void FixHill::initial_integrate_respa(int vflag, int ilevel, int /*iloop*/)
       background_pending = false;
     }
   }
-  kick(0.5 * level_step[ilevel]);
   if (ilevel == 0) {
-    hill_flow(level_step[0]);
+    kick_and_flow(level_step[0]);
     advance_tilt(level_step[0]);
     inner_calls++;
+  } else {
+    kick(ilevel);
   }
 }
 
 void FixHill::final_integrate_respa(int ilevel, int /*iloop*/)
 {
-  kick(0.5 * level_step[ilevel]);
+  kick(ilevel);
 }
 
 // Cancel the neutralising background's vertical field: PPPM in a z-periodic box adds +4 pi G rho_mean (Z - Z_cm)

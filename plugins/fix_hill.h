@@ -95,10 +95,17 @@ class FixHill : public Fix {
   class Fix *deform_fix;                // the fix deform that owns the box (flips)
   bool background_pending;              // rRESPA: add the background term at the first outer kick after setup
 
-  void kick(double dt_half);
+  // per atom and respa level: dt_level/2 * ftm2v / m and the same over I = 2/5 m r^2 (1 / (kg m^2)), as kick()
+  // would divide them out; atoms are reordered and exchanged only when the lists are rebuilt, so the factors are
+  // refreshed there (post_neighbor) and whenever the timestep or the local atom count changes
+  std::vector<double> kick_factors;
+  int kick_factors_nlocal;
+
+  void refresh_kick_factors();
+  void kick(int level);
+  void kick_and_flow(double dt);
   void advance_tilt(double dt);
   void wrap_before_flip();
-  void hill_flow(double dt);
   void set_level_steps();
 };
 
