@@ -5,6 +5,8 @@ on from that step with the same statepoint id, on any machine; the trajectory's 
 they were committed (the campaign's per-frame rows), the resumed trajectory starts at the step.
 
 Parking again replaces the folder's checkpoint with the newer one, so a folder kept in git holds one state per run.
+A finished run parks as its record alone (config.toml and status.json, state "done", no checkpoint): a fresh clone
+then knows it is done and does not run it again.
 """
 
 from __future__ import annotations
@@ -82,6 +84,27 @@ def park(run_dir: Path, into: Path) -> Path:
         lock.release()
 
 
+def park_done(run_dir: Path, into: Path) -> None:
+    """Record the finished run of `run_dir` in the folder `into`: its config.toml and status.json (state "done",
+    without the process), any parked checkpoint removed. RunFolderError if the run is not done."""
+    run_dir, into = Path(run_dir), Path(into)
+    status = read_status(run_dir)
+    if status.get("state") != "done":
+        raise RunFolderError(f"cannot record {run_dir} as done: its state is {status.get('state')!r}")
+    into.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(run_dir / CONFIG_NAME, into / CONFIG_NAME)
+    write_json_atomic(into / STATUS_NAME, {key: value for key, value in status.items() if key not in PROCESS_FIELDS})
+    for old in into.glob(PARKED_GLOB):
+        old.unlink()
+
+
+def parked_done(folder: Path) -> bool:
+    """Whether `folder` records a finished run (park_done)."""
+    folder = Path(folder)
+    return (folder / STATUS_NAME).is_file() and read_status(folder).get("state") == "done" \
+        and parked_checkpoint(folder) is None
+
+
 def expand(run_dir: Path) -> Path | None:
     """Decompress the folder's parked checkpoint beside it if no plain checkpoint is as new; return the plain one
     (None if nothing was parked or a newer plain checkpoint exists)."""
@@ -99,9 +122,16 @@ def expand(run_dir: Path) -> Path | None:
 
 def unpark(parked_dir: Path, run_dir: Path) -> bool:
     """Give the run folder `run_dir` the parked state of `parked_dir` unless it already has a checkpoint at or past
-    the parked step; return whether it did. The campaign's own config.toml in run_dir, if any, is kept (its run
+    the parked step (a finished run's record: unless it has a status of its own); return whether it did. The campaign's own config.toml in run_dir, if any, is kept (its run
     control may ask for more orbits; its physics is the parked run's, the statepoint id says so)."""
     parked_dir, run_dir = Path(parked_dir), Path(run_dir)
+    if parked_done(parked_dir):
+        if (run_dir / STATUS_NAME).is_file():
+            return False  # the run folder has its own record (this machine ran it, or runs it now)
+        run_dir.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(parked_dir / CONFIG_NAME, run_dir / CONFIG_NAME)
+        write_json_atomic(run_dir / STATUS_NAME, read_status(parked_dir))
+        return True
     step = parked_step(parked_dir)
     if step is None:
         return False

@@ -68,12 +68,18 @@ def stop_runs(campaign: Campaign, timeout: float, log=print) -> None:
 
 def park(campaign: Campaign, into: Path | None = None, timeout: float = 3600.0, log=print) -> list[ParkedRun]:
     """Stop the campaign's live runs and park every run that has a checkpoint and is not done into
-    `into`/<id>/ (default_directory); return what was parked."""
+    `into`/<id>/ (default_directory); a finished run leaves its record there instead (parked_run.park_done, so a
+    fresh clone does not run it again). Return what was parked."""
     into = Path(into) if into is not None else default_directory(campaign)
     stop_runs(campaign, timeout, log)
     parked = []
     for run in store.states(campaign):
-        if run.state == "done" or not run.has_checkpoint:
+        if run.state == "done" and run.directory.is_dir():
+            parked_run.park_done(run.directory, into / run.statepoint.id)
+            log(f"ringlmp sweep park: {run.statepoint.id} done at {run.orbits_done:.3g} orbits -> its record in "
+                f"{into / run.statepoint.id}")
+            continue
+        if not run.has_checkpoint:
             continue
         checkpoint = parked_run.park(run.directory, into / run.statepoint.id)
         parked.append(ParkedRun(run.statepoint.id, checkpoint, checkpoint.stat().st_size))
@@ -93,6 +99,7 @@ def unpark(campaign: Campaign, source: Path | None = None, log=print) -> int:
         folder = source / statepoint.id
         if folder.is_dir() and parked_run.unpark(folder, campaign.run_directory(statepoint)):
             taken += 1
-            log(f"ringlmp sweep: {statepoint.id} resumes from its parked state at step "
+            log(f"ringlmp sweep: {statepoint.id} is done (its record in {folder})" if parked_run.parked_done(folder)
+                else f"ringlmp sweep: {statepoint.id} resumes from its parked state at step "
                 f"{parked_run.parked_step(folder)} ({folder})")
     return taken

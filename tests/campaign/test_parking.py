@@ -85,6 +85,20 @@ def test_a_parked_run_resumes_from_a_fresh_clone(tiny_campaign, tmp_path):
     assert step < steps[0] <= step + (steps[1] - steps[0]) and steps == sorted(set(steps))
     assert json.loads((run.directory / "status.json").read_text())["statepoint"] == campaign.statepoints[0].id
 
+    # the finished run parks as its record: the next fresh clone knows it is done and does not run it again
+    park(cloned, log=lambda *_: None)
+    cloned_folder = default_directory(cloned) / cloned.statepoints[0].id
+    assert parked_run.parked_done(cloned_folder) and not list(cloned_folder.glob("checkpoint.*"))
+    _git("add", "-A", "parked", cwd=clone)
+    _git("commit", "-q", "-m", "done", cwd=clone)
+    again = tmp_path / "again"
+    _git("clone", "-q", str(clone), str(again), cwd=tmp_path)
+    result = subprocess.run([sys.executable, "-m", "ringlmp.cli", "sweep", "run", str(again / path.name),
+                             "--max-cores", "1"], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr[-2000:]
+    finished = states(load_campaign(again / path.name))[0]
+    assert finished.state == "done" and not (finished.directory / "trajectory.h5").exists()
+
 
 def test_run_resume_goes_on_from_a_parked_folder(tiny_campaign, tmp_path):
     """`ringlmp run --resume` on a parked folder itself expands its checkpoint and goes on from that step."""
