@@ -21,7 +21,7 @@ from ringlmp.campaign.report_evolution import read_evolution
 from ringlmp.config import Config
 
 IDENTITY = ("run_id", "contact_law", "softening", "cohesion_pa", "patch_lambda_x", "patch_lambda_y", "n_particles",
-            "start", "orbits", "equilibrium_orbit")
+            "start", "gravity", "restitution_n", "orbits", "equilibrium_orbit")
 MEANS = ("largest_body_share", "bodies_per_lambda2", "tau_phys", "energy_per_mass", "body_rotation_share",
          "sigma_z_omega_r", "wake_frames_share")
 COLUMNS = IDENTITY + tuple(name for mean in MEANS for name in (mean, f"{mean}_sd"))
@@ -67,7 +67,8 @@ def row_of(record: RunRecord) -> dict:
     row = {"run_id": record.run_id, "contact_law": config.contact.law, "softening": config.contact.softening,
            "cohesion_pa": config.cohesion.strength, "patch_lambda_x": lx / config.toomre_wavelength,
            "patch_lambda_y": ly / config.toomre_wavelength, "n_particles": config.n_particles,
-           "start": start_name(config), "orbits": rows[-1]["orbits"] if rows else math.nan,
+           "start": start_name(config), "gravity": "on" if config.gravity.enabled else "off",
+           "restitution_n": config.contact.restitution_n, "orbits": rows[-1]["orbits"] if rows else math.nan,
            "equilibrium_orbit": "" if record.equilibrium_orbit is None else record.equilibrium_orbit}
     try:
         orbits = np.array([r["orbits"] for r in rows])

@@ -50,6 +50,7 @@ def test_the_final_orbit_frames_give_the_means_and_their_spread(tmp_path):
     assert row["wake_frames_share"] == pytest.approx(np.mean(wakes))
     assert row["equilibrium_orbit"] == 2.0 and row["orbits"] == pytest.approx(3.0)
     assert row["contact_law"] == "pkdgrav" and row["start"] == "gaussian 2 OmegaR, 10 R, spin hill"
+    assert row["gravity"] == "off" and row["restitution_n"] == config.contact.restitution_n
 
 
 def test_rows_without_a_quantity_or_a_final_orbit_leave_it_empty(tmp_path):
