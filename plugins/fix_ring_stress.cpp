@@ -22,8 +22,9 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 FixRingStress::FixRingStress(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), omega_orbit(0.0), interval(1), outer_level(0), gravity_every(1), use_respa(false),
-    fused_contact(false), gravity_pair(nullptr), fused_sum(nullptr), virial_request(nullptr)
+    Fix(lmp, narg, arg), omega_orbit(0.0), interval(1), outer_level(0), gravity_every(1), contact_every(1),
+    contact_steps_per_step(1), counted_step(-1), inner_count(0), sampling(true), pair_sample(nullptr), use_respa(false), fused_contact(false),
+    gravity_pair(nullptr), fused_sum(nullptr), virial_request(nullptr)
 {
   if (narg < 5) error->all(FLERR, "Illegal fix ring/stress command: expected 'fix ID group ring/stress Omega N ...'");
   omega_orbit = utils::numeric(FLERR, arg[3], false, lmp);
@@ -32,7 +33,7 @@ FixRingStress::FixRingStress(LAMMPS *lmp, int narg, char **arg) :
   if (interval < 1) error->all(FLERR, "Fix ring/stress: the output interval N must be >= 1, got {}", arg[4]);
   auto is_keyword = [](const char *word) {
     return strcmp(word, "contact") == 0 || strcmp(word, "gravity") == 0 || strcmp(word, "respa") == 0 ||
-        strcmp(word, "gravity_every") == 0;
+        strcmp(word, "gravity_every") == 0 || strcmp(word, "contact_every") == 0;
   };
   int iarg = 5;
   while (iarg < narg) {
@@ -49,11 +50,16 @@ FixRingStress::FixRingStress(LAMMPS *lmp, int narg, char **arg) :
       gravity_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
       if (gravity_every < 1) error->all(FLERR, "Fix ring/stress: gravity_every must be >= 1, got {}", arg[iarg + 1]);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "contact_every") == 0) {
+      if (iarg + 2 > narg) error->all(FLERR, "Fix ring/stress: keyword contact_every needs a number of steps");
+      contact_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (contact_every < 1) error->all(FLERR, "Fix ring/stress: contact_every must be >= 1, got {}", arg[iarg + 1]);
+      iarg += 2;
     } else if (strcmp(arg[iarg], "respa") == 0) {
       iarg = ringlmp::read_respa_loop(lmp, "Fix ring/stress", narg, arg, iarg + 1, is_keyword, respa_loop);
     } else {
-      error->all(FLERR, "Fix ring/stress: unknown keyword {} (allowed: contact, gravity, gravity_every, respa)",
-                 arg[iarg]);
+      error->all(FLERR, "Fix ring/stress: unknown keyword {} (allowed: contact, gravity, gravity_every, "
+                 "contact_every, respa)", arg[iarg]);
     }
   }
   if (!atom->rmass_flag) error->all(FLERR, "Fix ring/stress requires per-atom masses (atom_style sphere)");
@@ -61,6 +67,8 @@ FixRingStress::FixRingStress(LAMMPS *lmp, int narg, char **arg) :
   if (gravity_every > 1 && !contact_styles.empty() && !fused_contact)
     error->all(FLERR, "Fix ring/stress: gravity_every {} > 1 needs contact ring/contact (the LAMMPS virial of "
                "other contact styles is needed on every step)", gravity_every);
+  if (contact_every > 1 && !fused_contact)
+    error->all(FLERR, "Fix ring/stress: contact_every {} > 1 needs contact ring/contact (alone)", contact_every);
 
   vector_flag = 1;
   size_vector = NVALUES;
@@ -86,13 +94,15 @@ FixRingStress::~FixRingStress()
 
 int FixRingStress::setmask()
 {
-  return POST_FORCE | POST_FORCE_RESPA | FINAL_INTEGRATE_RESPA | END_OF_STEP;
+  return POST_INTEGRATE | POST_INTEGRATE_RESPA | POST_FORCE | POST_FORCE_RESPA | FINAL_INTEGRATE_RESPA | END_OF_STEP;
 }
 
 void FixRingStress::init()
 {
   use_respa = ringlmp::uses_respa(lmp, "Fix ring/stress", respa_loop);
   outer_level = (int) respa_loop.size();
+  contact_steps_per_step = 1;
+  for (int factor : respa_loop) contact_steps_per_step *= factor;
 
   contact_pairs.clear();
   fused_sum = nullptr;
@@ -101,6 +111,9 @@ void FixRingStress::init()
     int dim = 0;
     if (pair) fused_sum = (double *) pair->extract("collisional_stress", dim);
     if (!fused_sum) error->all(FLERR, "Fix ring/stress: pair style ring/contact (with its stress accumulator) not found");
+    pair_sample = (int *) pair->extract("collisional_stress_sample", dim);
+    if (!pair_sample) error->all(FLERR, "Fix ring/stress: this pair ring/contact cannot be sampled every J steps");
+    *pair_sample = sampling ? 1 : 0;
   } else {
     for (const auto &style : contact_styles) {
       Pair *pair = force->pair_match(style, 1, 0);
@@ -140,7 +153,7 @@ void FixRingStress::setup(int /*vflag*/)
 }
 
 // sum_i m v'_a v'_b with v' the velocity off the shear flow V_X = 1.5 Omega Y (six straight-line accumulators:
-// this loop runs every contact step)
+// this loop runs every sampled contact step)
 void FixRingStress::add_kinetic()
 {
   double **x = atom->x, **v = atom->v;
@@ -164,6 +177,30 @@ void FixRingStress::add_kinetic()
   const double upper[9] = {kxx, kxy, kxz, kxy, kyy, kyz, kxz, kyz, kzz};
   for (int k = 0; k < 9; k++) kinetic_sum[k] += upper[k];
   contact_steps += 1.0;
+}
+
+// before the forces of a contact step (after its positions are updated): whether it is sampled, told to the pair.
+// Contact steps are counted from step 0 of the LAMMPS clock, so a run resumed from a checkpoint samples the steps
+// an uninterrupted one would.
+void FixRingStress::start_contact_step()
+{
+  if (update->ntimestep != counted_step) {
+    counted_step = update->ntimestep;
+    inner_count = 0;
+  }
+  const bigint contact_step = (update->ntimestep - 1) * contact_steps_per_step + inner_count++;
+  sampling = contact_step % contact_every == 0;
+  if (pair_sample) *pair_sample = sampling ? 1 : 0;
+}
+
+void FixRingStress::post_integrate()
+{
+  if (!use_respa) start_contact_step();
+}
+
+void FixRingStress::post_integrate_respa(int ilevel, int /*iloop*/)
+{
+  if (ilevel == 0) start_contact_step();
 }
 
 // a LAMMPS virial xx yy zz xy xz yz as a symmetric 3x3 tensor added to sum
@@ -206,12 +243,12 @@ void FixRingStress::post_force_respa(int /*vflag*/, int ilevel, int /*iloop*/)
 // rRESPA: after fix hill's innermost final kick (this fix is defined after it), once per contact step
 void FixRingStress::final_integrate_respa(int ilevel, int /*iloop*/)
 {
-  if (ilevel == 0) add_kinetic();
+  if (ilevel == 0 && sampling) add_kinetic();
 }
 
 void FixRingStress::end_of_step()
 {
-  if (!use_respa) add_kinetic();
+  if (!use_respa && sampling) add_kinetic();
   const bigint step = update->ntimestep;
   if (step % interval == 0 || step == update->laststep) finish_interval();
   request_virial_next_step();
@@ -227,7 +264,7 @@ void FixRingStress::finish_interval()
   }
   MPI_Allreduce(local, total, 27, MPI_DOUBLE, MPI_SUM, world);
   if (fused_sum && fused_sum[9] != contact_steps)
-    error->warning(FLERR, "Fix ring/stress: pair ring/contact was computed {} times in {} contact steps",
+    error->warning(FLERR, "Fix ring/stress: pair ring/contact was sampled {} times in {} sampled contact steps",
                    fused_sum[9], contact_steps);
   const double per_contact_step = contact_steps > 0.0 ? 1.0 / contact_steps : NAN;
   const double per_gravity_step = gravity_steps > 0.0 ? 1.0 / gravity_steps : NAN;

@@ -184,7 +184,7 @@ inline bool slide(double *h, const double *vel, double k, double gamma, double c
 PairRingContact::PairRingContact(LAMMPS *lmp) :
     Pair(lmp), params(nullptr), law(GRANULAR), slide_reset(false), limits_hold(false), symmetric_transfer(false),
     inner(1), root_mass_of(-1.0), root_mass(0.0), size_history(SIZE_HISTORY), max_radius(0.0), fix_history(nullptr), freeze_group_bit(0),
-    stress_tally(false)
+    stress_tally(false), stress_sample(1)
 {
   for (double &value : stress_sum) value = 0.0;
   single_enable = 0;
@@ -578,7 +578,8 @@ template <PairRingContact::Law LAW> void PairRingContact::compute_law(int eflag,
   const bool tally = eflag_global;
   double ncontact = 0.0, nslide = 0.0, nroll = 0.0, ntwist = 0.0;
   double weight = 1.0;
-  const bool stress = stress_tally && history_update;    // not in setup: its forces repeat the last step's
+  // not in setup (its forces repeat the last step's), and only on the contact steps fix ring/stress samples
+  const bool stress = stress_tally && history_update && stress_sample;
   double stress_local[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   Contact c;
   c.advance = history_update;
@@ -1029,7 +1030,9 @@ void PairRingContact::contact_pkdgrav(const Params &p, Contact &c)
 
 /* ----------------------------------------------------------------------
    "collisional_stress": the accumulator (10 doubles, see the header);
-   asking for it switches the accumulation on
+   asking for it switches the accumulation on.
+   "collisional_stress_sample": the int flag whether the coming contact step
+   is sampled (1 unless the caller clears it)
 ------------------------------------------------------------------------- */
 
 void *PairRingContact::extract(const char *name, int &dim)
@@ -1039,6 +1042,7 @@ void *PairRingContact::extract(const char *name, int &dim)
     stress_tally = true;
     return (void *) stress_sum;
   }
+  if (strcmp(name, "collisional_stress_sample") == 0) return (void *) &stress_sample;
   return nullptr;
 }
 

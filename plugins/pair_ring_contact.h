@@ -181,7 +181,8 @@ class PairRingContact : public Pair {
   class Fix *fix_history;    // the fix NEIGH_HISTORY holding the contact history
   int freeze_group_bit;
   bool stress_tally;          // accumulate the collisional stress (a fix asked for it)
-  double stress_sum[10];      // sum dx_a F_b, row-major 3x3 (LAMMPS axes), then the number of compute() calls
+  double stress_sum[10];      // sum dx_a F_b, row-major 3x3 (LAMMPS axes), then the number of sampled compute() calls
+  int stress_sample;          // 1: this contact step is sampled (fix ring/stress contact_every sets it; default 1)
 
   void allocate();
   void coeff_pkdgrav(int, char **);

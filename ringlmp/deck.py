@@ -89,14 +89,17 @@ STRESS_VECTOR_LENGTH = 29  # 3 x 9 tensor components (LAMMPS axes, row-major), c
 
 
 def stress_fix_command(plan: RunPlan, contact: ContactCommands) -> str:
-    """``fix stress all ring/stress Omega N contact ... [gravity coul/long [gravity_every K]] [respa M]``: interval
-    means of the momentum-flux tensor parts over each output interval of N LAMMPS steps."""
+    """``fix stress all ring/stress Omega N contact ... [gravity coul/long [gravity_every K]] [contact_every J]
+    [respa M]``: interval means of the momentum-flux tensor parts over each output interval of N LAMMPS steps (the
+    contact parts on every J-th contact step with the fused kernel)."""
     command = (f"fix             {STRESS_FIX_ID} all ring/stress {_fmt(plan.config.omega_orbit)} "
                f"{plan.schedule.output_every} contact {' '.join(contact.styles)}")
     if plan.gravity is not None:
         command += " gravity coul/long"
         if contact.fused:  # other contact styles need the LAMMPS virial on every step
             command += f" gravity_every {plan.schedule.gravity_virial_every}"
+    if contact.fused and plan.schedule.stress_every > 1:
+        command += f" contact_every {plan.schedule.stress_every}"
     if plan.respa_inner > 1:
         command += f" respa {plan.respa_inner}"
     return command

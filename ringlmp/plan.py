@@ -19,6 +19,8 @@ from ringlmp.gravity import PPPMSettings
 
 
 GRAVITY_VIRIAL_SAMPLES_PER_ORBIT = 500  # samples of the gravitational virial per orbit (viscosity measurement)
+STRESS_SAMPLES_PER_CONTACT = 6  # samples of the translational and collisional stress per contact duration
+STRESS_MIN_SAMPLES = 100  # fewer samples per output interval than this: sample every contact step
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,7 @@ class StepSchedule:
     n_lammps_steps: int
     output_every: int
     checkpoint_every: int
+    stress_every: int = 1  # contact steps between samples of the translational and collisional stress
 
     @property
     def lammps_dt(self) -> float:
@@ -72,9 +75,15 @@ def schedule(config: Config, respa_inner: int) -> StepSchedule:
 
     output_every = steps(config.run.output_interval)
     checkpoint_every = max(1, int(round(steps(config.run.checkpoint_interval) / output_every))) * output_every
+    # a contact lasts contact_duration: a few samples of it give its stress as well as every step does (the mean
+    # over an output interval of ~10^4 contact steps is the same to its statistical error), at ~1/5 of the cost;
+    # short intervals (tests, movies) keep every step
+    stress_every = max(1, int(round(config.physics.contact_duration / contact_dt / STRESS_SAMPLES_PER_CONTACT)))
+    if output_every * respa_inner < STRESS_MIN_SAMPLES * stress_every:
+        stress_every = 1
     return StepSchedule(contact_dt=contact_dt, respa_inner=respa_inner, lammps_steps_per_orbit=steps_per_orbit,
                         n_lammps_steps=max(1, int(round(config.run.orbits * steps_per_orbit))),
-                        output_every=output_every, checkpoint_every=checkpoint_every)
+                        output_every=output_every, checkpoint_every=checkpoint_every, stress_every=stress_every)
 
 
 @dataclass(frozen=True)

@@ -156,3 +156,59 @@ def test_gravitational_part_sampled_every_k_steps_is_the_mean_of_those_steps(tmp
         np.testing.assert_allclose(sampled["pressure_gravitational"][frame], expected, rtol=1e-9)
         np.testing.assert_allclose(sampled["pressure_translational"][frame],
                                    every_step["pressure_translational"][steps].mean(axis=0), rtol=1e-9)
+
+
+def test_contact_parts_sampled_every_j_contact_steps_are_the_mean_of_those_steps(tmp_path, monkeypatch):
+    """contact_every J (the plan's ~6 samples per contact in long output intervals): an interval's translational
+    and collisional means are the means of the every-step values at the 1st, (J+1)-th, ... contact steps of the run;
+    the trajectory is the same as sampling every step (the fix changes no force)."""
+    from ringlmp import plan as run_plan
+    contact = {"restitution_n": 1.0, "restitution_t": 1.0, "mu_s": 0.0, "mu_r": 0.0, "mu_t": 0.0}
+    every_step = run_frames(hot_patch(120, contact=contact), tmp_path / "every")
+    config = hot_patch(120, contact=contact).replace(run={"output_interval": 40})
+    per_contact = config.physics.contact_duration / config.contact_timestep
+    monkeypatch.setattr(run_plan, "STRESS_SAMPLES_PER_CONTACT", per_contact / 4)
+    monkeypatch.setattr(run_plan, "STRESS_MIN_SAMPLES", 10)
+    assert run_plan.make_plan(config).schedule.stress_every == 4
+    sampled = run_frames(config, tmp_path / "sampled")
+    np.testing.assert_array_equal(sampled["position"][-1], every_step["position"][-1])
+    collisional_seen = 0.0
+    for frame, last_step in ((1, 40), (2, 80), (3, 120)):
+        steps = np.arange(last_step - 39, last_step + 1)
+        chosen = steps[(steps - 1) % 4 == 0]
+        for part in ("pressure_translational", "pressure_collisional"):
+            expected = every_step[part][chosen].mean(axis=0)
+            scale = np.abs(expected).max()
+            np.testing.assert_allclose(sampled[part][frame], expected, rtol=0, atol=1e-9 * scale)
+        all_steps = every_step["pressure_collisional"][steps].mean(axis=0)
+        if np.abs(all_steps).max() > 0.0:  # contacts in the interval: not the mean over all its steps
+            collisional_seen += 1
+            assert not np.allclose(sampled["pressure_collisional"][frame], all_steps, rtol=1e-6)
+    assert collisional_seen >= 2
+
+
+def test_a_resumed_run_samples_the_contact_steps_an_uninterrupted_one_does(tmp_path, monkeypatch):
+    """The sampled contact steps follow the LAMMPS clock: stopped at a checkpoint and resumed, a run's interval
+    means are those of the uninterrupted run."""
+    from ringlmp import plan as run_plan
+    config = hot_patch(120, contact={"restitution_n": 1.0, "restitution_t": 1.0, "mu_s": 0.0, "mu_r": 0.0,
+                                     "mu_t": 0.0}).replace(run={"output_interval": 40, "checkpoint_interval": 40})
+    monkeypatch.setattr(run_plan, "STRESS_SAMPLES_PER_CONTACT",
+                        config.physics.contact_duration / config.contact_timestep / 3)
+    monkeypatch.setattr(run_plan, "STRESS_MIN_SAMPLES", 10)
+    assert run_plan.make_plan(config).schedule.stress_every == 3
+    whole = run_frames(config, tmp_path / "whole")
+    out = tmp_path / "resumed"
+    with Simulation(config, out, progress=False) as sim:
+        sim.run_to_step(40)
+    with Simulation(None, out, resume=True, progress=False) as sim:
+        sim.run()
+    with h5py.File(out / "trajectory.h5", "r") as h5file:
+        steps = list(h5file["observables/pressure_collisional/step"][:])
+        resumed = {part: h5file[f"observables/{part}/value"][:] for part in
+                   ("pressure_translational", "pressure_collisional")}
+    assert steps == [0, 40, 80, 120]
+    for part, values in resumed.items():
+        scale = np.abs(whole[part][1:]).max()
+        assert scale > 0.0
+        np.testing.assert_allclose(values[1:], whole[part][1:], rtol=0, atol=1e-9 * scale)
