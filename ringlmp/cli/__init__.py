@@ -35,8 +35,10 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     for module in COMMAND_MODULES:
         importlib.import_module(module)
+    from ringlmp._version import __version__
     parser = _Parser(prog="ringlmp", description="Shearing-sheet ring-patch simulations with LAMMPS "
                      "(Hill frame: x radial, y orbital, z up; SI units).")
+    parser.add_argument("--version", action="version", version=f"ringlmp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, (help_text, configure) in _REGISTRY.items():
         configure(sub.add_parser(name, help=help_text))

@@ -41,6 +41,20 @@ def test_info_lists_versions_plugin_and_styles():
     assert "MISSING" not in result.stdout
 
 
+def test_version_is_the_package_version_and_the_one_every_run_file_records(tmp_path):
+    import h5py
+
+    from ringlmp import __version__
+    result = ringlmp_cli("--version")
+    assert result.returncode == 0 and result.stdout.strip() == f"ringlmp {__version__}"
+    out = tmp_path / "run"
+    config = from_dict({"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False}, "run": {"orbits": 1e-4}})
+    Simulation(config, out, progress=False).run().close()
+    assert (out / "in.lmp").read_text().startswith(f"# ringlmp {__version__} deck")
+    with h5py.File(out / "trajectory.h5", "r") as h5file:
+        assert h5file["h5md/creator"].attrs["version"] in (__version__, __version__.encode())
+
+
 def test_render_writes_a_deck_and_data_file(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text(from_dict({"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False}}).to_toml())
