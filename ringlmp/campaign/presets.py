@@ -68,6 +68,27 @@ def measure_cost_per_particle_step(orbits: float = MEASURE_ORBITS) -> float:
     return 1e6 * seconds / particle_steps
 
 
+def cached_cost_per_particle_step() -> float | None:
+    """This machine's measured dilute cost (core-us per particle per contact step) if it is cached, else None
+    (nothing is measured)."""
+    try:
+        cached = json.loads(CACHE_PATH.read_text()) if CACHE_PATH.is_file() else {}
+    except ValueError:
+        return None
+    return float(cached[COST_KEY]) if COST_KEY in cached and cached.get("unit") == "contact step" else None
+
+
+def expected_wall_hours(config) -> float | None:
+    """Wall hours of a whole fresh run of `config` on `run.ranks` free cores of this machine: the cached dilute
+    measurement carried to its PPPM and M (run_cost_us), times its structure factor, over its ranks (2 ranks
+    measured at 2.0x one on a 30k clumped state); None if this machine has no cached measurement."""
+    measured = cached_cost_per_particle_step()
+    if measured is None:
+        return None
+    us = run_cost_us(config, measured, measurement_config()) * cost_model.structure_factor(config)
+    return config.n_particles * config.n_contact_steps * us / 3.6e9 / config.run.ranks
+
+
 def cost_per_particle_step() -> tuple[float, str]:
     """(core-microseconds per particle per contact step, where the number came from)."""
     cached = {}

@@ -29,6 +29,16 @@ def _config(path: str | None, overrides: dict):
     return config.replace(run=overrides) if overrides else config
 
 
+def _expected(config) -> str:
+    """", ~X expected on R cores" from this machine's cached cost measurement and the cost model ("" without one)."""
+    from ringlmp.campaign.presets import expected_wall_hours
+    hours = expected_wall_hours(config)
+    if hours is None:
+        return ""
+    text = f"{hours:.2g} h" if hours >= 1 else f"{60 * hours:.2g} min"
+    return f", ~{text} expected on {config.run.ranks} free core{'s' if config.run.ranks > 1 else ''} (cost model)"
+
+
 def _orbits_or_false(text: str) -> float | bool:
     """--stop-after-equilibrium's value: a number of orbits or "false" (no early stop)."""
     if text.strip().lower() in ("false", "no", "off"):
@@ -68,7 +78,7 @@ def _cmd_run(args) -> int:
         start = f" from {config.patch.initial_state}" if config.patch.initial_state else ""
         print(f"ringlmp: {particle_count(config)} particles{start}, patch {config.patch_size[0]:.1f} m x "
               f"{config.patch_size[1]:.1f} m, contact dt = {steps.contact_dt:.4g} s, {config.n_contact_steps} "
-              f"contact steps ({config.run.orbits:g} orbits) -> {out.resolve()}", file=sys.stderr)
+              f"contact steps ({config.run.orbits:g} orbits){_expected(config)} -> {out.resolve()}", file=sys.stderr)
     # SIGTERM (a scheduler, kill): a flag the run checks after each chunk. Raising from the handler could land in
     # a finaliser or a library callback, where Python drops the exception and the run went on to the end.
     previous = signal.signal(signal.SIGTERM,

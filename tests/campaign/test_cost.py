@@ -153,3 +153,38 @@ def test_time_left_is_the_remaining_orbits_at_the_recent_cost_over_the_ranks(tmp
     contact_steps_left = 3.5 * plan.schedule.lammps_steps_per_orbit * plan.respa_inner
     assert cost.hours_left(run, plan) == pytest.approx(contact_steps_left * per_contact_step / 3600, rel=1e-9)
     assert cost.hours_left(RunState(sp, tmp_path / "none", "killed", 0.0, 5.0), plan) is None
+
+
+def test_a_pending_runs_expected_wall_time_is_the_cached_cost_times_its_structure_over_its_ranks(tmp_path,
+                                                                                                  monkeypatch):
+    """`sweep status` and the `ringlmp run` banner: this machine's cached measurement carried to the run's PPPM and
+    M, times the regime's structure factor, over run.ranks; nothing is measured when no measurement is cached."""
+    import json
+    import subprocess
+    import sys
+
+    from ringlmp.campaign import cost
+    monkeypatch.setattr(presets, "CACHE_PATH", tmp_path / "none.json")
+    path = tmp_path / "transition.toml"
+    path.write_text(TRANSITION)
+    campaign = load_campaign(path, directory=tmp_path / "transition")
+    config = campaign.statepoints[1].config
+    assert presets.expected_wall_hours(config) is None
+    cache = tmp_path / "cost.json"
+    cache.write_text(json.dumps({presets.COST_KEY: 0.05, "time": 0.0, "unit": "contact step"}))
+    monkeypatch.setattr(presets, "CACHE_PATH", cache)
+    us = presets.run_cost_us(config, 0.05, presets.measurement_config()) * cost.STRUCTURE_FACTORS[cost.regime(config)]
+    expected = config.n_particles * config.n_contact_steps * us / 3.6e9 / config.run.ranks
+    assert presets.expected_wall_hours(config) == pytest.approx(expected, rel=1e-12)
+    two = config.replace(run={"ranks": 2})
+    assert presets.expected_wall_hours(two) == pytest.approx(expected / 2, rel=1e-12)
+    # the status line of a pending run says it (the CLI in a process whose cache is this file)
+    script = (f"import ringlmp.campaign.presets as p; from pathlib import Path; p.CACHE_PATH = Path({str(cache)!r}); "
+              f"from ringlmp.cli import main; raise SystemExit(main(['sweep', 'status', {str(path)!r}, '--dir', "
+              f"{str(tmp_path / 'transition')!r}]))")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    line = next(line for line in result.stdout.splitlines() if line.startswith(campaign.statepoints[1].id))
+    hours = presets.expected_wall_hours(config)
+    text = f"{hours:.2g} h" if hours >= 1 else f"{60 * hours:.2g} min"
+    assert f"~{text} expected on {config.run.ranks} free cores" in line
