@@ -55,20 +55,33 @@ def equilibrium_orbit(report: Path, run_id: str) -> float | None:
     return None
 
 
-def reported_ids(evolution: Path) -> set[str]:
-    """The run ids that have rows in an evolution.csv (none if the file does not exist)."""
+def reported_orbits(evolution: Path) -> dict[str, float]:
+    """Each run id with rows in an evolution.csv and its latest row's time [orbits] (empty if there is no file)."""
     if not evolution.is_file():
-        return set()
+        return {}
+    latest: dict[str, float] = {}
     with open(evolution, newline="") as handle:
-        return {row["id"] for row in csv.DictReader(handle)}
+        for row in csv.DictReader(handle):
+            latest[row["id"]] = max(latest.get(row["id"], -1.0), float(row["orbits"]))
+    return latest
+
+
+def report_of(run_id: str, named: str) -> Path | None:
+    """The report folder holding the run's rows furthest in time: the one SOURCES names or a later one of the
+    same issue (a machine without a finished run's trajectory reports into a new folder, named issue30_<date>,
+    and the older folder keeps that run's rows); None if no report has rows of it yet."""
+    candidates = [SCIENCE / named] + sorted(SCIENCE.glob(f"{named}_*"))
+    found = [(reported_orbits(folder / "evolution.csv").get(run_id), folder) for folder in candidates]
+    found = [(orbits, folder) for orbits, folder in found if orbits is not None]
+    return max(found, key=lambda pair: pair[0])[1] if found else None
 
 
 def records() -> list[RunRecord]:
-    """The runs of SOURCES whose report holds rows of them (runs not started yet have none)."""
+    """The runs of SOURCES that some report holds rows of (runs not started yet have none)."""
     known = configs()
-    return [RunRecord(run_id, known[run_id], SCIENCE / report / "evolution.csv",
-                      equilibrium_orbit(SCIENCE / report, run_id))
-            for run_id, report in SOURCES.items() if run_id in reported_ids(SCIENCE / report / "evolution.csv")]
+    chosen = {run_id: report_of(run_id, named) for run_id, named in SOURCES.items()}
+    return [RunRecord(run_id, known[run_id], folder / "evolution.csv", equilibrium_orbit(folder, run_id))
+            for run_id, folder in chosen.items() if folder is not None]
 
 
 if __name__ == "__main__":
