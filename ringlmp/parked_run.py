@@ -71,14 +71,8 @@ def park(run_dir: Path, into: Path) -> Path:
         target = into / (checkpoint.name + PARKED_SUFFIX)
         if not target.is_file():
             _copy_compressed(checkpoint, target)
-        shutil.copyfile(run_dir / CONFIG_NAME, into / CONFIG_NAME)
-        parked = {key: value for key, value in status.items() if key not in PROCESS_FIELDS}
-        parked.update(checkpoint=checkpoint.name, step=checkpoint_step(checkpoint),
-                      state="killed" if parked.get("state") != "done" else "done")
-        write_json_atomic(into / STATUS_NAME, parked)
-        for old in into.glob(PARKED_GLOB):
-            if old != target:
-                old.unlink()
+        _write_record(run_dir, into, {**status, "checkpoint": checkpoint.name, "step": checkpoint_step(checkpoint),
+                                      "state": "killed" if status.get("state") != "done" else "done"}, keep=target)
         return target
     finally:
         lock.release()
@@ -92,10 +86,17 @@ def park_done(run_dir: Path, into: Path) -> None:
     if status.get("state") != "done":
         raise RunFolderError(f"cannot record {run_dir} as done: its state is {status.get('state')!r}")
     into.mkdir(parents=True, exist_ok=True)
+    _write_record(run_dir, into, status, keep=None)
+
+
+def _write_record(run_dir: Path, into: Path, status: dict, keep: Path | None) -> None:
+    """`into`'s config.toml from run_dir, its status.json (`status` without the process fields), and no parked
+    checkpoint but `keep`."""
     shutil.copyfile(run_dir / CONFIG_NAME, into / CONFIG_NAME)
     write_json_atomic(into / STATUS_NAME, {key: value for key, value in status.items() if key not in PROCESS_FIELDS})
     for old in into.glob(PARKED_GLOB):
-        old.unlink()
+        if old != keep:
+            old.unlink()
 
 
 def parked_done(folder: Path) -> bool:
@@ -122,25 +123,24 @@ def expand(run_dir: Path) -> Path | None:
 
 def unpark(parked_dir: Path, run_dir: Path) -> bool:
     """Give the run folder `run_dir` the parked state of `parked_dir` unless it already has a checkpoint at or past
-    the parked step (a finished run's record: unless it has a status of its own); return whether it did. The campaign's own config.toml in run_dir, if any, is kept (its run
-    control may ask for more orbits; its physics is the parked run's, the statepoint id says so)."""
+    the parked step (a finished run's record: unless it has a status of its own); return whether it did. The
+    campaign's own config.toml in run_dir, if any, is kept (its run control may ask for more orbits; its physics is
+    the parked run's, the statepoint id says so)."""
     parked_dir, run_dir = Path(parked_dir), Path(run_dir)
     if parked_done(parked_dir):
         if (run_dir / STATUS_NAME).is_file():
             return False  # the run folder has its own record (this machine ran it, or runs it now)
         run_dir.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(parked_dir / CONFIG_NAME, run_dir / CONFIG_NAME)
-        write_json_atomic(run_dir / STATUS_NAME, read_status(parked_dir))
-        return True
-    step = parked_step(parked_dir)
-    if step is None:
-        return False
-    plain = newest_checkpoint(run_dir)
-    if plain is not None and checkpoint_step(plain) >= step:
-        return False
-    run_dir.mkdir(parents=True, exist_ok=True)
-    packed = parked_checkpoint(parked_dir)
-    _copy_expanded(packed, run_dir / packed.with_suffix("").name)
+    else:
+        step = parked_step(parked_dir)
+        if step is None:
+            return False
+        plain = newest_checkpoint(run_dir)
+        if plain is not None and checkpoint_step(plain) >= step:
+            return False
+        run_dir.mkdir(parents=True, exist_ok=True)
+        packed = parked_checkpoint(parked_dir)
+        _copy_expanded(packed, run_dir / packed.with_suffix("").name)
     if not (run_dir / CONFIG_NAME).is_file():
         shutil.copyfile(parked_dir / CONFIG_NAME, run_dir / CONFIG_NAME)
     write_json_atomic(run_dir / STATUS_NAME, read_status(parked_dir))

@@ -10,6 +10,11 @@ from tqdm import tqdm
 TICKS_PER_ORBIT = 1_000_000  # the bar counts whole micro-orbits: exact sums, never past its total
 
 
+def duration_text(hours: float) -> str:
+    """A wall time for a person: "2.6 h", or "46 min" below an hour."""
+    return f"{hours:.2g} h" if hours >= 1 else f"{60 * hours:.2g} min"
+
+
 class _OrbitBar(tqdm):
     """tqdm counting ticks, shown in orbits (n, total, the start and the rate scaled alike; tqdm's own numeric
     unit_scale leaves the start unscaled and gives a negative rate for a resumed run)."""

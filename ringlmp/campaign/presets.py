@@ -8,6 +8,7 @@ never depends on the working directory (see docs/campaign.md for the number used
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -42,6 +43,7 @@ def preset_path(name: str) -> Path:
     return path
 
 
+@functools.lru_cache(maxsize=1)
 def measurement_config():
     """The patch the cost is measured on (the default's physics with MEASURE_PHYSICS: fixed, so a new default
     changes neither the number nor its run time)."""
@@ -68,38 +70,36 @@ def measure_cost_per_particle_step(orbits: float = MEASURE_ORBITS) -> float:
     return 1e6 * seconds / particle_steps
 
 
-def cached_cost_per_particle_step() -> float | None:
-    """This machine's measured dilute cost (core-us per particle per contact step) if it is cached, else None
-    (nothing is measured)."""
+def _cached_measurement() -> dict | None:
+    """The cached measurement record of this machine (its COST_KEY value per contact step, its time), or None."""
     try:
         cached = json.loads(CACHE_PATH.read_text()) if CACHE_PATH.is_file() else {}
     except ValueError:
         return None
-    return float(cached[COST_KEY]) if COST_KEY in cached and cached.get("unit") == "contact step" else None
+    return cached if COST_KEY in cached and cached.get("unit") == "contact step" else None
 
 
-def expected_wall_hours(config) -> float | None:
-    """Wall hours of a whole fresh run of `config` on `run.ranks` free cores of this machine: the cached dilute
-    measurement carried to its PPPM and M (run_cost_us), times its structure factor, over its ranks (2 ranks
-    measured at 2.0x one on a 30k clumped state); None if this machine has no cached measurement."""
-    measured = cached_cost_per_particle_step()
-    if measured is None:
-        return None
-    us = run_cost_us(config, measured, measurement_config()) * cost_model.structure_factor(config)
+def cached_cost_per_particle_step() -> float | None:
+    """This machine's measured dilute cost (core-us per particle per contact step) if it is cached, else None
+    (nothing is measured)."""
+    cached = _cached_measurement()
+    return None if cached is None else float(cached[COST_KEY])
+
+
+def expected_wall_hours(config, measured_us: float) -> float:
+    """Wall hours of a whole fresh run of `config` on `run.ranks` free cores of a machine whose dilute measurement
+    is `measured_us` (cached_cost_per_particle_step): carried to its PPPM and M (run_cost_us), times its structure
+    factor, over its ranks (2 ranks measured at 2.0x one on a 30k clumped state)."""
+    us = run_cost_us(config, measured_us, measurement_config()) * cost_model.structure_factor(config)
     return config.n_particles * config.n_contact_steps * us / 3.6e9 / config.run.ranks
 
 
 def cost_per_particle_step() -> tuple[float, str]:
     """(core-microseconds per particle per contact step, where the number came from)."""
-    cached = {}
-    if CACHE_PATH.is_file():
-        try:
-            cached = json.loads(CACHE_PATH.read_text())
-        except ValueError:
-            cached = {}
-    if COST_KEY in cached and cached.get("unit") == "contact step":
-        return float(cached[COST_KEY]), f"measured {time.strftime('%Y-%m-%d', time.localtime(cached['time']))}, " \
-                                        f"cached in {CACHE_PATH}"
+    cached = _cached_measurement()
+    if cached is not None:
+        when = time.strftime('%Y-%m-%d', time.localtime(cached.get("time", 0.0)))
+        return float(cached[COST_KEY]), f"measured {when}, cached in {CACHE_PATH}"
     value = measure_cost_per_particle_step()
     try:
         CACHE_PATH.parent.mkdir(parents=True, exist_ok=True)

@@ -31,11 +31,12 @@ def _config(path: str | None, overrides: dict):
 
 def _expected(config) -> str:
     """", ~X expected on R cores" from this machine's cached cost measurement and the cost model ("" without one)."""
-    from ringlmp.campaign.presets import expected_wall_hours
-    hours = expected_wall_hours(config)
-    if hours is None:
+    from ringlmp.campaign.presets import cached_cost_per_particle_step, expected_wall_hours
+    from ringlmp.progress import duration_text
+    measured = cached_cost_per_particle_step()
+    if measured is None:
         return ""
-    text = f"{hours:.2g} h" if hours >= 1 else f"{60 * hours:.2g} min"
+    text = duration_text(expected_wall_hours(config, measured))
     return f", ~{text} expected on {config.run.ranks} free core{'s' if config.run.ranks > 1 else ''} (cost model)"
 
 

@@ -37,22 +37,20 @@ def _status(campaign, executor) -> int:
     return 1 if any(run.state == "failed" for run in runs) else 0
 
 
-def _hours_text(hours: float) -> str:
-    return f"{hours:.2g} h" if hours >= 1 else f"{60 * hours:.2g} min"
-
-
 def _time_left(campaign, runs) -> dict[str, str]:
     """Per unfinished run: the wall time it still needs on free cores, from its own log once it has started, else
     the cost model's expectation for this machine (if its cost is measured and cached)."""
     from ringlmp.campaign.cost import hours_left
-    from ringlmp.campaign.presets import expected_wall_hours
+    from ringlmp.campaign.presets import cached_cost_per_particle_step, expected_wall_hours
     from ringlmp.plan import make_plan
+    from ringlmp.progress import duration_text
+    measured = cached_cost_per_particle_step()
     notes = {}
     for run in runs:
         if run.state in ("pending", "queued"):
-            expected = expected_wall_hours(run.statepoint.config)
-            if expected is not None:
-                notes[run.statepoint.id] = (f"~{_hours_text(expected)} expected on {run.statepoint.config.run.ranks} "
+            if measured is not None:
+                hours = expected_wall_hours(run.statepoint.config, measured)
+                notes[run.statepoint.id] = (f"~{duration_text(hours)} expected on {run.statepoint.config.run.ranks} "
                                             "free cores of this machine (cost model)")
             continue
         if run.state in ("running", "killed", "paused"):
@@ -62,7 +60,7 @@ def _time_left(campaign, runs) -> dict[str, str]:
                 # slows, so this is the least it needs; an early stop at equilibrium can end it sooner
                 early = ", less if it stops at equilibrium" \
                     if run.statepoint.config.run.stop_after_equilibrium is not False else ""
-                notes[run.statepoint.id] = f"~{_hours_text(hours)} left at its recent speed on free cores{early}"
+                notes[run.statepoint.id] = f"~{duration_text(hours)} left at its recent speed on free cores{early}"
     return notes
 
 

@@ -169,15 +169,16 @@ def test_a_pending_runs_expected_wall_time_is_the_cached_cost_times_its_structur
     path.write_text(TRANSITION)
     campaign = load_campaign(path, directory=tmp_path / "transition")
     config = campaign.statepoints[1].config
-    assert presets.expected_wall_hours(config) is None
+    assert presets.cached_cost_per_particle_step() is None
     cache = tmp_path / "cost.json"
     cache.write_text(json.dumps({presets.COST_KEY: 0.05, "time": 0.0, "unit": "contact step"}))
     monkeypatch.setattr(presets, "CACHE_PATH", cache)
+    assert presets.cached_cost_per_particle_step() == 0.05
     us = presets.run_cost_us(config, 0.05, presets.measurement_config()) * cost.STRUCTURE_FACTORS[cost.regime(config)]
     expected = config.n_particles * config.n_contact_steps * us / 3.6e9 / config.run.ranks
-    assert presets.expected_wall_hours(config) == pytest.approx(expected, rel=1e-12)
+    assert presets.expected_wall_hours(config, 0.05) == pytest.approx(expected, rel=1e-12)
     two = config.replace(run={"ranks": 2})
-    assert presets.expected_wall_hours(two) == pytest.approx(expected / 2, rel=1e-12)
+    assert presets.expected_wall_hours(two, 0.05) == pytest.approx(expected / 2, rel=1e-12)
     # the status line of a pending run says it (the CLI in a process whose cache is this file)
     script = (f"import ringlmp.campaign.presets as p; from pathlib import Path; p.CACHE_PATH = Path({str(cache)!r}); "
               f"from ringlmp.cli import main; raise SystemExit(main(['sweep', 'status', {str(path)!r}, '--dir', "
@@ -185,6 +186,6 @@ def test_a_pending_runs_expected_wall_time_is_the_cached_cost_times_its_structur
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     line = next(line for line in result.stdout.splitlines() if line.startswith(campaign.statepoints[1].id))
-    hours = presets.expected_wall_hours(config)
+    hours = expected
     text = f"{hours:.2g} h" if hours >= 1 else f"{60 * hours:.2g} min"
     assert f"~{text} expected on {config.run.ranks} free cores" in line
