@@ -1,10 +1,11 @@
 """Tile a saved patch state n_x x n_y times into a larger patch: the benchmark states of a 2 x 2 lambda_c clumped
 layer (issue 31's target run) from the 1 lambda_c frame in the repository.
 
-The state's last frame (H5MD, Hill frame) is periodic under its box's edge vectors e_x = (L_x, tilt, 0) and
-e_y = (0, L_y, 0); the copies sit at i e_x + j e_y (i, j centred on 0), each moved with the Keplerian shear (v_y -= 1.5 Omega dx), so
-the tiled layer is periodic under n_x e_x and n_y e_y and every copy is a valid shearing-sheet image. Writes the
-tiled frame and a config (the source config with patch.size_lambda scaled and patch.initial_state pointing at it).
+The config's start state (patch.initial_state: the last frame of an H5MD file, Hill frame) is periodic under its
+box's edge vectors e_x = (L_x, tilt, 0) and e_y = (0, L_y, 0); the copies sit at i e_x + j e_y (i, j centred on
+0), each moved with the Keplerian shear (v_y -= 1.5 Omega dx), so the tiled layer is periodic under n_x e_x and
+n_y e_y and every copy is a valid shearing-sheet image. Writes the tiled frame and a config (the source config with
+patch.size_lambda scaled and patch.initial_state pointing at it; masses as the start state has them).
 
 Usage: python benchmarks/states/tile_state.py CONFIG.toml OUT_DIR [--tiles 2 2]
 """
@@ -13,14 +14,17 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the source checkout
 
-from ringlmp.io.h5md import H5MDWriter, Trajectory  # noqa: E402
+from ringlmp import load  # noqa: E402
+from ringlmp.physics.constants import G  # noqa: E402
+from ringlmp.initial_state import initial_particles  # noqa: E402
+from ringlmp.io.h5md import H5MDWriter  # noqa: E402
+from ringlmp.plan import make_plan  # noqa: E402
 
 
 def tile(positions, velocities, spins, edges, omega, tiles):
@@ -42,28 +46,23 @@ def main() -> None:
     parser.add_argument("out_dir", type=Path)
     parser.add_argument("--tiles", type=int, nargs=2, default=(2, 2))
     args = parser.parse_args()
-    source = tomllib.loads(args.config.read_text())
-    state_path = (args.config.parent / source["patch"]["initial_state"]).resolve()
-    trajectory = Trajectory(state_path)
-    frame = trajectory[len(trajectory) - 1]
-    omega = trajectory.omega_orbit
-    positions, velocities, spins, edges = tile(frame.positions_hill, frame.velocities_hill,
-                                               frame.angular_velocities_hill, frame.box_edges_hill, omega, args.tiles)
+    config = load(args.config)
+    state = initial_particles(config)  # the source frame, read and checked against its config
+    edges = np.array([[config.patch_size[0], state.image_offset, 0.0], [0.0, config.patch_size[1], 0.0],
+                      [0.0, 0.0, make_plan(config).box_height]])
+    positions, velocities, spins, tiled_edges = tile(state.positions, state.velocities, state.spins, edges,
+                                                     config.omega_orbit, args.tiles)
     copies = args.tiles[0] * args.tiles[1]
     args.out_dir.mkdir(parents=True, exist_ok=True)
-    out_state = args.out_dir / f"tiled_{args.tiles[0]}x{args.tiles[1]}.h5"
-    mass = trajectory.mass if trajectory.has_mass else None
-    with H5MDWriter(out_state, np.tile(trajectory.radius, copies),
-                    np.tile(mass, copies) if mass is not None else np.full(len(positions), np.nan),
-                    {"omega_orbit": omega, "G": trajectory.gravitational_constant}) as writer:
-        writer.append(frame.step, frame.time, positions, velocities, spins, edges)
-    text = args.config.read_text()
-    size = source["patch"]["size_lambda"]
-    text = text.replace(f"size_lambda = {size}".replace("'", '"'),
-                        f"size_lambda = [{size[0] * args.tiles[0]}, {size[1] * args.tiles[1]}]")
-    text = text.replace(f'initial_state = "{source["patch"]["initial_state"]}"', f'initial_state = "{out_state.name}"')
-    (args.out_dir / "config.toml").write_text(text)
-    print(f"{len(positions)} particles, box {edges[0, 0]:.4g} x {edges[1, 1]:.4g} m -> {args.out_dir}")
+    out_state = (args.out_dir / f"tiled_{args.tiles[0]}x{args.tiles[1]}.h5").resolve()
+    with H5MDWriter(out_state, np.tile(state.radii, copies), np.tile(state.masses, copies),
+                    {"omega_orbit": config.omega_orbit, "G": G}) as writer:
+        writer.append(0, 0.0, positions, velocities, spins, tiled_edges)
+    size = config.patch.size_lambda
+    tiled = config.replace(patch={"size_lambda": [size[0] * args.tiles[0], size[1] * args.tiles[1]],
+                                  "initial_state": str(out_state)})
+    (args.out_dir / "config.toml").write_text(tiled.to_toml())
+    print(f"{len(positions)} particles, box {tiled_edges[0, 0]:.4g} x {tiled_edges[1, 1]:.4g} m -> {args.out_dir}")
 
 
 if __name__ == "__main__":
