@@ -66,20 +66,23 @@ def reported_orbits(evolution: Path) -> dict[str, float]:
     return latest
 
 
-def report_of(run_id: str, named: str) -> Path | None:
+def report_of(run_id: str, named: str, latest: dict[Path, dict[str, float]]) -> Path | None:
     """The report folder holding the run's rows furthest in time: the one SOURCES names or a later one of the
     same issue (a machine without a finished run's trajectory reports into a new folder, named issue30_<date>,
-    and the older folder keeps that run's rows); None if no report has rows of it yet."""
+    and the older folder keeps that run's rows); None if no report has rows of it yet. latest: reported_orbits
+    of each folder's evolution.csv."""
     candidates = [SCIENCE / named] + sorted(SCIENCE.glob(f"{named}_*"))
-    found = [(reported_orbits(folder / "evolution.csv").get(run_id), folder) for folder in candidates]
-    found = [(orbits, folder) for orbits, folder in found if orbits is not None]
+    found = [(latest[folder][run_id], folder) for folder in candidates if run_id in latest[folder]]
     return max(found, key=lambda pair: pair[0])[1] if found else None
 
 
 def records() -> list[RunRecord]:
     """The runs of SOURCES that some report holds rows of (runs not started yet have none)."""
     known = configs()
-    chosen = {run_id: report_of(run_id, named) for run_id, named in SOURCES.items()}
+    folders = {folder for named in set(SOURCES.values())
+               for folder in [SCIENCE / named, *SCIENCE.glob(f"{named}_*")]}
+    latest = {folder: reported_orbits(folder / "evolution.csv") for folder in folders}  # each file read once
+    chosen = {run_id: report_of(run_id, named, latest) for run_id, named in SOURCES.items()}
     return [RunRecord(run_id, known[run_id], folder / "evolution.csv", equilibrium_orbit(folder, run_id))
             for run_id, folder in chosen.items() if folder is not None]
 
