@@ -240,24 +240,34 @@ void FixHill::refresh_kick_factors()
   kick_factors_nlocal = nlocal;
 }
 
-// v += dt_level/2 * f/m and omega += dt_level/2 * torque / I for the atoms of the group.
-void FixHill::kick(int level)
+// the kick factors of respa level `level` for the local atoms (refreshed if the atom count changed)
+const double *FixHill::level_factors(int level)
 {
   if (kick_factors_nlocal != atom->nlocal) refresh_kick_factors();
+  return &kick_factors[2 * (size_t) level * (size_t) atom->nlocal];
+}
+
+// v += dt_level/2 * f/m and omega += dt_level/2 * torque / I for atom i, with its factors (dtfm, dtirot)
+static inline void kick_atom(int i, const double *factor, double **v, double **f, double **omega, double **torque)
+{
+  const double dtfm = factor[2 * i], dtirot = factor[2 * i + 1];
+  v[i][0] += dtfm * f[i][0];
+  v[i][1] += dtfm * f[i][1];
+  v[i][2] += dtfm * f[i][2];
+  omega[i][0] += dtirot * torque[i][0];
+  omega[i][1] += dtirot * torque[i][1];
+  omega[i][2] += dtirot * torque[i][2];
+}
+
+// the half kick of respa level `level` for the atoms of the group
+void FixHill::kick(int level)
+{
+  const double *factor = level_factors(level);
   double **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  const double *factor = &kick_factors[2 * (size_t) level * (size_t) nlocal];
-  for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    const double dtfm = factor[2 * i], dtirot = factor[2 * i + 1];
-    v[i][0] += dtfm * f[i][0];
-    v[i][1] += dtfm * f[i][1];
-    v[i][2] += dtfm * f[i][2];
-    omega[i][0] += dtirot * torque[i][0];
-    omega[i][1] += dtirot * torque[i][1];
-    omega[i][2] += dtirot * torque[i][2];
-  }
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) kick_atom(i, factor, v, f, omega, torque);
 }
 
 // The innermost level's half kick followed by the exact solution of the force-free Hill equations over dt, in one
@@ -265,22 +275,16 @@ void FixHill::kick(int level)
 //   A = v_y + 2 Omega x (conserved),  x_c = 2A/Omega (guiding centre),  guiding-centre drift dy/dt = -3A.
 void FixHill::kick_and_flow(double dt)
 {
-  if (kick_factors_nlocal != atom->nlocal) refresh_kick_factors();
+  const double *factor = level_factors(0);
   double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  const double *factor = kick_factors.data();    // level 0
   const double w = omega_orbit;
   const double c = cos(w * dt), s = sin(w * dt);
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
-    const double dtfm = factor[2 * i], dtirot = factor[2 * i + 1];
-    omega[i][0] += dtirot * torque[i][0];
-    omega[i][1] += dtirot * torque[i][1];
-    omega[i][2] += dtirot * torque[i][2];
-    const double v0 = v[i][0] + dtfm * f[i][0];
-    const double v1 = v[i][1] + dtfm * f[i][1];
-    const double v2 = v[i][2] + dtfm * f[i][2];
+    kick_atom(i, factor, v, f, omega, torque);
+    const double v0 = v[i][0], v1 = v[i][1], v2 = v[i][2];
     const double xh = -x[i][1], yh = x[i][0];
     const double vxh = -v1, vyh = v0;
     const double a_const = vyh + 2.0 * w * xh;

@@ -102,6 +102,7 @@ class FixHill : public Fix {
   int kick_factors_nlocal;
 
   void refresh_kick_factors();
+  const double *level_factors(int level);
   void kick(int level);
   void kick_and_flow(double dt);
   void advance_tilt(double dt);
