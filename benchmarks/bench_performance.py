@@ -168,9 +168,8 @@ def side_by_side(directory: Path, cases: dict[str, tuple[str, int, int]], repeat
     for repeat in range(repeats):
         order = list(cases) if repeat % 2 == 0 else list(reversed(cases))
         for name in order:
-            text, per_step, ranks, *plugin_dir = cases[name]
-            samples[name].append(cost(run_deck(directory, text, name, ranks, plugin_dir=next(iter(plugin_dir), None)),
-                                      per_step))
+            text, per_step, ranks, plugin_dir = (*cases[name], None)[:4]
+            samples[name].append(cost(run_deck(directory, text, name, ranks, plugin_dir=plugin_dir), per_step))
     return {name: best_of(values) for name, values in samples.items()}
 
 
