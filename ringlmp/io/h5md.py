@@ -1,15 +1,21 @@
 """ringlmp's H5MD 1.1 trajectory in the Hill frame, SI units: its layout, writer and reader (docs/h5md_layout.md).
 
+Layout: HDF5's newest file format (libver "latest": extensible-array chunk indexes, whose entries never move, and
+checksummed metadata), every time series stored one frame per chunk with a Fletcher32 checksum. A frame's chunks
+and index entries are appended at the end of the file and never rewritten, so a file cut anywhere keeps every
+frame stored before the cut, and a damaged chunk is detected and named on read.
+
 Writer: frames are appended one at a time, each in its own open-append-close of the file with HDF5 file locking
 off, so a reader holding the file open (ringlmp analyze, plain h5py) can never stop a run. A frame is published
 by the attribute ``n_frames`` of the particle group, set and flushed after the frame's data: a reader counts only
-published frames, so it never sees a frame half written. `truncate_after(step)` drops frames past a checkpoint when
-a killed run resumes; `rebuild(path, step)` copies the readable frames up to a checkpoint into a fresh file when the
-old one is damaged.
+published frames, so it never sees a frame half written. `truncate_after(step)` drops frames past a step when a
+killed run resumes; `rebuild(path, step)` copies the intact frames into a fresh file when the old one was cut short
+or left open by a killed writer.
 
 Reader: :class:`Trajectory` reads ringlmp's own files and foreign H5MD files (e.g. REBOUND output converted to
-H5MD) holding positions, velocities and radii in the Hill frame; anything missing or inconsistent raises
-:class:`TrajectoryError` naming the file and the problem.
+H5MD) holding positions, velocities and radii in the Hill frame; a file HDF5 refuses after a crash is read through
+a salvaging view (ringlmp.io.salvage) up to its last intact frame; anything missing, inconsistent or failing its
+checksum raises :class:`TrajectoryError` naming the file, the dataset and the frame.
 """
 from __future__ import annotations
 
@@ -21,6 +27,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from ringlmp.io.salvage import SalvagedFile, needs_salvage
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import image_velocity_shift, lammps_to_hill_tensor, peculiar_velocities
 from ringlmp.physics.lattice import ShearLattice
@@ -28,6 +35,7 @@ from ringlmp.physics.ring import kinetic_energy_per_mass
 from ringlmp.physics.viscosity import viscosity_from_pressure
 
 H5MD_VERSION = (1, 1)
+LIBVER = "latest"  # HDF5 file format of new trajectories: append-only chunk indexes (the module docstring)
 PARTICLE_GROUP = "particles/ring"
 PUBLISHED_FRAMES = "n_frames"  # attribute of PARTICLE_GROUP: frames completely written
 # Lengths carry no H5MD unit attribute: MDAnalysis's H5MD reader rejects "m" even with convert_units=False.
@@ -71,12 +79,23 @@ LIVE_READ_WAIT = 0.1  # ... after this many seconds, doubling (~6 s in all, long
 LIVE_WINDOW = 60.0  # s: a file modified this recently counts as being written
 
 
+def open_salvaged(path) -> h5py.File:
+    """An HDF5 file HDF5 refuses after a crash (cut short, or left marked open by a killed writer), opened read-only
+    through ringlmp.io.salvage.SalvagedFile; its `intact_bytes` attribute bounds the frames `published_frames`
+    counts (those stored wholly before the cut)."""
+    view = SalvagedFile(Path(path))
+    h5file = h5py.File(view, "r")
+    h5file.intact_bytes = view.intact_bytes
+    return h5file
+
+
 def read_retrying(path, read):
-    """read(handle) on the file opened for reading, retried on HDF5 errors while the file is being written:
-    without SWMR a reader that opens or reads while the writer appends a frame can meet metadata in flux ("addr
-    overflow", bad heap or B-tree signatures); the frame write ends within a second or two, so a retry sees a
-    consistent file. A file not modified within LIVE_WINDOW, or still unreadable after LIVE_READ_ATTEMPTS, raises
-    the OSError at once (a damaged file of a finished run is not waited on)."""
+    """read(handle) on the file opened for reading; a file HDF5 refuses for a crash's reasons (cut short, or marked
+    open by a writer, killed or still writing) is read through the salvaging view (open_salvaged), and a failed
+    read of a live file is retried: without SWMR a reader that meets a frame being written can see metadata in flux
+    ("addr overflow"); the frame write ends within a second, so a retry sees a consistent file. A file not modified
+    within LIVE_WINDOW, or still unreadable after LIVE_READ_ATTEMPTS, raises the error at once (a damaged file of a
+    finished run is not waited on)."""
     wait = LIVE_READ_WAIT
     for attempt in range(LIVE_READ_ATTEMPTS):
         try:
@@ -84,20 +103,28 @@ def read_retrying(path, read):
                 return read(handle)
         except FileNotFoundError:
             raise
-        except OSError:
-            live = time.time() - Path(path).stat().st_mtime < LIVE_WINDOW
-            if attempt == LIVE_READ_ATTEMPTS - 1 or not live:
-                raise
-            time.sleep(wait)
-            wait *= 2
+        except OSError as err:
+            failure = err
+        if needs_salvage(Path(path)):
+            try:
+                with open_salvaged(path) as handle:
+                    return read(handle)
+            except (OSError, KeyError) as err:
+                failure = err
+        if attempt == LIVE_READ_ATTEMPTS - 1 or time.time() - Path(path).stat().st_mtime >= LIVE_WINDOW:
+            raise failure
+        time.sleep(wait)
+        wait *= 2
 
 
 def _time_series(group: h5py.Group, shape: tuple[int, ...], dtype: str, unit: str | None) -> None:
-    group.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(64,))
-    time = group.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(64,))
+    """An H5MD time series (step, time, value) stored one frame per chunk, each chunk with a Fletcher32 checksum: a
+    frame's chunks are written once, at the end of the file, and never rewritten (docs/h5md_layout.md)."""
+    group.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(1,), fletcher32=True)
+    time = group.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(1,), fletcher32=True)
     time.attrs["unit"] = "s"
     value = group.create_dataset("value", shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
-                                 chunks=(1, *shape) if shape else (64,))
+                                 chunks=(1, *shape), fletcher32=True)
     if unit:
         value.attrs["unit"] = unit
 
@@ -106,7 +133,7 @@ def create(path: Path, radii: np.ndarray, masses: np.ndarray, parameters: dict, 
            creator_version: str = "") -> None:
     """A new, empty trajectory for N particles with fixed radii (m) and masses (kg); `path` must not exist."""
     n = len(radii)
-    with h5py.File(path, "x", locking=False) as h5file:
+    with h5py.File(path, "x", locking=False, libver=LIBVER) as h5file:
         root = h5file.create_group("h5md")
         root.attrs["version"] = np.array(H5MD_VERSION)
         root.create_group("author").attrs["name"] = "ringlmp user"
@@ -120,8 +147,8 @@ def create(path: Path, radii: np.ndarray, masses: np.ndarray, parameters: dict, 
         box.attrs["boundary"] = np.array([b"periodic"] * 3)
         for name, (shape, dtype, unit) in TIME_SERIES.items():
             _time_series(ring.create_group(name), shape(n), dtype, unit)
-        ring.create_dataset("radius", data=np.asarray(radii, float)).attrs["unit"] = "m"
-        ring.create_dataset("mass", data=np.asarray(masses, float)).attrs["unit"] = "kg"
+        ring.create_dataset("radius", data=np.asarray(radii, float), fletcher32=True).attrs["unit"] = "m"
+        ring.create_dataset("mass", data=np.asarray(masses, float), fletcher32=True).attrs["unit"] = "kg"
         observables = h5file.create_group("observables")
         for name, (shape, unit) in OBSERVABLES.items():
             _time_series(observables.create_group(name), shape, "f8", unit)
@@ -133,8 +160,8 @@ def create(path: Path, radii: np.ndarray, masses: np.ndarray, parameters: dict, 
 
 
 def _series_groups(h5file: h5py.File) -> list[h5py.Group]:
-    return ([h5file[f"{PARTICLE_GROUP}/{name}"] for name in TIME_SERIES]
-            + [h5file[f"observables/{name}"] for name in OBSERVABLES if f"observables/{name}" in h5file])
+    names = [f"{PARTICLE_GROUP}/{name}" for name in TIME_SERIES] + [f"observables/{name}" for name in OBSERVABLES]
+    return [h5file[name] for name in names if name in h5file]
 
 
 def _append(group: h5py.Group, index: int, step: int, time: float, value) -> None:
@@ -182,31 +209,41 @@ def append_frame(path: Path, step: int, time: float, fields: dict[str, np.ndarra
 
 
 def published_frames(h5file: h5py.File) -> int:
-    """Frames completely written: the publish attribute where present, never more than every series holds."""
+    """Frames completely written: the publish attribute where present, never more than every series holds, and in
+    a salvaged file (open_salvaged) only those stored wholly before the cut."""
     complete = min(min(g[n].shape[0] for n in ("step", "time", "value")) for g in _series_groups(h5file))
     published = h5file[PARTICLE_GROUP].attrs.get(PUBLISHED_FRAMES)
-    return complete if published is None else min(int(published), complete)
-
-
-def last_step(path: Path) -> int | None:
-    """Step of the last published frame, or None for an empty file."""
-    with open_file(path) as h5file:
-        count = published_frames(h5file)
-        return int(h5file[f"{PARTICLE_GROUP}/position/step"][count - 1]) if count else None
+    count = complete if published is None else min(int(published), complete)
+    intact_bytes = getattr(h5file, "intact_bytes", None)
+    return count if intact_bytes is None else intact_frames(h5file, intact_bytes, count)
 
 
 def energy_history(path: Path, up_to_step: int) -> tuple[np.ndarray, np.ndarray]:
     """Times [s] and total kinetic energies per mass [J kg^-1] of the published frames with step <= up_to_step
     (empty arrays if the file or its observable cannot be read)."""
+    def read(h5file):
+        count = published_frames(h5file)
+        group = h5file["observables/kinetic_energy_per_mass"]
+        return tuple(np.asarray(group[name][:count]) for name in ("step", "time", "value"))
+
     try:
-        with open_file(path) as h5file:
-            count = published_frames(h5file)
-            group = h5file["observables/kinetic_energy_per_mass"]
-            steps, times, values = (np.asarray(group[name][:count]) for name in ("step", "time", "value"))
+        steps, times, values = read_retrying(path, read)
     except (OSError, KeyError, ValueError):
         return np.empty(0), np.empty(0)
     keep = steps <= up_to_step
     return times[keep].astype(float), values[keep].astype(float)
+
+
+def frame_steps(path: Path) -> np.ndarray | None:
+    """Steps of the intact published frames of a trajectory (salvaged if a crash left it cut or open), in order;
+    empty if it cannot be read at all, None if the file is missing."""
+    if not Path(path).is_file():
+        return None
+    try:
+        return read_retrying(path, lambda h5file: np.asarray(
+            h5file[f"{PARTICLE_GROUP}/position/step"][:published_frames(h5file)], dtype=np.int64))
+    except (OSError, KeyError, ValueError):
+        return np.empty(0, np.int64)
 
 
 def truncate_after(path: Path, step: int) -> int:
@@ -223,17 +260,37 @@ def truncate_after(path: Path, step: int) -> int:
     return keep
 
 
+RECOMPUTED = "recomputed"  # attribute of PARTICLE_GROUP: (k, 3) int rows (first step, last step, checkpoint step)
+
+
+def mark_recomputed(path: Path, first_step: int, last_step: int, checkpoint_step: int) -> None:
+    """Record that the frames with first_step <= step <= last_step were lost (a cut file, a damaged frame) and are
+    recomputed from the checkpoint at `checkpoint_step`: in a chaotic cohesive layer they agree with the lost ones
+    only statistically (round-off grows), which a reader can see in /particles/ring attrs "recomputed"."""
+    with open_file(path, "a") as h5file:
+        ring = h5file[PARTICLE_GROUP]
+        rows = np.asarray(ring.attrs.get(RECOMPUTED, np.empty((0, 3), np.int64)), dtype=np.int64).reshape(-1, 3)
+        ring.attrs[RECOMPUTED] = np.vstack([rows, [[first_step, last_step, checkpoint_step]]])
+        ring.attrs[f"{RECOMPUTED}_note"] = ("rows (first step, last step, checkpoint step): frames lost and "
+                                            "recomputed from that checkpoint; equal to the lost ones only to "
+                                            "round-off growth (statistically, in a chaotic layer)")
+        h5file.flush()
+
+
 @dataclass(frozen=True)
 class RebuildReport:
-    """What `rebuild` did: the damaged file's new name and the number of frames copied into the new one."""
+    """What `rebuild` did: the damaged file's new name, the number of frames copied into the new one, and the
+    first frame that could not be read (None if the copy stopped at the cut or at `step`)."""
 
     damaged: Path
     frames: int
+    unreadable: str | None = None
 
 
 def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parameters: dict, config_toml: str,
             creator_version: str = "") -> RebuildReport:
-    """Replace a damaged trajectory by a fresh one holding its readable frames with step <= `step`.
+    """Replace a damaged trajectory by a fresh one holding its intact frames with step <= `step`, copied as stored
+    (every time series and observable, and the recomputed record), up to the first frame that fails to read.
 
     The damaged file is kept aside as <name>.damaged-<n>.h5 (if it exists); radii (m) and masses (kg) are the run's
     (from its checkpoint), used whatever the damaged file holds."""
@@ -244,102 +301,67 @@ def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parame
     damaged = path.with_name(f"{path.stem}.damaged-{n}{path.suffix}")
     if path.exists():
         os.replace(path, damaged)
-    frames = []
-    padded = _padded_copy(damaged) if damaged.exists() else None
-    source, intact_bytes = padded if padded is not None else (damaged, None)
-    try:
-        old = Trajectory(source)
-        with open_file(source) as h5file:
-            readable = old.n_frames if intact_bytes is None else min(old.n_frames, intact_frames(h5file, intact_bytes))
-            ids = h5file[f"{PARTICLE_GROUP}/id/value"]
-            for index in range(readable):
-                frame = old[index]
-                if frame.step > step:
-                    break
-                kept = {name: np.asarray(h5file[f"observables/{name}/value"][index])
-                        for name in INTERVAL_OBSERVABLES if f"observables/{name}" in h5file
-                        and h5file[f"observables/{name}/value"].shape[0] > index}
-                frames.append((frame, np.asarray(ids[index]), kept))
-    except (TrajectoryError, OSError, KeyError, ValueError):
-        pass  # keep the frames read so far
-    finally:
-        if padded is not None:
-            padded[0].unlink(missing_ok=True)
     create(path, radii, masses, parameters, config_toml, creator_version)
-    omega = parameters["omega_orbit"]
-    for frame, ids, kept in frames:
-        fields = {"position": frame.positions_hill, "velocity": frame.velocities_hill,
-                  "angular_velocity": frame.angular_velocities_hill, "id": ids, "box/edges": frame.box_edges_hill}
-        append_frame(path, frame.step, frame.time, fields,
-                     {**frame_observables(frame.positions_hill, frame.velocities_hill, frame.angular_velocities_hill,
-                                          masses, radii, omega), **kept})
-    return RebuildReport(damaged=damaged, frames=len(frames))
-
-
-HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
-
-
-def stored_end_of_file(path: Path) -> int | None:
-    """The end-of-file address an HDF5 file's superblock (at byte 0) records, bytes; None if it has none there.
-
-    Superblock versions 0/1: sizes of offsets at byte 13, the addresses (base, free space, end of file, driver) from
-    byte 24 (version 0) or 28 (1); versions 2/3: size of offsets at byte 9, addresses (base, extension, end of file,
-    root) from byte 12 (HDF5 File Format Specification, "Superblock")."""
-    with open(path, "rb") as handle:
-        head = handle.read(64)
-    if len(head) < 16 or not head.startswith(HDF5_SIGNATURE):
-        return None
-    version = head[8]
-    if version in (0, 1):
-        offset_size, first = head[13], 24 if version == 0 else 28
-    elif version in (2, 3):
-        offset_size, first = head[9], 12
-    else:
-        return None
-    start = first + 2 * offset_size
-    if offset_size not in (2, 4, 8) or len(head) < start + offset_size:
-        return None
-    return int.from_bytes(head[start:start + offset_size], "little")
-
-
-def _padded_copy(path: Path) -> tuple[Path, int] | None:
-    """A file cut short (a crash, a full disk) that HDF5 refuses to open: a copy padded with zeros to the length its
-    superblock records, and the number of bytes that survived; None if `path` is not cut short."""
-    stored, size = stored_end_of_file(path), path.stat().st_size
-    if stored is None or size >= stored:
-        return None
-    copy = path.with_name(f".{path.name}.padded-{os.getpid()}")
-    with open(path, "rb") as source, open(copy, "wb") as target:
-        while block := source.read(1 << 24):
-            target.write(block)
-        target.truncate(stored)
-    return copy, size
+    copied, unreadable = 0, None
+    try:
+        old = open_salvaged(damaged) if needs_salvage(damaged) else open_file(damaged)
+    except (OSError, ValueError):
+        return RebuildReport(damaged=damaged, frames=0)
+    with old, open_file(path, "a") as new:
+        names = [name for name in [*(f"{PARTICLE_GROUP}/{key}" for key in TIME_SERIES),
+                                   *(f"observables/{key}" for key in OBSERVABLES)] if name in old]
+        try:
+            count = published_frames(old)
+            steps = np.asarray(old[f"{PARTICLE_GROUP}/position/step"][:count])
+        except (OSError, KeyError, ValueError):
+            count, steps = 0, np.empty(0, np.int64)
+        for index in range(count):
+            if steps[index] > step:
+                break
+            try:
+                rows = {name: [np.asarray(old[f"{name}/{key}"][index]) for key in ("step", "time", "value")]
+                        for name in names}
+            except (OSError, KeyError, ValueError) as err:
+                unreadable = f"frame {index} (step {int(steps[index])}): {str(err).splitlines()[0]}"
+                break
+            for name, (row_step, row_time, value) in rows.items():
+                _append(new[name], index, row_step, row_time, value)
+            for name in OBSERVABLES:
+                if f"observables/{name}" not in old:
+                    _append(new[f"observables/{name}"], index, rows[names[0]][0], rows[names[0]][1],
+                            np.full(OBSERVABLES[name][0], np.nan))
+            new.flush()
+            new[PARTICLE_GROUP].attrs[PUBLISHED_FRAMES] = copied = index + 1
+        if RECOMPUTED in old[PARTICLE_GROUP].attrs:
+            new[PARTICLE_GROUP].attrs[RECOMPUTED] = old[PARTICLE_GROUP].attrs[RECOMPUTED]
+            new[PARTICLE_GROUP].attrs[f"{RECOMPUTED}_note"] = old[PARTICLE_GROUP].attrs[f"{RECOMPUTED}_note"]
+        new.flush()
+    return RebuildReport(damaged=damaged, frames=copied, unreadable=unreadable)
 
 
 def recorded_config_toml(path: Path) -> str | None:
-    """The config TOML a trajectory recorded at its start (/parameters config_toml), read through a zero-padded copy
-    if the file was cut short (it lies near the file's start, before the frames); None if it cannot be read."""
+    """The config TOML a trajectory recorded at its start (/parameters config_toml), also from a file cut short or
+    left open by a killed writer (it lies near the file's start, before the frames); None if it cannot be read."""
     path = Path(path)
-    padded = _padded_copy(path) if path.is_file() else None
+    if not path.is_file():
+        return None
     try:
-        with open_file(padded[0] if padded else path) as h5file:
-            text = h5file["parameters"].attrs["config_toml"]
+        text = read_retrying(path, lambda h5file: h5file["parameters"].attrs["config_toml"])
         return text if isinstance(text, str) else None
     except (OSError, KeyError, ValueError):
         return None
-    finally:
-        if padded is not None:
-            padded[0].unlink(missing_ok=True)
 
 
-def intact_frames(h5file: h5py.File, intact_bytes: int) -> int:
-    """The frames of a file whose bytes from `intact_bytes` on were lost (zeros in a padded copy) that lie wholly in
-    the intact part: the longest run of frames from the first whose every chunk (of every time series' value, step
-    and time) ends before `intact_bytes`. A chunk whose index was lost cannot be located and ends the run."""
-    count = published_frames(h5file)
-    for group in _series_groups(h5file):
-        for name in ("value", "step", "time"):
-            count = min(count, _intact_rows(group[name], count, intact_bytes))
+def intact_frames(h5file: h5py.File, intact_bytes: int, count: int) -> int:
+    """Of the first `count` frames of a file whose bytes from `intact_bytes` on were lost (read as zeros), those
+    that lie wholly in the intact part: the longest run of frames from the first whose every chunk (of every time
+    series' value, step and time) ends before `intact_bytes`. A chunk whose index was lost ends the run."""
+    try:
+        for group in _series_groups(h5file):
+            for name in ("value", "step", "time"):
+                count = min(count, _intact_rows(group[name], count, intact_bytes))
+    except KeyError:  # h5py's error for an object whose metadata lay past the cut
+        return 0
     return count
 
 
@@ -463,6 +485,60 @@ def _select_frames(frames, n_frames_file: int, path) -> np.ndarray:
     return indices
 
 
+def damaged_dataset(path, group_name: str, names, file_index: int) -> str:
+    """The first of `names` (series under `group_name`) whose row `file_index` fails to read (its checksum, a chunk
+    past a cut), as '/group/name/value'; the group if each reads alone (the failure was the file's)."""
+    def first_failing(handle):
+        for name in names:
+            try:
+                handle[f"{group_name}/{name}/value"][file_index]
+            except (OSError, KeyError):
+                return f"'/{group_name}/{name}/value'"
+        return f"'/{group_name}'"
+
+    try:
+        return read_retrying(path, first_failing)
+    except (OSError, KeyError):
+        return f"'/{group_name}'"
+
+
+def _rows_readable(dataset: h5py.Dataset, count: int, fill) -> np.ndarray:
+    """The first `count` rows of a 1-D dataset, row by row if a whole read fails, `fill` where a row cannot be read."""
+    try:
+        return np.asarray(dataset[:count])
+    except OSError:
+        rows = []
+        for index in range(count):
+            try:
+                rows.append(dataset[index])
+            except OSError:
+                rows.append(fill)
+        return np.asarray(rows)
+
+
+def damaged_frames(path) -> dict[int, str]:
+    """Every stored frame of a ringlmp trajectory that fails to read (a Fletcher32 checksum, a chunk lost): file
+    frame index -> "frame <index> (step <step>): /<dataset>" (the first damaged dataset); {} for an intact file or
+    a foreign one. Reads every chunk once."""
+    def check(h5file):
+        if PARTICLE_GROUP not in h5file:
+            return {}
+        count = published_frames(h5file)
+        steps = _rows_readable(h5file[f"{PARTICLE_GROUP}/position/step"], count, fill=-1)
+        found = {}
+        for group in _series_groups(h5file):
+            for name in ("step", "time", "value"):
+                dataset = group[name]
+                for index in range(min(count, dataset.shape[0])):
+                    try:
+                        dataset[index]
+                    except OSError:
+                        found.setdefault(index, f"frame {index} (step {int(steps[index])}): {dataset.name}")
+        return dict(sorted(found.items()))
+
+    return read_retrying(path, check)
+
+
 class Trajectory:
     """Hill-frame H5MD trajectory with frame selection.
 
@@ -485,7 +561,7 @@ class Trajectory:
 
         try:
             read_retrying(self.path, read_layout)
-        except OSError as err:
+        except (OSError, KeyError, RuntimeError) as err:  # KeyError: h5py's for metadata a cut or damage lost
             raise TrajectoryError(f"{self.path}: cannot open as HDF5 (missing, truncated or not HDF5): {err}") from err
         self.frame_indices = _select_frames(frames, self._n_frames_file, self.path)
 
@@ -512,10 +588,10 @@ class Trajectory:
             raise TrajectoryError(f"{self.path}: '/{self._group_name}/position/value' has shape {position.shape}, "
                                   "expected (frames, particles, 3)")
         self._n_frames_file, self.n_particles = position.shape[:2]
-        published = handle[self._group_name].attrs.get(PUBLISHED_FRAMES)
-        self._live = published is not None  # ringlmp's own file: frames past the published count are in writing
-        if self._live:
-            self._n_frames_file = min(int(published), self._n_frames_file)
+        # ringlmp's own file: frames past the published count are in writing (or past a cut, if salvaged)
+        self._live = PUBLISHED_FRAMES in handle[self._group_name].attrs
+        if self._live and self._group_name == PARTICLE_GROUP:
+            self._n_frames_file = min(published_frames(handle), self._n_frames_file)
         if self._n_frames_file == 0:
             raise TrajectoryError(f"{self.path}: zero frames in '/{self._group_name}/position/value'")
         if self.n_particles == 0:
@@ -560,9 +636,8 @@ class Trajectory:
         self._time_file = self._regular_or_array(position_group, "time", n, float)
         self._step_file = self._regular_or_array(position_group, "step", n, np.int64)
         edges = self._require(handle, "box/edges")
-        values = np.asarray(edges["value"] if isinstance(edges, h5py.Group) else edges, dtype=float)
-        if self._live:
-            values = values[:n]
+        values = np.asarray(edges["value"][:n] if self._live else
+                            edges["value"] if isinstance(edges, h5py.Group) else edges, dtype=float)
         if values.shape in [(3,), (3, 3)]:
             values = np.broadcast_to(values, (n,) + values.shape)
         if values.shape not in [(n, 3), (n, 3, 3)]:
@@ -576,7 +651,12 @@ class Trajectory:
     def _regular_or_array(self, group, name, n, dtype):
         if name not in group:
             raise TrajectoryError(f"{self.path}: missing '{group.name}/{name}'")
-        values = np.asarray(group[name], dtype=dtype)
+        try:
+            values = np.asarray(group[name][:n] if self._live else group[name], dtype=dtype)
+        except OSError:
+            bad = np.flatnonzero(np.isnan(_rows_readable(group[name], n, fill=np.nan).astype(float)))
+            raise TrajectoryError(f"{self.path}: '{group.name}/{name}' is damaged at frames {bad.tolist()} "
+                                  "(fails its checksum)") from None
         if self._live:
             values = values[:n]
         if values.ndim == 0:  # H5MD fixed interval: the dataset holds the interval
@@ -662,8 +742,9 @@ class Trajectory:
         try:
             arrays = read_retrying(self.path, read_frame)
         except (OSError, KeyError) as err:
-            raise TrajectoryError(f"{self.path}: cannot read frame {file_index} of '/{self._group_name}' "
-                                  f"(truncated?): {err}") from err
+            raise TrajectoryError(f"{self.path}: frame {file_index} (step {int(self._step_file[file_index])}) is "
+                                  f"damaged: {damaged_dataset(self.path, self._group_name, names, file_index)} "
+                                  f"cannot be read ({str(err).splitlines()[0]})") from err
         arrays.setdefault("angular_velocity", np.zeros((self.n_particles, 3)))
         for name in names:
             if not np.all(np.isfinite(arrays[name])):
