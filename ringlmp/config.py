@@ -576,6 +576,24 @@ class Physics:
         return data
 
 
+RUN_END_SNAP = 1e-3  # largest relative change of a run's length that makes it end on its last output interval
+
+
+def run_end_step(orbits: float, output_interval: float | int, steps_per_orbit: float) -> int:
+    """The step (of steps_per_orbit per orbit) a run of `orbits` orbits ends at: the nearest step, except when the
+    output interval is given in orbits and `orbits` is a whole number k of them: then k output intervals of whole
+    steps exactly, if that changes the run's length by at most RUN_END_SNAP, so its last regular frame is its end
+    (no second frame a few steps later; docs/h5md_layout.md, "Frame times")."""
+    nearest = max(1, int(round(orbits * steps_per_orbit)))
+    if isinstance(output_interval, float):
+        intervals = orbits / output_interval
+        if abs(intervals - round(intervals)) <= 1e-6 * max(1.0, intervals):
+            snapped = max(1, int(round(intervals)) * max(1, int(round(output_interval * steps_per_orbit))))
+            if abs(snapped - orbits * steps_per_orbit) <= max(0.5, RUN_END_SNAP * orbits * steps_per_orbit):
+                return snapped
+    return nearest
+
+
 @dataclass(frozen=True)
 class Config:
     """A validated, immutable run: its physics (a statepoint) and its run control.
@@ -631,8 +649,8 @@ class Config:
 
     @property
     def n_contact_steps(self) -> int:
-        """Contact steps of the whole run (run.orbits)."""
-        return max(1, int(round(self.run.orbits * self.contact_steps_per_orbit)))
+        """Contact steps of the whole run (run.orbits; run_end_step's rule, one LAMMPS step per contact step)."""
+        return run_end_step(self.run.orbits, self.run.output_interval, self.contact_steps_per_orbit)
 
     # ---- conversion ------------------------------------------------------------------------------------------
     def replace(self, **sections: dict) -> "Config":

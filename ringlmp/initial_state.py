@@ -11,9 +11,12 @@ import numpy as np
 
 from ringlmp.config import Config, ConfigError
 from ringlmp.io.h5md import Trajectory, TrajectoryError
-from ringlmp.physics.hill import shear_velocity_hill
+from ringlmp.physics.hill import shear_velocity_hill, wrap_into_patch
+from ringlmp.physics.lattice import ShearLattice
+from ringlmp.physics.overlaps import contact_pairs
 from ringlmp.physics.ring import particles_surface_density, sphere_mass
 from ringlmp.physics.sizes import stratified_radii
+from ringlmp.watch import MAX_OVERLAP_DIAMETERS
 
 _CLEARANCE = 1.02  # lattice spacing is at least this many particle diameters
 
@@ -168,12 +171,33 @@ def from_h5md(config: Config, path: str | Path) -> ParticleState:
         raise ConfigError(f"patch.initial_state = {err}") from None
     radii = trajectory.radius
     masses = trajectory.mass if trajectory.has_mass else sphere_mass(radii, config.particles.density)
+    if not (np.all(np.isfinite(masses)) and np.all(masses > 0)):
+        raise ConfigError(f"patch.initial_state = {path}: '/particles/ring/mass' has non-finite or non-positive "
+                          "values (allowed: > 0 kg)")
     edges = frame.box_edges_hill
     _check_patch(config, path, edges)
     _check_surface_density(config, path, masses)
-    return ParticleState(positions=frame.positions_hill, velocities=frame.velocities_hill,
-                         spins=frame.angular_velocities_hill, radii=radii, masses=masses,
-                         image_offset=float(edges[0, 1]))
+    # particles outside the patch (a tiled or hand-made start) move in by lattice vectors with the shear flow of
+    # their image, as the shearing sheet's periodicity requires (read_data alone would wrap them without it)
+    positions, velocities = wrap_into_patch(frame.positions_hill, frame.velocities_hill, edges, config.omega_orbit)
+    _check_overlaps(path, positions, radii, edges)
+    return ParticleState(positions=positions, velocities=velocities, spins=frame.angular_velocities_hill,
+                         radii=radii, masses=masses, image_offset=float(edges[0, 1]))
+
+
+def _check_overlaps(path: Path, positions: np.ndarray, radii: np.ndarray, edges: np.ndarray) -> None:
+    """ConfigError naming the worst pair if two start particles overlap by more than watch.MAX_OVERLAP_DIAMETERS
+    of the smaller diameter (a start a run would stop at as a blow-up)."""
+    pairs, overlap = contact_pairs(positions, radii, ShearLattice.from_edges(edges))
+    if not len(overlap):
+        return
+    relative = overlap / (2.0 * np.minimum(radii[pairs[:, 0]], radii[pairs[:, 1]]))
+    worst = int(np.argmax(relative))
+    if relative[worst] > MAX_OVERLAP_DIAMETERS:
+        i, j = pairs[worst]
+        raise ConfigError(f"patch.initial_state = {path}: particles {i} and {j} overlap by {overlap[worst]:.3g} m "
+                          f"({relative[worst]:.2f} of the smaller diameter; allowed: up to "
+                          f"{MAX_OVERLAP_DIAMETERS:g}): {int(np.sum(relative > MAX_OVERLAP_DIAMETERS))} such pairs")
 
 
 def _check_patch(config: Config, path: Path, edges: np.ndarray) -> None:

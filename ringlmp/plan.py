@@ -12,7 +12,7 @@ import functools
 from dataclasses import dataclass
 
 from ringlmp import contacts, gravity
-from ringlmp.config import Config, ConfigError
+from ringlmp.config import Config, ConfigError, run_end_step
 from ringlmp.contacts.granular import ContactParameters
 from ringlmp.contacts.pkdgrav import PkdgravParameters
 from ringlmp.gravity import PPPMSettings
@@ -21,6 +21,8 @@ from ringlmp.gravity import PPPMSettings
 GRAVITY_VIRIAL_SAMPLES_PER_ORBIT = 500  # samples of the gravitational virial per orbit (viscosity measurement)
 STRESS_SAMPLES_PER_CONTACT = 6  # samples of the translational and collisional stress per contact duration
 STRESS_MIN_SAMPLES = 100  # fewer samples per output interval than this: sample every contact step
+RETAINED_CHECKPOINT_ORBITS = 1.0  # an older checkpoint kept per this many orbits (frames lost to a cut are
+# recomputed from the newest one before them; disk: one restart file, ~3 frames' worth, per orbit)
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,12 @@ class StepSchedule:
         return max(1, int(round(orbits * self.lammps_steps_per_orbit)))
 
     @property
+    def retained_checkpoint_every(self) -> int:
+        """LAMMPS steps between the older checkpoints a run keeps (a multiple of checkpoint_every, ~1 orbit)."""
+        per_orbit = RETAINED_CHECKPOINT_ORBITS * self.lammps_steps_per_orbit / self.checkpoint_every
+        return max(1, int(round(per_orbit))) * self.checkpoint_every
+
+    @property
     def gravity_virial_every(self) -> int:
         """LAMMPS steps between samples of the gravitational virial (fix ring/stress gravity_every): ~500 per orbit,
         at least one per output interval. The patch's gravity virial changes on the orbital time scale; tallying
@@ -82,7 +90,8 @@ def schedule(config: Config, respa_inner: int) -> StepSchedule:
     if output_every * respa_inner < STRESS_MIN_SAMPLES * stress_every:
         stress_every = 1
     return StepSchedule(contact_dt=contact_dt, respa_inner=respa_inner, lammps_steps_per_orbit=steps_per_orbit,
-                        n_lammps_steps=max(1, int(round(config.run.orbits * steps_per_orbit))),
+                        n_lammps_steps=run_end_step(config.run.orbits, config.run.output_interval,
+                                                    steps_per_orbit),
                         output_every=output_every, checkpoint_every=checkpoint_every, stress_every=stress_every)
 
 

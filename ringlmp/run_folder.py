@@ -96,10 +96,16 @@ def checkpoint_step(path: Path) -> int | None:
     return int(parts[1]) if len(parts) == 3 and parts[1].isdigit() else None
 
 
+def kept_checkpoints(out_dir: Path) -> list[Path]:
+    """The folder's checkpoint files checkpoint.<step>.restart (the newest and the sparse older set), by step."""
+    return sorted((p for p in Path(out_dir).glob(CHECKPOINT_GLOB) if checkpoint_step(p) is not None),
+                  key=checkpoint_step)
+
+
 def newest_checkpoint(out_dir: Path) -> Path | None:
     """The checkpoint file with the highest step in the folder (None if there is none)."""
-    found = [(checkpoint_step(p), p) for p in Path(out_dir).glob(CHECKPOINT_GLOB) if checkpoint_step(p) is not None]
-    return max(found)[1] if found else None
+    kept = kept_checkpoints(out_dir)
+    return kept[-1] if kept else None
 
 
 class FolderLock:

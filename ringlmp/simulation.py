@@ -26,6 +26,7 @@ from ringlmp._version import __version__
 from ringlmp.config import Config, ConfigError
 from ringlmp.contacts import contact_commands
 from ringlmp.initial_state import initial_particles
+from ringlmp.memory import memory_problem
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
 from ringlmp.physics.constants import G
@@ -35,7 +36,8 @@ from ringlmp.parked_run import expand as expand_parked_checkpoint
 from ringlmp.plan import RunPlan, make_plan
 from ringlmp.progress import Progress
 from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,
-                                RunFolderError, checkpoint_step, clear_run_files, newest_checkpoint, read_status,
+                                RunFolderError, checkpoint_step, clear_run_files, kept_checkpoints, newest_checkpoint,
+                                read_status,
                                 refuse_overwrite, resumed_config, write_json_atomic,
                                 write_json_in_place, disk_space_problem)
 from ringlmp.statepoint import statepoint_id
@@ -104,6 +106,11 @@ class Simulation:
         if plan is not None:  # an MPI worker: the parent checked the folder and owns its lock
             self.plan, self.config, self.resume = plan, plan.config, True
             return
+        if not resume and config is not None:  # before the lock would make the folder
+            problem = memory_problem(config.n_particles, config.run.ranks)
+            if problem is not None:
+                raise ConfigError(f"patch: {problem}; make the patch smaller (patch.size_lambda, patch.size_m) or "
+                                  "run on a machine with more memory")
         if resume and not (self.out_dir / CONFIG_NAME).is_file():  # before the lock would make the folder
             raise RunFolderError(f"cannot resume: {self.out_dir / CONFIG_NAME} does not exist (no run was started in "
                                  f"{self.out_dir})")
@@ -299,12 +306,15 @@ class Simulation:
         if self.lmp is not None:
             return
         checkpoint = None
+        self._intact_through = None  # step of the last frame a resume keeps (frames up to it are not rewritten)
         if self.resume:
             checkpoint = self._resume_checkpoint()
+        keeps_frames = self._intact_through is not None and self._intact_through >= 0
         if checkpoint is None:
             if self.rank == 0:
                 self.render()
-                self._set_aside_trajectory()
+                if not keeps_frames:
+                    self._set_aside_trajectory()
         self._start_lammps(checkpoint)
         self._segment_start = int(self.lmp.extract_global("ntimestep"))
         self._status = {**read_status(self.out_dir), "pid": os.getpid()}  # every rank: the same reference energy
@@ -314,8 +324,12 @@ class Simulation:
             state = self.state()
             self._status["reference_energy"] = reference_energy(state, self.config)
             if self.rank == 0:
-                h5md.create(self.trajectory_path, state.radii, state.masses, self._parameters(state.masses),
-                            self.config.to_toml(), creator_version=__version__)
+                if keeps_frames:
+                    self._prepare_trajectory(state)
+                else:
+                    h5md.create(self.trajectory_path, state.radii, state.masses, self._parameters(state.masses),
+                                self.config.to_toml(), creator_version=__version__)
+                    self._record_recomputed(state)
             self._equilibrium = self._equilibrium_watch(((), ()))
             try:
                 self._write_frame(state)
@@ -352,8 +366,8 @@ class Simulation:
         return times, energies
 
     def _set_aside_trajectory(self) -> None:
-        """A run that starts from step 0 keeps a trajectory already there (a resume that found no checkpoint) as
-        trajectory.before-restart-<n>.h5: nothing written is lost."""
+        """A run that starts from step 0 keeps a trajectory already there with no intact frame (a resume that found
+        no checkpoint and an unreadable file) as trajectory.before-restart-<n>.h5: nothing written is lost."""
         if not self.trajectory_path.exists():
             return
         n = 0
@@ -382,15 +396,22 @@ class Simulation:
                   file=sys.stderr)
 
     def _resume_checkpoint(self) -> str | None:
-        """The checkpoint to resume from: status.json's, else the newest in the folder; None to start afresh."""
+        """The checkpoint to resume from: status.json's, else the newest in the folder; if the trajectory lost frames
+        past an older step (a cut, a crash mid-write), the newest kept checkpoint at or before its last intact frame,
+        so every lost frame is recomputed; None to start from step 0 (no checkpoint, or none early enough)."""
         status = read_status(self.out_dir)
         name = status.get("checkpoint")
-        if name:
-            if not (self.out_dir / name).is_file():
-                raise SimulationError(f"cannot resume {self.out_dir}: its checkpoint {name} is missing")
+        if name and not (self.out_dir / name).is_file():
+            raise SimulationError(f"cannot resume {self.out_dir}: its checkpoint {name} is missing")
+        if not name:
+            newest = newest_checkpoint(self.out_dir)
+            name = newest.name if newest is not None else None
+        steps = h5md.frame_steps(self.trajectory_path)  # None: no trajectory (a parked run): frames are not sought
+        self._intact_through = None if steps is None else int(steps[-1]) if len(steps) else -1
+        if steps is None or (name is not None and checkpoint_step(Path(name)) <= self._intact_through):
             return name
-        newest = newest_checkpoint(self.out_dir)
-        return newest.name if newest is not None else None
+        early = [path for path in kept_checkpoints(self.out_dir) if checkpoint_step(path) <= self._intact_through]
+        return max(early, key=checkpoint_step).name if early else None
 
     def _refuse_a_foreign_checkpoint(self, state: State, checkpoint: str) -> None:
         """SimulationError before the trajectory is touched if the checkpoint is not this run's: its step is not the
@@ -417,17 +438,36 @@ class Simulation:
                                       f"frame at step {state.step} (another run's checkpoint?); {keep}")
 
     def _prepare_trajectory(self, state: State) -> None:
-        """Keep the trajectory's frames up to the checkpoint's step; rebuild it if it is damaged or missing."""
-        step = state.step
-        try:
-            h5md.truncate_after(self.trajectory_path, step)
+        """Keep the trajectory's intact frames (a crash's half-written one goes); copy them into a fresh file if the
+        crash left the file cut short or open. Frames past the last intact one that the run had written (status.json's
+        progress) are recorded as recomputed from this state's checkpoint (h5md.mark_recomputed)."""
+        keep = self._intact_through if self._intact_through is not None else state.step
+        path, through = self.trajectory_path, max(keep, state.step)
+        reason = None if path.is_file() else "missing"
+        if reason is None and h5md.needs_salvage(path):
+            reason = "cut short or left open by a crash"
+        if reason is None:
+            try:
+                h5md.truncate_after(path, through)
+            except (OSError, KeyError, ValueError, TrajectoryError) as err:
+                reason = f"damaged ({str(err).splitlines()[0]})"
+        if reason is not None:
+            kept = h5md.rebuild(path, through, state.radii, state.masses, self._parameters(state.masses),
+                                self.config.to_toml(), creator_version=__version__)
+            unread = f"; {kept.unreadable} could not be read" if kept.unreadable else ""
+            print(f"ringlmp: {path} was {reason}; kept aside as {kept.damaged.name}, rebuilt with its "
+                  f"{kept.frames} intact frames{unread}", file=sys.stderr)
+        self._record_recomputed(state)
+
+    def _record_recomputed(self, state: State) -> None:
+        """On a resume that lost frames (status.json's progress lies past the last intact frame), record in the
+        trajectory that the frames after it are recomputed from the state at `state.step` (h5md.mark_recomputed)."""
+        progress = self._status.get("step")
+        if self._intact_through is None or progress is None or int(progress) <= self._intact_through:
             return
-        except (OSError, KeyError, ValueError, TrajectoryError) as err:
-            reason = str(err).splitlines()[0]
-        kept = h5md.rebuild(self.trajectory_path, step, state.radii, state.masses, self._parameters(state.masses),
-                            self.config.to_toml(), creator_version=__version__)
-        print(f"ringlmp: {self.trajectory_path} was damaged ({reason}); kept aside as {kept.damaged.name}, "
-              f"rebuilt with its {kept.frames} readable frames up to step {step}", file=sys.stderr)
+        h5md.mark_recomputed(self.trajectory_path, self._intact_through + 1, int(progress), state.step)
+        print(f"ringlmp: {self.trajectory_path} lost its frames after step {self._intact_through}: recomputing "
+              f"them from step {state.step} (recorded in /particles/ring attrs 'recomputed')", file=sys.stderr)
 
     def _write_frame(self, state: State) -> None:
         """Check the frame for a blow-up (every rank, same data: they agree), then append it (rank 0)."""
@@ -436,8 +476,8 @@ class Simulation:
                                              state.radii, self.config.omega_orbit)
         if self._equilibrium is not None:  # every rank: the same frames, the same decision
             self._equilibrium_stop = self._equilibrium.add(state.time, observables["kinetic_energy_per_mass"])
-        if self.rank != 0:
-            return
+        if self.rank != 0 or (self._intact_through is not None and state.step <= self._intact_through):
+            return  # a resume recomputing up to the frames it kept: those stay as written
         observables.update(self._interval_observables(state))
         fields = {"position": state.positions, "velocity": state.velocities, "angular_velocity": state.spins,
                   "id": state.ids, "box/edges": state.box_edges}
@@ -554,7 +594,8 @@ class Simulation:
 
     def _keep_checkpoint(self, step: int) -> None:
         """Give the complete restart file (LAMMPS wrote it as .partial) its name, on disk before the rename, so a
-        checkpoint.<step>.restart is never a half-written one; status names it, then the older one goes."""
+        checkpoint.<step>.restart is never a half-written one; status names it, then the older ones go but the
+        sparse set (one per plan.RETAINED_CHECKPOINT_ORBITS), from which frames a crash cut away are recomputed."""
         if self.rank != 0:
             return
         name = deck.checkpoint_name(step)
@@ -564,8 +605,9 @@ class Simulation:
         os.replace(partial, self.out_dir / name)
         self._status.update(checkpoint=name, checkpoint_step=step)
         self._write_status()  # status names the new checkpoint before the old one goes
-        for path in self.out_dir.glob(f"{deck.CHECKPOINT_STEM}.*.restart"):
-            if path.name != name and checkpoint_step(path) is not None:
+        retained = self.plan.schedule.retained_checkpoint_every
+        for path in kept_checkpoints(self.out_dir):
+            if path.name != name and checkpoint_step(path) % retained != 0:
                 path.unlink(missing_ok=True)
 
     def _write_status(self) -> None:

@@ -10,11 +10,12 @@ from __future__ import annotations
 import importlib
 import json
 import pkgutil
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from ringlmp.io.h5md import Trajectory
+from ringlmp.io.h5md import Trajectory, TrajectoryError, damaged_frames
 
 from .base import REGISTRY
 from .equilibrium import DETECTOR_VERSION
@@ -49,6 +50,24 @@ def _sample_indices(start, n_frames, n_sample):
     return np.unique(np.linspace(start, n_frames - 1, min(n_sample, n_frames - start)).round().astype(int))
 
 
+def _without_damaged_frames(trajectory: Trajectory) -> tuple[Trajectory, list[str]]:
+    """The selection less its frames that fail their checksums, each named on stderr, and their names;
+    TrajectoryError if every selected frame is damaged."""
+    damaged = damaged_frames(trajectory.path)
+    hit = [index for index, file_index in enumerate(trajectory.frame_indices) if int(file_index) in damaged]
+    if not hit:
+        return trajectory, []
+    names = [damaged[int(trajectory.frame_indices[index])] for index in hit]
+    for name in names:
+        print(f"ringlmp analyze: {trajectory.path}: {name} is damaged (fails its checksum): left out",
+              file=sys.stderr)
+    hit_set = set(hit)
+    keep = [index for index in range(trajectory.n_frames) if index not in hit_set]
+    if not keep:
+        raise TrajectoryError(f"{trajectory.path}: every selected frame is damaged ({'; '.join(names)})")
+    return trajectory.select(keep), names
+
+
 def analyze(path_or_run_dir, frames=None, out_dir=None, omega_orbit=None, n_rays=1_000_000,
             oblique_rays=((30.0, 0.0),), n_sample_frames=5, seed=0) -> dict:
     """Run every registered diagnostic; write ``analysis.json`` and figures into ``out_dir`` (default: the run
@@ -62,6 +81,7 @@ def analyze(path_or_run_dir, frames=None, out_dir=None, omega_orbit=None, n_rays
     """
     path = resolve_trajectory_path(path_or_run_dir)
     trajectory = Trajectory(path, frames=frames, omega_orbit=omega_orbit)
+    trajectory, left_out = _without_damaged_frames(trajectory)
     omega = trajectory.omega_orbit
     out_dir = Path(out_dir) if out_dir is not None else path.parent
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -76,6 +96,7 @@ def analyze(path_or_run_dir, frames=None, out_dir=None, omega_orbit=None, n_rays
     analysis = {
         "source": str(path),
         "frames": {"n_selected": trajectory.n_frames, "file_indices_sampled": sampled.frame_indices.tolist(),
+                   "damaged_left_out": left_out,
                    "n_equilibrated": frame_sets["equilibrated"].n_frames},
         "omega_orbit": {"value": omega, "error": None, "unit": "s-1"},
         "equilibrium": {"time": {"value": energy.results.equilibrium_time, "error": None, "unit": "s"},

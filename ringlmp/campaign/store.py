@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ringlmp.campaign.spec import Campaign, Statepoint
+from ringlmp.config import run_end_step
 from ringlmp.run_folder import CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, read_status
 from ringlmp.statepoint import legacy_statepoint_id, same_physics
 from ringlmp.watch import still_stopped
@@ -143,7 +144,7 @@ def directory_state(directory: Path, statepoint: Statepoint) -> RunState:
     state = status.get("state")
     if state == "done":
         # steps are LAMMPS steps (outer steps under rRESPA): compare with the campaign's orbits in those steps
-        wanted_steps = round(total * float(status.get("steps_per_orbit") or 0.0))
+        wanted_steps = run_end_step(total, config.run.output_interval, float(status.get("steps_per_orbit") or 0.0))
         if int(status.get("step", 0)) >= wanted_steps:
             return make("done")
         if still_stopped(status.get("stopped_at_equilibrium"), config.run):  # ended early at equilibrium

@@ -59,3 +59,26 @@ def test_plot_snapshot(tmp_path, figure_has_content):
     plot_snapshot(positions, np.full(200, 0.5), box_edges(50.0, 40.0, 3.0), tmp_path / "snapshot.png")
     assert (tmp_path / "snapshot.png").read_bytes()[:4] == b"\x89PNG"
     figure_has_content(tmp_path / "snapshot.png")
+
+
+def test_analyze_names_and_skips_a_damaged_frame(run_dir, tmp_path, capsys):
+    """A frame whose chunk fails its Fletcher32 checksum is named on stderr and in analysis.json, and left out."""
+    import os
+    import time
+
+    import h5py
+    directory = run_dir[0]
+    path = directory / "trajectory.h5"
+    with h5py.File(path, "r") as h5file:
+        info = h5file["particles/ring/position/value"].id.get_chunk_info_by_coord((14, 0, 0))
+    data = bytearray(path.read_bytes())
+    data[info.byte_offset + 100: info.byte_offset + 300] = bytes(200)
+    path.write_bytes(bytes(data))
+    then = time.time() - 120  # a damaged file at rest, not one being written
+    os.utime(path, (then, then))
+    out = tmp_path / "out"
+    assert main(["analyze", str(path), "--frames", "10:20:2", "--out-dir", str(out), "--rays", "50000"]) == 0
+    assert "frame 14 (step 140): /particles/ring/position/value is damaged" in capsys.readouterr().err
+    written = json.loads((out / "analysis.json").read_text())
+    assert written["frames"]["n_selected"] == 4
+    assert written["frames"]["damaged_left_out"] == ["frame 14 (step 140): /particles/ring/position/value"]

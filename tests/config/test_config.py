@@ -45,8 +45,10 @@ def test_respa_schedule_counts_outer_steps():
     config = from_dict({"run": {"orbits": 2.0, "output_interval": "0.1 orbits"}})
     plan = schedule(config, respa_inner=8)
     assert plan.lammps_dt == pytest.approx(8 * config.contact_timestep)
-    assert plan.n_lammps_steps == round(2.0 * config.orbital_period / plan.lammps_dt)
     assert plan.output_every == round(0.1 * config.orbital_period / plan.lammps_dt)
+    # 2 orbits are 20 output intervals: the run ends on the 20th, within 10 steps of 2 orbits' nearest step
+    assert plan.n_lammps_steps == 20 * plan.output_every
+    assert abs(plan.n_lammps_steps - 2.0 * config.orbital_period / plan.lammps_dt) <= 10
 
 
 BAD_CONFIGS = [

@@ -107,7 +107,7 @@ def test_particles_on_the_flow_rebuild_when_the_shear_across_the_cutoff_reaches_
     neighbor_cutoff = 2.0 * config.particles.radius + skin  # granular size list: r_i + r_j + skin
     ratio = skin / (1.5 * config.omega_orbit * neighbor_cutoff * timestep)
     interval = math.floor(ratio - 1.0) + 1
-    steps = int(round(0.1 * config.orbital_period / timestep))
+    steps = make_plan(config).schedule.n_lammps_steps  # 0.1 orbit = 2 output intervals of whole steps
     assert builds == steps // interval, (builds, steps, interval)
     assert np.any(np.abs(np.diff(frames["edges"][:, 0, 1])) > 0.5 * size)  # the box flipped
     elapsed = steps * timestep
@@ -142,7 +142,7 @@ def test_particles_crossing_the_radial_boundary_keep_their_epicycles_through_a_b
     flip_time = 1.0 / (3.0 * omega)
     outside_at_flip = np.abs(epicycle(flip_time, *positions.T, *velocities.T, omega)[0][:, 0]) > 0.5 * size
     assert outside_at_flip.sum() >= 2
-    elapsed = int(round(0.1 * config.orbital_period / timestep)) * timestep
+    elapsed = make_plan(config).schedule.n_lammps_steps * timestep  # 5 output intervals of whole steps
     expected_x, expected_v = epicycle(elapsed, *positions.T, *velocities.T, omega)
     crossed = np.abs(expected_x[:, 0]) > 0.5 * size
     assert crossed.any()  # some particles end beyond the radial boundary (wrapped into the patch)

@@ -66,6 +66,18 @@ def test_a_second_run_into_a_running_folder_is_refused_and_the_first_finishes_cl
     assert json.loads((tmp_path / "same" / "status.json").read_text())["state"] == "done"
 
 
+def open_between_frame_writes(path, attempts: int = 50) -> h5py.File:
+    """Plain h5py.File(path, "r"), opened again while it lands in a frame write: the writer holds the file for the
+    frame's few milliseconds, and HDF5 refuses the file while it is open for writing (docs/h5md_layout.md)."""
+    for _ in range(attempts - 1):
+        try:
+            return h5py.File(path, "r")
+        except OSError as err:
+            assert "already open for write" in str(err) or "addr overflow" in str(err), err
+            time.sleep(0.05)
+    return h5py.File(path, "r")
+
+
 def test_a_reader_holding_the_file_open_does_not_stop_the_run(tmp_path):
     config_path = tmp_path / "c.toml"
     config_path.write_text(patch(orbits=0.03, output_interval=100).to_toml())
@@ -73,7 +85,7 @@ def test_a_reader_holding_the_file_open_does_not_stop_the_run(tmp_path):
     path = tmp_path / "live" / "trajectory.h5"
     wait_for_frames(path, 2)
     seen = []
-    with h5py.File(path, "r") as held:  # plain h5py, default locking, held while the run appends
+    with open_between_frame_writes(path) as held:  # plain h5py, default locking, held while the run appends
         for _ in range(10):
             try:
                 seen.append(held["particles/ring/position/value"].shape[0])
@@ -212,17 +224,23 @@ def test_a_failed_write_sets_failed_with_its_reason_and_leaves_no_temporary_file
         0.004, rel=1e-3)
 
 
-def test_a_resume_without_any_checkpoint_keeps_the_old_trajectory(tmp_path):
+def test_a_resume_without_any_checkpoint_keeps_the_old_frames_and_recomputes_from_the_start(tmp_path):
     with Simulation(patch(output_interval=50, checkpoint_interval=100000), tmp_path / "r", progress=False) as sim:
         sim.run(orbits=0.0005)  # ends with a checkpoint of its last step: remove it and the status
     for path in (tmp_path / "r").glob("checkpoint.*.restart"):
         path.unlink()
     (tmp_path / "r" / "status.json").unlink()
     before = steps_of(tmp_path / "r" / "trajectory.h5")
+    with h5py.File(tmp_path / "r" / "trajectory.h5", "r") as h5file:
+        positions_before = h5file["particles/ring/position/value"][:]
     result = cli("run", "--resume", str(tmp_path / "r"))
     assert result.returncode == 0, result.stderr
-    np.testing.assert_array_equal(steps_of(tmp_path / "r" / "trajectory.before-restart-0.h5"), before)
-    assert steps_of(tmp_path / "r" / "trajectory.h5")[-1] == patch().n_contact_steps
+    steps = steps_of(tmp_path / "r" / "trajectory.h5")  # recomputed from step 0, its frames kept as written
+    np.testing.assert_array_equal(steps[:len(before)], before)
+    with h5py.File(tmp_path / "r" / "trajectory.h5", "r") as h5file:
+        np.testing.assert_array_equal(h5file["particles/ring/position/value"][:len(before)], positions_before)
+    assert steps[-1] == patch().n_contact_steps and np.all(np.diff(steps) > 0)
+    assert not list((tmp_path / "r").glob("trajectory.before-restart-*.h5"))
 
 
 def test_sigterm_stops_the_run_as_killed_and_it_resumes(tmp_path):

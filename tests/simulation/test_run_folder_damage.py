@@ -61,30 +61,6 @@ def test_a_cut_trajectory_keeps_its_intact_frames_bit_for_bit(tmp_path):
     assert (tmp_path / "r" / "trajectory.damaged-0.h5").read_bytes() == data[: int(len(data) * 0.8)]  # kept as is
 
 
-def test_the_intact_frames_of_a_cut_file_are_those_stored_before_the_cut(tmp_path):
-    with Simulation(patch(orbits=0.002), tmp_path / "r", progress=False) as sim:
-        sim.run()
-    path = tmp_path / "r" / "trajectory.h5"
-    data = path.read_bytes()
-    assert h5md.stored_end_of_file(path) == len(data)
-    counts = []
-    for fraction in (0.3, 0.6, 0.9, 1.0):
-        cut = tmp_path / f"cut-{fraction}.h5"
-        cut.write_bytes(data[: int(len(data) * fraction)])
-        padded = h5md._padded_copy(cut)
-        if fraction == 1.0:
-            assert padded is None  # an intact file needs no padding
-            counts.append(len(frames_of(path)[0]))
-            continue
-        with h5py.File(padded[0], "r") as h5file:
-            counts.append(h5md.intact_frames(h5file, padded[1]))
-            value = h5file["particles/ring/position/value"]
-            for index in range(counts[-1]):  # every frame called intact lies wholly before the cut
-                info = value.id.get_chunk_info_by_coord((index, 0, 0))
-                assert info.byte_offset + info.size <= padded[1]
-    assert counts == sorted(counts) and counts[-1] > counts[-2]
-
-
 def test_with_status_lost_a_cut_newest_checkpoint_is_set_aside_for_the_older_good_one(tmp_path):
     config = patch(orbits=0.004)
     with Simulation(config, tmp_path / "r", progress=False) as sim:

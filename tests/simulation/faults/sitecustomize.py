@@ -1,0 +1,42 @@
+"""Fault injection for tests/simulation/test_fault_injection.py, loaded by every Python process of a run (the
+driver and its MPI workers) when this folder is first on PYTHONPATH.
+
+RINGLMP_FAULT = "frame:K" kills the process with SIGKILL in the middle of its K-th frame write (the frame's
+positions appended, its velocities and the rest not, nothing published); "checkpoint:K" kills it at its K-th
+checkpoint, after LAMMPS wrote the complete checkpoint.<step>.restart.partial and before it is named."""
+import os
+import signal
+
+_FAULT = os.environ.get("RINGLMP_FAULT")
+
+if _FAULT:
+    _where, _count = _FAULT.split(":")
+    _calls = [0]
+
+    def _die_at_count():
+        _calls[0] += 1
+        if _calls[0] == int(_count):
+            os.kill(os.getpid(), signal.SIGKILL)
+
+    if _where == "frame":
+        from ringlmp.io import h5md
+
+        _append = h5md._append
+
+        def _append_then_die(group, index, *values):
+            _append(group, index, *values)
+            if group.name.endswith("/position"):
+                _die_at_count()
+
+        h5md._append = _append_then_die
+    elif _where == "checkpoint":
+        from ringlmp.simulation import Simulation
+
+        _keep = Simulation._keep_checkpoint
+
+        def _die_then_keep(self, step):
+            if self.rank == 0:
+                _die_at_count()
+            _keep(self, step)
+
+        Simulation._keep_checkpoint = _die_then_keep
