@@ -116,8 +116,12 @@ class FolderLock:
         self._handle = None
 
     def acquire(self) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        handle = open(self.path, "a+")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            handle = open(self.path, "a+")
+        except OSError as err:
+            raise RunFolderError(f"cannot write {self.path.parent} ({err.strerror}): a run needs a writable folder; "
+                                 "copy a run folder somewhere writable to resume it, or choose another --out") from None
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

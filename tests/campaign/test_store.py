@@ -130,3 +130,24 @@ def test_an_exited_unreaped_ringlmp_process_is_not_alive():
     assert not pid_alive(process.pid)
     process.wait()
     assert not pid_alive(process.pid)
+
+
+def test_a_campaign_edited_between_its_runs_keeps_each_runs_physics(tmp_path):
+    """Physics edited in the campaign file makes new statepoints (new run folders), the old runs stay as they were;
+    a run's config.toml edited by hand is put back to its statepoint's at the next sweep (issue 33)."""
+    from ringlmp.campaign import store
+    data = {"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False}},
+            "sweep": {"particles.density": [900.0, 1000.0]}}
+    campaign = from_mapping(data, directory=tmp_path)
+    store.prepare(campaign, log=lambda _line: None)
+    first = [campaign.run_directory(sp) for sp in campaign.statepoints]
+    texts = [(directory / "config.toml").read_text() for directory in first]
+    edited = first[0] / "config.toml"
+    edited.write_text(texts[0].replace("restitution_n = 0.8", "restitution_n = 0.3"))
+    store.prepare(campaign, log=lambda _line: None)
+    assert edited.read_text() == texts[0]  # the statepoint's physics, not the hand edit
+    changed = from_mapping({**data, "base": {**data["base"], "contact": {"restitution_n": 0.5}}}, directory=tmp_path)
+    store.prepare(changed, log=lambda _line: None)
+    second = [changed.run_directory(sp) for sp in changed.statepoints]
+    assert not set(first) & set(second)  # new physics, new folders
+    assert [(directory / "config.toml").read_text() for directory in first] == texts  # the old runs untouched

@@ -164,6 +164,28 @@ def test_a_real_full_disk_gives_one_line_and_a_resumable_folder(tmp_path):
         mount_point.rmdir()
 
 
+def test_a_read_only_folder_gives_one_line_and_changes_nothing(tmp_path):
+    mount_point = _small_filesystem("20m")
+    if mount_point is None:
+        pytest.skip("cannot mount a small tmpfs here (needs root)")
+    try:
+        config_path = tmp_path / "c.toml"
+        config_path.write_text(patch(orbits=0.004).to_toml())
+        out = mount_point / "r"
+        assert cli("run", str(config_path), "--out", str(out), "--orbits", "0.002").returncode == 0
+        before = {path.name: path.read_bytes() for path in out.iterdir()}
+        subprocess.run(["mount", "-o", "remount,ro", str(mount_point)], check=True)
+        for args in (("run", "--resume", str(out)), ("run", str(config_path), "--out", str(mount_point / "new"))):
+            result = cli(*args)
+            assert result.returncode != 0 and "Traceback" not in result.stderr
+            errors = [line for line in result.stderr.splitlines() if "error" in line]
+            assert len(errors) == 1 and "Read-only file system" in errors[0] and "writable" in errors[0]
+        assert {path.name: path.read_bytes() for path in out.iterdir()} == before
+    finally:
+        subprocess.run(["umount", str(mount_point)], capture_output=True)
+        mount_point.rmdir()
+
+
 def _killed_run(tmp_path, name, seed=3, size=30.0, orbits=0.004):
     """A run stopped half-way with a checkpoint (status paused)."""
     config = patch(orbits=orbits).replace(patch={"seed": seed, "size_m": [size, 30.0]})
