@@ -3,7 +3,7 @@
     python examples/02_extend_and_state.py [OUT_DIR]     # ~1 minute: a 60 m patch without self-gravity
     RINGLMP_EXAMPLE_SCALE=tiny python examples/02_extend_and_state.py
 
-sim.run(orbits=x) advances by x more orbits (frames and checkpoints are written as it goes); sim.state() returns
+sim.run(more_orbits=x) advances by x more orbits (frames and checkpoints are written as it goes); sim.state() returns
 the particles now: positions, velocities (Keplerian shear included), spins, radii, masses, box rows, time.
 A killed run resumes with ringlmp.Simulation(None, OUT_DIR, resume=True) or `ringlmp run --resume OUT_DIR`.
 """
@@ -35,6 +35,6 @@ with ringlmp.Simulation(config, out_dir("example-extend"), force=True, progress=
     sim.run()  # to run.orbits
     describe(sim.state(), config.omega_orbit)
     for _ in range(3):
-        sim.run(orbits=step)  # step more orbits each time, no restart of LAMMPS
+        sim.run(more_orbits=step)  # step more orbits each time, no restart of LAMMPS
         describe(sim.state(), config.omega_orbit)
     print(f"{sim.orbits_done:.3f} orbits done; trajectory: {sim.trajectory_path}")

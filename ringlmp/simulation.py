@@ -23,7 +23,7 @@ import numpy as np
 
 from ringlmp import deck
 from ringlmp._version import __version__
-from ringlmp.config import Config, ConfigError
+from ringlmp.config import Config, ConfigError, run_end_step
 from ringlmp.contacts import contact_commands
 from ringlmp.initial_state import initial_particles
 from ringlmp.memory import memory_problem
@@ -85,7 +85,8 @@ class Simulation:
     out_dir: the run folder; resume: continue the run in out_dir from its last checkpoint; force: replace a run
     already in out_dir (otherwise refused); progress: a progress bar on stderr.
 
-    ``sim.run()`` advances to run.orbits, ``sim.run(orbits=x)`` by x more orbits in the same LAMMPS instance;
+    ``sim.run()`` advances to run.orbits, ``sim.run(to_orbits=x)`` to x orbits in all and ``sim.run(more_orbits=y)``
+    by y more orbits, in the same LAMMPS instance;
     ``sim.state()`` gives the particles; ``with Simulation(...) as sim:`` closes LAMMPS and frees the folder.
     """
 
@@ -237,28 +238,43 @@ class Simulation:
         return self.plan.schedule.orbits(self.lammps_step)
 
     # ---- running -----------------------------------------------------------------------------------------------
-    def run(self, orbits: float | None = None) -> "Simulation":
-        """Advance to run.orbits (orbits=None) or by `orbits` more orbits (rounded to whole LAMMPS steps); write
-        frames and checkpoints; return self.
+    def run(self, *, to_orbits: float | None = None, more_orbits: float | None = None, **removed) -> "Simulation":
+        """Advance to run.orbits (no argument), to `to_orbits` orbits in all, or by `more_orbits` more orbits
+        (rounded to whole LAMMPS steps); write frames and checkpoints; return self. "orbits" means a run's total
+        length everywhere (run.orbits, `ringlmp run --orbits`); `more_orbits` is the one increment.
 
         A run already at (or past) the target changes nothing and says so on stderr. With run.ranks > 1 the advance
         runs under mpiexec (each call resumes from the checkpoint the previous one wrote)."""
         self._refuse_if_closed()
-        if orbits is not None and not (isinstance(orbits, (int, float)) and math.isfinite(orbits) and orbits > 0):
-            raise ConfigError(f"orbits = {orbits!r}: must be a positive number of orbits")
+        if "orbits" in removed:
+            raise TypeError("Simulation.run(orbits=x) is gone (it added x orbits): say run(more_orbits=x) for x more "
+                            "orbits or run(to_orbits=x) for x orbits in all")
+        if removed:
+            raise TypeError(f"Simulation.run() got unexpected arguments {sorted(removed)}")
+        if to_orbits is not None and more_orbits is not None:
+            raise ConfigError("give run(to_orbits=) or run(more_orbits=), not both")
+        for name, value in (("to_orbits", to_orbits), ("more_orbits", more_orbits)):
+            if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} = {value!r}: must be a positive number of orbits")
         steps = self.plan.schedule
         done = self.lammps_step
         stopped = self._stopped_at_equilibrium()
-        if orbits is None and still_stopped(stopped, self.config.run):
+        if to_orbits is None and more_orbits is None and still_stopped(stopped, self.config.run):
             if self.rank == 0:
                 print(f"ringlmp: {self.out_dir} stopped at {stopped['orbits']:.4g} orbits, "
                       f"{stopped['margin_orbits']:g} after its equilibrium start at "
                       f"{stopped['equilibrium_orbits']:.4g} (run.stop_after_equilibrium); nothing to do, nothing "
                       f"changed (ask for more than {stopped['orbits_asked']:g} orbits to extend it)", file=sys.stderr)
             return self
-        if stopped and (orbits is not None or self.config.run.orbits > float(stopped.get("orbits_asked", 0.0))):
+        asked = self.config.run.orbits if to_orbits is None else to_orbits
+        if stopped and (more_orbits is not None or asked > float(stopped.get("orbits_asked", 0.0))):
             self._past_stop = True  # extending a run that stopped early: it runs to its new end
-        target = steps.n_lammps_steps if orbits is None else done + steps.steps_for(orbits)
+        if more_orbits is not None:
+            target = done + steps.steps_for(more_orbits)
+        elif to_orbits is not None:
+            target = run_end_step(to_orbits, self.config.run.output_interval, steps.lammps_steps_per_orbit)
+        else:
+            target = steps.n_lammps_steps
         if target <= done:
             if self.rank == 0:
                 print(f"ringlmp: {self.out_dir} is already at {steps.orbits(done):.4g} orbits (asked for "
@@ -538,7 +554,7 @@ class Simulation:
             if equilibrated:
                 self._status["stopped_at_equilibrium"] = {**self._equilibrium_stop,
                                                           "orbits_asked": self.config.run.orbits}
-                self._past_stop = True  # a further run(orbits=x) of this instance extends the run
+                self._past_stop = True  # a further run(more_orbits=x) of this instance extends the run
             self._write_status()
             progress.update(steps.orbits(step))
             if equilibrated:

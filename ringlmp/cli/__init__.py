@@ -24,6 +24,16 @@ def subcommand(name: str, help: str):
     return register
 
 
+def add_renamed(parser, old: str, new: str) -> None:
+    """Refuse the option spelling `old` with a usage error naming `new` (one output option, one meaning of
+    orbits across the CLI)."""
+    class Renamed(argparse.Action):
+        def __call__(self, parser, namespace, values, option_string=None):
+            parser.error(f"{old} is now {new}")
+
+    parser.add_argument(old, nargs="?", action=Renamed, help=argparse.SUPPRESS)
+
+
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line, like every other ringlmp error."""
 

@@ -7,7 +7,7 @@ import json
 import math
 from pathlib import Path
 
-from ringlmp.cli import subcommand
+from ringlmp.cli import add_renamed, subcommand
 
 
 def parse_frames(text: str | None):
@@ -54,7 +54,7 @@ def _config_values(config_path):
 
 def run_analyze(args) -> int:
     from ringlmp.analysis.pipeline import analyze
-    analysis = analyze(args.path, frames=args.frames, out_dir=args.out_dir, omega_orbit=args.omega,
+    analysis = analyze(args.path, frames=args.frames, out_dir=args.out, omega_orbit=args.omega,
                        n_rays=args.rays)
     print(json.dumps({key: analysis[key] for key in ["source", "frames", "figures"]}, indent=2))
     return 0
@@ -62,7 +62,7 @@ def run_analyze(args) -> int:
 
 def run_movie(args) -> int:
     from ringlmp.analysis.movie import write_movie
-    print(write_movie(args.path, args.output, frames=args.frames, fps=args.fps, dpi=args.dpi))
+    print(write_movie(args.path, args.out, frames=args.frames, fps=args.fps, dpi=args.dpi))
     return 0
 
 
@@ -81,17 +81,17 @@ def _convert_rebound(args) -> int:
             parameters.update(_config_values(args.config)[2])
         parameters.update(surface_density=sigma, toomre_wavelength=toomre_wavelength(
             sigma, first.omega_orbit, first.gravitational_constant))
-        with H5MDWriter(args.output, frames[0].radii, frames[0].masses, parameters) as writer:
+        with H5MDWriter(args.out, frames[0].radii, frames[0].masses, parameters) as writer:
             for step, frame in enumerate(frames):
                 writer.append(step, frame.time, frame.positions, frame.velocities, frame.spins, frame.box_edges)
-        print(args.output)
+        print(args.out)
         return 0
     trajectory = Trajectory(args.dump, omega_orbit=args.omega)
     if not -len(trajectory) <= args.frame < len(trajectory):
         raise ValueError(f"--frame {args.frame}: {args.dump} has {len(trajectory)} frames (0 to {len(trajectory) - 1}, "
                          "or -1 for the last)")
     frame = trajectory[args.frame]
-    print(rebound.write(args.output, frame.positions_hill, frame.velocities_hill, trajectory.radius,
+    print(rebound.write(args.out, frame.positions_hill, frame.velocities_hill, trajectory.radius,
                         trajectory.mass, frame.box_edges_hill, frame.time, trajectory.omega_orbit,
                         trajectory.gravitational_constant))
     return 0
@@ -99,7 +99,7 @@ def _convert_rebound(args) -> int:
 
 def run_convert(args) -> int:
     from ringlmp.io.rebound import is_rebound_file
-    if is_rebound_file(args.dump) or is_rebound_file(args.output):
+    if is_rebound_file(args.dump) or is_rebound_file(args.out):
         return _convert_rebound(args)
     omega, timestep, parameters = (None, None, {})
     if args.config is not None:
@@ -110,7 +110,7 @@ def run_convert(args) -> int:
         from ringlmp.config import ConfigError
         raise ConfigError("ringlmp convert: need --config, or both --omega [s-1] and --timestep [s]")
     from ringlmp.io.dump import convert_dump
-    print(convert_dump(args.dump, args.output, omega, timestep, parameters))
+    print(convert_dump(args.dump, args.out, omega, timestep, parameters))
     return 0
 
 
@@ -118,7 +118,8 @@ def run_convert(args) -> int:
 def _configure_analyze(analyze_parser) -> None:
     analyze_parser.add_argument("path", help="RUN_DIR (with trajectory.h5) or an H5MD file")
     analyze_parser.add_argument("--frames", type=parse_frames, help="start:stop[:step] or i,j,k (file frame indices)")
-    analyze_parser.add_argument("--out-dir", help="where to write analysis.json and figures (default: run dir)")
+    analyze_parser.add_argument("-o", "--out", help="where to write analysis.json and figures (default: run dir)")
+    add_renamed(analyze_parser, "--out-dir", "-o/--out")
     analyze_parser.add_argument("--omega", type=_positive(float, "--omega"),
                                 help="orbital frequency [s-1] if the file lacks it")
     analyze_parser.add_argument("--rays", type=_positive(int, "--rays"), default=1_000_000,
@@ -129,7 +130,8 @@ def _configure_analyze(analyze_parser) -> None:
 @subcommand("movie", help="render a run's frames as a movie (.mp4 via ffmpeg, .gif via Pillow)")
 def _configure_movie(movie_parser) -> None:
     movie_parser.add_argument("path", help="RUN_DIR (with trajectory.h5) or an H5MD file")
-    movie_parser.add_argument("-o", "--output", default="run.mp4", help="movie file: .mp4 or .gif (default run.mp4)")
+    movie_parser.add_argument("-o", "--out", default="run.mp4", help="movie file: .mp4 or .gif (default run.mp4)")
+    add_renamed(movie_parser, "--output", "-o/--out")
     movie_parser.add_argument("--frames", type=parse_frames, help="start:stop[:step] or i,j,k (file frame indices)")
     movie_parser.add_argument("--fps", type=_positive(float, "--fps"), default=10.0,
                               help="frames per second (default 10)")
@@ -143,7 +145,8 @@ def _configure_convert(convert_parser) -> None:
     convert_parser.add_argument("dump", help="dump file with columns id x y z vx vy vz omegax omegay omegaz "
                                              "radius mass; or a REBOUND shearing-sheet .bin (-> H5MD); or an H5MD "
                                              "file when -o ends in .bin (its --frame -> a REBOUND simulation)")
-    convert_parser.add_argument("-o", "--output", default="trajectory.h5", help="output H5MD file")
+    convert_parser.add_argument("-o", "--out", default="trajectory.h5", help="output H5MD file")
+    add_renamed(convert_parser, "--output", "-o/--out")
     convert_parser.add_argument("--config", help="ringlmp config TOML (gives Omega and the LAMMPS timestep)")
     convert_parser.add_argument("--omega", type=_positive(float, "--omega"),
                                 help="orbital frequency [s-1] (overrides the config)")

@@ -13,20 +13,39 @@ from ringlmp.config import DEFAULT_CONFIG_PATH
 DEFAULT_OUT = "ringlmp-run"
 
 
-def _run_overrides(args) -> dict:
-    """The [run] fields given on the command line (--orbits, --stop-after-equilibrium)."""
-    overrides = {}
-    if getattr(args, "orbits", None) is not None:
-        overrides["orbits"] = args.orbits
-    if getattr(args, "stop_after_equilibrium", None) is not None:
-        overrides["stop_after_equilibrium"] = args.stop_after_equilibrium
-    return overrides
+def parse_set(text: str) -> tuple[str, str, object]:
+    """--set's SECTION.FIELD=VALUE: the section, the field and the value read as a TOML value (a bare word that is
+    not one is a string)."""
+    import tomllib
+    key, sep, raw = text.partition("=")
+    section, dot, field = key.strip().partition(".")
+    if not sep or not dot or not section or not field or "." in field:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be SECTION.FIELD=VALUE, e.g. cohesion.strength=7 or "
+                                         "run.output_interval='\"0.05 orbits\"'")
+    try:
+        value = tomllib.loads(f"value = {raw.strip()}")["value"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return section, field, value
+
+
+def _overrides(args) -> dict[str, dict]:
+    """The config fields the command line sets, by section: --set SECTION.FIELD=VALUE, then the shorthands
+    --orbits (run.orbits, the run's total length), --ranks (run.ranks), --stop-after-equilibrium."""
+    sections: dict[str, dict] = {}
+    for section, field, value in getattr(args, "set", None) or ():
+        sections.setdefault(section, {})[field] = value
+    run = sections.setdefault("run", {})
+    for name in ("orbits", "ranks", "stop_after_equilibrium"):
+        if getattr(args, name, None) is not None:
+            run[name] = getattr(args, name)
+    return {section: fields for section, fields in sections.items() if fields}
 
 
 def _config(path: str | None, overrides: dict):
     import ringlmp
     config = ringlmp.load(path if path else DEFAULT_CONFIG_PATH)
-    return config.replace(run=overrides) if overrides else config
+    return config.replace(**overrides) if overrides else config
 
 
 def _expected(config) -> str:
@@ -63,16 +82,19 @@ def _cmd_run(args) -> int:
                               "--out DIR to resume with CONFIG's run control)")
         given = args.config if args.out is not None else None  # ringlmp run CONFIG --resume --out DIR
         out = Path(args.out or args.config or DEFAULT_OUT)
-        requested, overrides = None, _run_overrides(args)
+        requested, overrides = None, _overrides(args)
         # a resume starts from its checkpoint, so patch.initial_state is not read (config.load, not ringlmp.load);
         # the given config's physics must be the run's (resumed_config refuses a change), its run control is used
         if given is not None:
-            requested = load_config(given).replace(run=overrides)
+            requested = load_config(given).replace(**overrides)
         elif overrides and (out / CONFIG_NAME).is_file():
-            requested = load_record(out / CONFIG_NAME).replace(run=overrides)
+            requested = load_record(out / CONFIG_NAME).replace(**overrides)
         simulation = Simulation(requested, out, resume=True)
     else:
-        config = _config(args.config, _run_overrides(args))
+        if args.more_orbits is not None:
+            raise ConfigError("--more-orbits extends a resumed run (ringlmp run --resume DIR --more-orbits N); a "
+                              "new run's length is --orbits (run.orbits)")
+        config = _config(args.config, _overrides(args))
         out = Path(args.out or DEFAULT_OUT)
         simulation = Simulation(config, out, force=args.force)
         steps = simulation.plan.schedule
@@ -87,7 +109,7 @@ def _cmd_run(args) -> int:
     try:
         with simulation:
             step_before = simulation.lammps_step if args.resume else -1
-            simulation.run()
+            simulation.run(more_orbits=args.more_orbits)
             advanced = simulation.lammps_step != step_before
     finally:
         signal.signal(signal.SIGTERM, previous)
@@ -100,7 +122,7 @@ def _cmd_render(args) -> int:
     from ringlmp.plan import make_plan
     from ringlmp.run_folder import FolderLock, clear_run_files, refuse_overwrite
     from ringlmp.simulation import render_folder
-    config = _config(args.config, {})
+    config = _config(args.config, _overrides(args))
     lock = FolderLock(Path(args.out))  # never into a folder a run is writing, --force or not
     lock.acquire()
     try:
@@ -130,12 +152,23 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def add_set_option(parser) -> None:
+    parser.add_argument("--set", type=parse_set, action="append", metavar="SECTION.FIELD=VALUE",
+                        help="set one config field (repeatable; the value is TOML: --set cohesion.strength=7 "
+                        "--set patch.size_lambda=[2,2])")
+
+
 @subcommand("run", help="simulate a patch (the built-in default patch without CONFIG)")
 def _configure_run(parser) -> None:
     parser.add_argument("config", nargs="?", help="TOML config (default: the built-in small patch); with --resume: "
                         "the run directory")
     parser.add_argument("--out", "-o", help=f"run directory (default: ./{DEFAULT_OUT})")
-    parser.add_argument("--orbits", type=float, help="override run.orbits (with --resume: extend the run to this)")
+    parser.add_argument("--orbits", type=float, help="the run's total length, run.orbits (with --resume: extend "
+                        "the run to this many orbits in all)")
+    parser.add_argument("--more-orbits", type=float, metavar="N",
+                        help="with --resume: run N orbits more than the run has done")
+    parser.add_argument("--ranks", type=int, help="MPI ranks of the run, run.ranks")
+    add_set_option(parser)
     parser.add_argument("--stop-after-equilibrium", type=_orbits_or_false, metavar="ORBITS",
                         help="override run.stop_after_equilibrium: end the run this many orbits after its kinetic "
                         "energy's equilibrium start (false: run to run.orbits)")
@@ -148,6 +181,7 @@ def _configure_run(parser) -> None:
 def _configure_render(parser) -> None:
     parser.add_argument("config")
     parser.add_argument("-o", "--out", required=True, help="directory to write")
+    add_set_option(parser)
     parser.add_argument("--force", action="store_true", help="replace a run already in the directory (its results "
                         "and checkpoints are removed, as by run --force)")
     parser.set_defaults(func=_cmd_render)

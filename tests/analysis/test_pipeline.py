@@ -47,7 +47,7 @@ def test_analyze_writes_json_and_figures(run_dir, figure_has_content):
 def test_cli_analyze_with_frames(run_dir, tmp_path):
     directory = run_dir[0]
     out = tmp_path / "out"
-    assert main(["analyze", str(directory / "trajectory.h5"), "--frames", "10:20:2", "--out-dir", str(out),
+    assert main(["analyze", str(directory / "trajectory.h5"), "--frames", "10:20:2", "--out", str(out),
                  "--rays", "50000"]) == 0
     written = json.loads((out / "analysis.json").read_text())
     assert written["frames"]["n_selected"] == 5
@@ -77,7 +77,7 @@ def test_analyze_names_and_skips_a_damaged_frame(run_dir, tmp_path, capsys):
     then = time.time() - 120  # a damaged file at rest, not one being written
     os.utime(path, (then, then))
     out = tmp_path / "out"
-    assert main(["analyze", str(path), "--frames", "10:20:2", "--out-dir", str(out), "--rays", "50000"]) == 0
+    assert main(["analyze", str(path), "--frames", "10:20:2", "--out", str(out), "--rays", "50000"]) == 0
     assert "frame 14 (step 140): /particles/ring/position/value is damaged" in capsys.readouterr().err
     written = json.loads((out / "analysis.json").read_text())
     assert written["frames"]["n_selected"] == 4

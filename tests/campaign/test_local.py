@@ -150,7 +150,7 @@ def test_a_retried_failure_resumes_from_its_checkpoint_and_keeps_its_frames(tiny
     run_dir = campaign.run_directory(campaign.statepoints[0])
     store.prepare(campaign, log=lambda *_: None)  # the campaign's run folder (config.toml, statepoint.json)
     with Simulation(campaign.statepoints[0].config, run_dir, progress=False) as sim:
-        sim.run(orbits=0.002)
+        sim.run(more_orbits=0.002)
     status_path = run_dir / "status.json"
     status = json.loads(status_path.read_text())
     status.update(state="failed", error="No space left on device")

@@ -43,7 +43,7 @@ def assert_one_line_error(result):
 @pytest.mark.parametrize("kind", ["empty", "random", "not_h5md", "truncated"])
 def test_analyze_bad_files(bad_files, tmp_path, kind):
     out = tmp_path / "never-made"
-    result = cli("analyze", str(bad_files[kind]), "--out-dir", str(out))
+    result = cli("analyze", str(bad_files[kind]), "--out", str(out))
     assert_one_line_error(result)
     assert str(bad_files[kind].name) in result.stderr
     assert not out.exists()
@@ -93,7 +93,7 @@ def test_numeric_options_out_of_range_are_refused_before_anything_runs(tmp_path,
     run = tmp_path / "run"
     run.mkdir()
     args = [str(run) if a == "X" else a for a in args]
-    result = cli(*args, "--out-dir" if args[0] == "analyze" else "-o",
+    result = cli(*args, "--out" if args[0] == "analyze" else "-o",
                  str(tmp_path / ("od" if args[0] == "analyze" else "out.gif")))
     assert_one_line_error(result)
     assert option in result.stderr and "> 0" in result.stderr

@@ -171,8 +171,8 @@ def test_extending_a_two_rank_run_reaches_the_new_length(tmp_path):
     steps = frames(tmp_path / "r" / "trajectory.h5")["step"]
     assert steps[-1] == small_patch(orbits=0.004).n_contact_steps and np.all(np.diff(steps) > 0)
     with Simulation(None, tmp_path / "r", resume=True, progress=False) as sim:  # and from Python, in two calls
-        sim.run(orbits=0.001)
-        sim.run(orbits=0.001)
+        sim.run(more_orbits=0.001)
+        sim.run(more_orbits=0.001)
     increment = make_plan(config).schedule.steps_for(0.001)  # each call adds 0.001 orbit in whole steps
     assert frames(tmp_path / "r" / "trajectory.h5")["step"][-1] == steps[-1] + 2 * increment
 

@@ -52,7 +52,7 @@ def test_a_cut_trajectory_resumes_with_every_frame_once(tmp_path, monkeypatch, r
     monkeypatch.setattr(plan, "RETAINED_CHECKPOINT_ORBITS", retained_orbits)  # 1 orbit: only the newest is kept
     out = tmp_path / "r"
     with Simulation(patch(), out, progress=False) as sim:
-        sim.run(orbits=0.003)
+        sim.run(more_orbits=0.003)
     path = out / "trajectory.h5"
     steps_before, positions_before = frames_of(path)
     cut(path, fraction)

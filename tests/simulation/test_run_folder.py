@@ -116,7 +116,7 @@ def test_a_finished_run_is_not_overwritten_without_force(tmp_path):
 def test_resume_without_status_uses_the_newest_checkpoint(tmp_path):
     config = patch(orbits=0.004)
     with Simulation(config, tmp_path / "r", progress=False) as sim:
-        sim.run(orbits=0.002)
+        sim.run(more_orbits=0.002)
     checkpoint = json.loads((tmp_path / "r" / "status.json").read_text())["checkpoint"]
     (tmp_path / "r" / "status.json").unlink()
     with Simulation(None, tmp_path / "r", resume=True, progress=False) as sim:
@@ -131,7 +131,7 @@ def test_resume_without_status_uses_the_newest_checkpoint(tmp_path):
                                           ("run.timestep", 0.05)])
 def test_resume_refuses_edited_physics_naming_the_field(tmp_path, field, value):
     with Simulation(patch(), tmp_path / "r", progress=False) as sim:
-        sim.run(orbits=0.002)
+        sim.run(more_orbits=0.002)
     section, key = field.split(".")
     edited = patch().replace(**{section: {key: value}})
     (tmp_path / "r" / "config.toml").write_text(edited.to_toml())
@@ -192,7 +192,7 @@ def test_a_blow_up_stops_the_run_failed_and_keeps_the_last_good_checkpoint(tmp_p
 def test_a_truncated_trajectory_is_rebuilt_on_resume(tmp_path):
     config = patch(orbits=0.004)
     with Simulation(config, tmp_path / "r", progress=False) as sim:
-        sim.run(orbits=0.002)
+        sim.run(more_orbits=0.002)
     path = tmp_path / "r" / "trajectory.h5"
     data = path.read_bytes()
     path.write_bytes(data[: len(data) // 2])  # a crash mid-write or a full disk
@@ -226,7 +226,7 @@ def test_a_failed_write_sets_failed_with_its_reason_and_leaves_no_temporary_file
 
 def test_a_resume_without_any_checkpoint_keeps_the_old_frames_and_recomputes_from_the_start(tmp_path):
     with Simulation(patch(output_interval=50, checkpoint_interval=100000), tmp_path / "r", progress=False) as sim:
-        sim.run(orbits=0.0005)  # ends with a checkpoint of its last step: remove it and the status
+        sim.run(more_orbits=0.0005)  # ends with a checkpoint of its last step: remove it and the status
     for path in (tmp_path / "r").glob("checkpoint.*.restart"):
         path.unlink()
     (tmp_path / "r" / "status.json").unlink()
@@ -285,13 +285,13 @@ def test_a_closed_simulation_refuses_to_run_and_changes_nothing(tmp_path):
         sim.run()
     before = steps_of(tmp_path / "r" / "trajectory.h5")
     files = sorted(p.name for p in (tmp_path / "r").iterdir())
-    for call in (lambda: sim.run(orbits=0.002), sim.run, sim.state):
+    for call in (lambda: sim.run(more_orbits=0.002), sim.run, sim.state):
         with pytest.raises(RuntimeError, match="closed"):
             call()
     np.testing.assert_array_equal(steps_of(tmp_path / "r" / "trajectory.h5"), before)
     assert sorted(p.name for p in (tmp_path / "r").iterdir()) == files
     with Simulation(None, tmp_path / "r", resume=True, progress=False) as again:  # the way to go on
-        again.run(orbits=0.002)
+        again.run(more_orbits=0.002)
     assert steps_of(tmp_path / "r" / "trajectory.h5")[-1] > before[-1]
 
 

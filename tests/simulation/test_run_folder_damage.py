@@ -43,7 +43,7 @@ def frames_of(path):
 def test_a_cut_trajectory_keeps_its_intact_frames_bit_for_bit(tmp_path):
     config = patch(orbits=0.004)
     with Simulation(config, tmp_path / "r", progress=False) as sim:
-        sim.run(orbits=0.002)
+        sim.run(more_orbits=0.002)
     path = tmp_path / "r" / "trajectory.h5"
     steps_before, positions_before = frames_of(path)
     data = path.read_bytes()
@@ -64,7 +64,7 @@ def test_a_cut_trajectory_keeps_its_intact_frames_bit_for_bit(tmp_path):
 def test_with_status_lost_a_cut_newest_checkpoint_is_set_aside_for_the_older_good_one(tmp_path):
     config = patch(orbits=0.004)
     with Simulation(config, tmp_path / "r", progress=False) as sim:
-        sim.run(orbits=0.002)
+        sim.run(more_orbits=0.002)
     status = json.loads((tmp_path / "r" / "status.json").read_text())
     good = tmp_path / "r" / status["checkpoint"]
     newer = tmp_path / "r" / f"checkpoint.{status['checkpoint_step'] + 300}.restart"
@@ -94,7 +94,7 @@ def test_resume_below_progress_with_status_lost_changes_nothing(tmp_path):
 
 def test_edited_physics_is_refused_even_with_the_trajectory_gone(tmp_path):
     with Simulation(patch(), tmp_path / "r", progress=False) as sim:
-        sim.run(orbits=0.002)
+        sim.run(more_orbits=0.002)
     (tmp_path / "r" / "trajectory.h5").unlink()
     (tmp_path / "r" / "config.toml").write_text(patch().replace(particles={"density": 2000.0}).to_toml())
     with pytest.raises(RunFolderError, match="edited after the run started.*statepoint"):
@@ -190,7 +190,7 @@ def _killed_run(tmp_path, name, seed=3, size=30.0, orbits=0.004):
     """A run stopped half-way with a checkpoint (status paused)."""
     config = patch(orbits=orbits).replace(patch={"seed": seed, "size_m": [size, 30.0]})
     with Simulation(config, tmp_path / name, progress=False) as sim:
-        sim.run(orbits=orbits / 2)
+        sim.run(more_orbits=orbits / 2)
     return tmp_path / name
 
 
