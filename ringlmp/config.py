@@ -584,14 +584,14 @@ def run_end_step(orbits: float, output_interval: float | int, steps_per_orbit: f
     output interval is given in orbits and `orbits` is a whole number k of them: then k output intervals of whole
     steps exactly, if that changes the run's length by at most RUN_END_SNAP, so its last regular frame is its end
     (no second frame a few steps later; docs/h5md_layout.md, "Frame times")."""
-    nearest = max(1, int(round(orbits * steps_per_orbit)))
+    exact = orbits * steps_per_orbit
     if isinstance(output_interval, float):
         intervals = orbits / output_interval
         if abs(intervals - round(intervals)) <= 1e-6 * max(1.0, intervals):
             snapped = max(1, int(round(intervals)) * max(1, int(round(output_interval * steps_per_orbit))))
-            if abs(snapped - orbits * steps_per_orbit) <= max(0.5, RUN_END_SNAP * orbits * steps_per_orbit):
+            if abs(snapped - exact) <= max(0.5, RUN_END_SNAP * exact):
                 return snapped
-    return nearest
+    return max(1, int(round(exact)))
 
 
 @dataclass(frozen=True)

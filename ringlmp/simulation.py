@@ -427,7 +427,7 @@ class Simulation:
         if steps is None or (name is not None and checkpoint_step(Path(name)) <= self._intact_through):
             return name
         early = [path for path in kept_checkpoints(self.out_dir) if checkpoint_step(path) <= self._intact_through]
-        return max(early, key=checkpoint_step).name if early else None
+        return early[-1].name if early else None  # kept_checkpoints is in step order
 
     def _refuse_a_foreign_checkpoint(self, state: State, checkpoint: str) -> None:
         """SimulationError before the trajectory is touched if the checkpoint is not this run's: its step is not the
@@ -457,8 +457,9 @@ class Simulation:
         """Keep the trajectory's intact frames (a crash's half-written one goes); copy them into a fresh file if the
         crash left the file cut short or open. Frames past the last intact one that the run had written (status.json's
         progress) are recorded as recomputed from this state's checkpoint (h5md.mark_recomputed)."""
-        keep = self._intact_through if self._intact_through is not None else state.step
-        path, through = self.trajectory_path, max(keep, state.step)
+        # the intact frames a resume found (the checkpoint lies at or before the last), else those up to the checkpoint
+        through = state.step if self._intact_through is None else self._intact_through
+        path = self.trajectory_path
         reason = None if path.is_file() else "missing"
         if reason is None and h5md.needs_salvage(path):
             reason = "cut short or left open by a crash"

@@ -308,8 +308,7 @@ def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parame
     except (OSError, ValueError):
         return RebuildReport(damaged=damaged, frames=0)
     with old, open_file(path, "a") as new:
-        names = [name for name in [*(f"{PARTICLE_GROUP}/{key}" for key in TIME_SERIES),
-                                   *(f"observables/{key}" for key in OBSERVABLES)] if name in old]
+        names = [group.name for group in _series_groups(old)]
         try:
             count = published_frames(old)
             steps = np.asarray(old[f"{PARTICLE_GROUP}/position/step"][:count])
@@ -326,10 +325,10 @@ def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parame
                 break
             for name, (row_step, row_time, value) in rows.items():
                 _append(new[name], index, row_step, row_time, value)
-            for name in OBSERVABLES:
-                if f"observables/{name}" not in old:
-                    _append(new[f"observables/{name}"], index, rows[names[0]][0], rows[names[0]][1],
-                            np.full(OBSERVABLES[name][0], np.nan))
+            row_step, row_time, _value = rows[f"/{PARTICLE_GROUP}/position"]
+            for name, (shape, _unit) in OBSERVABLES.items():
+                if f"observables/{name}" not in old:  # a file of an older ringlmp: NaN rows keep one per frame
+                    _append(new[f"observables/{name}"], index, row_step, row_time, np.full(shape, np.nan))
             new.flush()
             new[PARTICLE_GROUP].attrs[PUBLISHED_FRAMES] = copied = index + 1
         if RECOMPUTED in old[PARTICLE_GROUP].attrs:
@@ -485,14 +484,22 @@ def _select_frames(frames, n_frames_file: int, path) -> np.ndarray:
     return indices
 
 
+def _row_fails(dataset: h5py.Dataset, index: int) -> bool:
+    """True if row `index` of `dataset` cannot be read (its Fletcher32 checksum fails, its chunk was lost)."""
+    try:
+        dataset[index]
+    except OSError:
+        return True
+    return False
+
+
 def damaged_dataset(path, group_name: str, names, file_index: int) -> str:
     """The first of `names` (series under `group_name`) whose row `file_index` fails to read (its checksum, a chunk
     past a cut), as '/group/name/value'; the group if each reads alone (the failure was the file's)."""
     def first_failing(handle):
         for name in names:
-            try:
-                handle[f"{group_name}/{name}/value"][file_index]
-            except (OSError, KeyError):
+            if f"{group_name}/{name}/value" not in handle or _row_fails(handle[f"{group_name}/{name}/value"],
+                                                                         file_index):
                 return f"'/{group_name}/{name}/value'"
         return f"'/{group_name}'"
 
@@ -530,9 +537,7 @@ def damaged_frames(path) -> dict[int, str]:
             for name in ("step", "time", "value"):
                 dataset = group[name]
                 for index in range(min(count, dataset.shape[0])):
-                    try:
-                        dataset[index]
-                    except OSError:
+                    if _row_fails(dataset, index):
                         found.setdefault(index, f"frame {index} (step {int(steps[index])}): {dataset.name}")
         return dict(sorted(found.items()))
 

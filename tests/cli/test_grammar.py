@@ -47,7 +47,7 @@ def test_to_orbits_is_a_total_and_more_orbits_an_increment(tmp_path):
         sim.run(to_orbits=0.002)  # already there: nothing to do
         assert sim.lammps_step == half
         sim.run(more_orbits=0.001)
-        assert sim.lammps_step == half + sim.plan.schedule.steps_for(0.001)
+        assert sim.lammps_step == half + round(0.001 * small().contact_steps_per_orbit)  # no gravity: contact steps
 
 
 def test_cli_more_orbits_extends_a_resumed_run_and_orbits_sets_its_total(tmp_path):

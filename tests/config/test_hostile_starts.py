@@ -40,21 +40,16 @@ def test_non_finite_values_are_named(state_file, dataset, value):
         check_initial_state(config_for(path))
 
 
-def test_a_wrong_shape_is_named(state_file):
+@pytest.mark.parametrize("dataset, replacement, named", [
+    ("velocity/value", np.zeros((1, 15, 3)), r"velocity/value' has shape \(1, 15, 3\)"),  # a wrong shape
+    ("radius", np.array([b"one"] * 16), r"initial_state = .*start.h5"),  # a wrong dtype
+], ids=["shape", "dtype"])
+def test_a_wrong_shape_or_dtype_is_named(state_file, dataset, replacement, named):
     path, _positions, _velocities = grid_start(state_file)
     with h5py.File(path, "a") as h5file:
-        del h5file["particles/ring/velocity/value"]
-        h5file["particles/ring/velocity/value"] = np.zeros((1, 15, 3))
-    with pytest.raises(ConfigError, match=r"velocity/value' has shape \(1, 15, 3\)"):
-        check_initial_state(config_for(path))
-
-
-def test_a_wrong_dtype_is_named(state_file):
-    path, _positions, _velocities = grid_start(state_file)
-    with h5py.File(path, "a") as h5file:
-        del h5file["particles/ring/radius"]
-        h5file["particles/ring/radius"] = np.array([b"one"] * 16)
-    with pytest.raises(ConfigError, match="initial_state = .*start.h5"):
+        del h5file[f"particles/ring/{dataset}"]
+        h5file[f"particles/ring/{dataset}"] = replacement
+    with pytest.raises(ConfigError, match=named):
         check_initial_state(config_for(path))
 
 

@@ -3,18 +3,34 @@ and before the run folder is touched (issue 33)."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pytest
 
 from ringlmp import Simulation, from_dict, memory
 from ringlmp.config import ConfigError
 
 
-def test_the_estimate_grows_with_particles_and_processes():
-    assert memory.run_memory_bytes(0, 1) == memory.PROCESS_BYTES
-    assert memory.run_memory_bytes(0, 4) == 5 * memory.PROCESS_BYTES  # the driver and four workers
-    assert memory.run_memory_bytes(10**6, 1) - memory.run_memory_bytes(0, 1) == 10**6 * memory.PARTICLE_BYTES
-    assert memory.memory_problem(1000, 1, available=10**9) is None
-    assert "need ~" in memory.memory_problem(10**6, 1, available=10**9)
+def test_the_estimate_bounds_a_real_runs_peak_memory(tmp_path):
+    """The estimate against the peak resident memory of a real run measured by the kernel (getrusage of a child
+    running a 1-rank patch with gravity): it must not be below it, nor far above it."""
+    script = f"""
+import resource
+from ringlmp import Simulation, from_dict
+config = from_dict({{"patch": {{"size_m": [150.0, 150.0], "tau_dyn": 1.0, "seed": 3}},
+                    "run": {{"orbits": 0.0002, "output_interval": 50, "checkpoint_interval": 100000}}}})
+with Simulation(config, {str(tmp_path / "r")!r}, progress=False) as sim:
+    sim.run()
+print(config.n_particles, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+"""
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    n_particles, peak_bytes = map(int, result.stdout.split())
+    estimate = memory.run_memory_bytes(n_particles, 1)
+    assert peak_bytes <= estimate <= 3 * peak_bytes
+    assert memory.memory_problem(n_particles, 1, available=2 * peak_bytes) is None
+    assert "need ~" in memory.memory_problem(100 * n_particles, 1, available=2 * peak_bytes)
 
 
 def test_the_machine_says_what_it_has():

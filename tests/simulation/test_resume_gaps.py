@@ -79,13 +79,14 @@ def test_a_cut_trajectory_resumes_with_every_frame_once(tmp_path, monkeypatch, r
 def test_older_checkpoints_are_kept_sparsely(tmp_path, monkeypatch):
     monkeypatch.setattr(plan, "RETAINED_CHECKPOINT_ORBITS", 0.001)
     out = tmp_path / "r"
-    with Simulation(patch(), out, progress=False) as sim:
+    config = patch()
+    with Simulation(config, out, progress=False) as sim:
         sim.run()
-        retained = sim.plan.schedule.retained_checkpoint_every
-        every = sim.plan.schedule.checkpoint_every
         final = sim.lammps_step
+    # one per 0.001 orbit, in whole checkpoint intervals of 200 steps (no gravity: a LAMMPS step is a contact step)
+    retained = 200 * round(0.001 * config.contact_steps_per_orbit / 200)
     kept = sorted(int(p.name.split(".")[1]) for p in out.glob("checkpoint.*.restart"))
-    assert retained > every
+    assert retained > 200
     assert kept == sorted({*range(retained, final + 1, retained), final})
 
 

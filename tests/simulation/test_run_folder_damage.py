@@ -4,6 +4,7 @@ trajectory, a full disk) resumes from what is intact, never from what is not, an
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -130,22 +131,24 @@ def test_a_nearly_full_disk_stops_the_run_cleanly_and_it_resumes_once_space_is_f
     assert np.all(np.diff(steps) > 0) and steps[-1] == config.n_contact_steps
 
 
-def _small_filesystem(size: str) -> Path | None:
-    """A tmpfs of `size` (None where mounting is not allowed)."""
+@contextlib.contextmanager
+def small_filesystem(size: str):
+    """A tmpfs of `size`, unmounted afterwards; the test is skipped where mounting is not allowed."""
     mount_point = Path("/tmp") / f"ringlmp-full-{uuid.uuid4().hex[:8]}"
     mount_point.mkdir()
     if subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mount_point)],
                       capture_output=True).returncode != 0:
         mount_point.rmdir()
-        return None
-    return mount_point
+        pytest.skip("cannot mount a small tmpfs here (needs root)")
+    try:
+        yield mount_point
+    finally:
+        subprocess.run(["umount", str(mount_point)], capture_output=True)
+        mount_point.rmdir()
 
 
 def test_a_real_full_disk_gives_one_line_and_a_resumable_folder(tmp_path):
-    mount_point = _small_filesystem("1600k")
-    if mount_point is None:
-        pytest.skip("cannot mount a small tmpfs here (needs root)")
-    try:
+    with small_filesystem("1600k") as mount_point:
         config_path = tmp_path / "c.toml"
         config_path.write_text(patch(orbits=0.01).to_toml())
         out = mount_point / "r"
@@ -159,16 +162,10 @@ def test_a_real_full_disk_gives_one_line_and_a_resumable_folder(tmp_path):
         assert resumed.returncode == 0, resumed.stderr
         steps, _ = frames_of(out / "trajectory.h5")
         assert np.all(np.diff(steps) > 0) and steps[-1] == patch(orbits=0.01).n_contact_steps
-    finally:
-        subprocess.run(["umount", str(mount_point)], capture_output=True)
-        mount_point.rmdir()
 
 
 def test_a_read_only_folder_gives_one_line_and_changes_nothing(tmp_path):
-    mount_point = _small_filesystem("20m")
-    if mount_point is None:
-        pytest.skip("cannot mount a small tmpfs here (needs root)")
-    try:
+    with small_filesystem("20m") as mount_point:
         config_path = tmp_path / "c.toml"
         config_path.write_text(patch(orbits=0.004).to_toml())
         out = mount_point / "r"
@@ -181,9 +178,6 @@ def test_a_read_only_folder_gives_one_line_and_changes_nothing(tmp_path):
             errors = [line for line in result.stderr.splitlines() if "error" in line]
             assert len(errors) == 1 and "Read-only file system" in errors[0] and "writable" in errors[0]
         assert {path.name: path.read_bytes() for path in out.iterdir()} == before
-    finally:
-        subprocess.run(["umount", str(mount_point)], capture_output=True)
-        mount_point.rmdir()
 
 
 def _killed_run(tmp_path, name, seed=3, size=30.0, orbits=0.004):
