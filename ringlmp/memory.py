@@ -1,15 +1,17 @@
 """The memory a run needs, estimated before any LAMMPS process starts, and the refusal of one that cannot fit.
 
-Measured (2026-12-23, this repository's driver, 1 rank, a uniform layer with gravity, peak RSS of the process): 185
-MB at 286 particles, 199 MB at 7.2k, 255 MB at 28.6k — a Python process with LAMMPS loaded plus 2.45 kB per
-particle; LAMMPS's own log reports 47 MB per rank for the clumped 30k state on 2 ranks. The per-particle figure
-is doubled for the neighbour lists and contact histories of clumped layers.
+Measured (1 rank, a uniform layer with gravity, the kernel's peak RSS of the process, VmHWM): 185 MB at 286
+particles, 199 MB at 7.2k, 255 MB at 28.6k on a development install — a Python process with LAMMPS loaded plus
+2.45 kB per particle — and 232 MB at 7.2k in the fresh virtual environment that .ci/run installs (its libraries
+load 24 MB more); LAMMPS's own log reports 47 MB per rank for the clumped 30k state on 2 ranks. The process figure
+is the fresh environment's with a 12 % margin; the per-particle figure is doubled for the neighbour lists and
+contact histories of clumped layers.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-PROCESS_BYTES = 190e6  # one Python process with LAMMPS loaded (the driver, and each MPI worker)
+PROCESS_BYTES = 240e6  # one Python process with LAMMPS loaded (the driver, and each MPI worker)
 PARTICLE_BYTES = 5e3  # per particle, over all ranks: 2.45 kB measured in a uniform layer, doubled for clumps
 MEMINFO = Path("/proc/meminfo")
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import threading
 import shutil
 import tomllib
 from pathlib import Path
@@ -59,8 +60,9 @@ def read_status(out_dir: Path) -> dict:
 
 
 def write_json_atomic(path: Path, data: dict) -> None:
-    """Replace `path` by `data` as JSON in one rename; the temporary file is removed if writing fails."""
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    """Replace `path` by `data` as JSON in one rename (a temporary name per process and thread); the temporary file
+    is removed if writing fails."""
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
     try:
         tmp.write_text(json.dumps(data, indent=2))
         os.replace(tmp, path)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import pickle
+import socket
 import subprocess
 import sys
 import time
@@ -49,7 +50,27 @@ FRAME_BYTES_PER_PARTICLE = 80  # a frame's position, velocity, angular velocity 
 FRAME_BYTES_FIXED = 4096  # its observables and HDF5 chunk records
 CHECKPOINT_POSITION_TOLERANCE = 1e-6  # m, a checkpoint's positions against the frame written at its step
 PARENT_ENV = "RINGLMP_MPI_PARENT"  # pid of the process that launched mpiexec and holds the folder's lock
+PARENT_HOST_ENV = "RINGLMP_MPI_PARENT_HOST"  # the host it runs on (its pid means nothing on another node)
 RESTART_BYTES_PER_PARTICLE = 400  # a first checkpoint's size, bytes per particle (measured ~170 without gravity)
+
+
+@dataclass(frozen=True)
+class ResumePoint:
+    """Where a segment starts: from `checkpoint` (a file name in the run folder; None: from the rendered initial
+    state at step 0), keeping the trajectory's frames up to step `intact_through` as written (None: the frames up to
+    the checkpoint; -1: none). Decided once per segment by the process that holds the folder's lock, before any
+    rank starts: ranks that each read the folder race rank 0's repairs of it (one resumed from a checkpoint while
+    the other read the initial state, and both waited forever)."""
+    checkpoint: str | None
+    intact_through: int | None
+
+    def worker_arguments(self) -> list[str]:
+        """The point as ringlmp.mpi_worker's options."""
+        return ([f"--checkpoint={self.checkpoint}"] if self.checkpoint else []) + \
+            ([f"--intact-through={self.intact_through}"] if self.intact_through is not None else [])
+
+
+FRESH_START = ResumePoint(None, None)
 
 
 class Stopped(KeyboardInterrupt):
@@ -91,7 +112,8 @@ class Simulation:
     """
 
     def __init__(self, config: Config | None = None, out_dir: str | Path = "ringlmp-run", *, resume: bool = False,
-                 force: bool = False, progress: bool = True, plan: RunPlan | None = None):
+                 force: bool = False, progress: bool = True, plan: RunPlan | None = None,
+                 start: ResumePoint | None = None):
         self.out_dir = Path(out_dir).resolve()
         self.show_progress = progress
         self.worker = os.environ.get(WORKER_ENV) == "1"
@@ -104,8 +126,10 @@ class Simulation:
         self._past_stop = False  # this run goes on past an earlier early stop: no watch
         self._mpiexec: subprocess.Popen | None = None
         self._closed = False  # close() ends the Simulation: its lock is gone, so it may not write again
-        if plan is not None:  # an MPI worker: the parent checked the folder and owns its lock
+        self._given_start: ResumePoint | None = None  # an MPI worker's start, decided by its parent
+        if plan is not None:  # an MPI worker: the parent checked the folder, owns its lock and says where to start
             self.plan, self.config, self.resume = plan, plan.config, True
+            self._given_start = start or FRESH_START
             return
         if not resume and config is not None:  # before the lock would make the folder
             problem = memory_problem(config.n_particles, config.run.ranks)
@@ -321,10 +345,9 @@ class Simulation:
     def _ensure_started(self) -> None:
         if self.lmp is not None:
             return
-        checkpoint = None
-        self._intact_through = None  # step of the last frame a resume keeps (frames up to it are not rewritten)
-        if self.resume:
-            checkpoint = self._resume_checkpoint()
+        start = self._given_start or (self._resume_point() if self.resume else FRESH_START)
+        checkpoint = start.checkpoint
+        self._intact_through = start.intact_through  # the last frame a resume keeps (those up to it stay as written)
         keeps_frames = self._intact_through is not None and self._intact_through >= 0
         if checkpoint is None:
             if self.rank == 0:
@@ -411,10 +434,10 @@ class Simulation:
             print(f"ringlmp: {newest} cannot be read ({problem}); kept as {aside.name}, trying the one before",
                   file=sys.stderr)
 
-    def _resume_checkpoint(self) -> str | None:
-        """The checkpoint to resume from: status.json's, else the newest in the folder; if the trajectory lost frames
-        past an older step (a cut, a crash mid-write), the newest kept checkpoint at or before its last intact frame,
-        so every lost frame is recomputed; None to start from step 0 (no checkpoint, or none early enough)."""
+    def _resume_point(self) -> ResumePoint:
+        """Where a resume starts: status.json's checkpoint, else the newest in the folder; if the trajectory lost
+        frames past an older step (a cut, a crash mid-write), the newest kept checkpoint at or before its last intact
+        frame, so every lost frame is recomputed; from step 0 if there is no checkpoint or none early enough."""
         status = read_status(self.out_dir)
         name = status.get("checkpoint")
         if name and not (self.out_dir / name).is_file():
@@ -423,11 +446,11 @@ class Simulation:
             newest = newest_checkpoint(self.out_dir)
             name = newest.name if newest is not None else None
         steps = h5md.frame_steps(self.trajectory_path)  # None: no trajectory (a parked run): frames are not sought
-        self._intact_through = None if steps is None else int(steps[-1]) if len(steps) else -1
-        if steps is None or (name is not None and checkpoint_step(Path(name)) <= self._intact_through):
-            return name
-        early = [path for path in kept_checkpoints(self.out_dir) if checkpoint_step(path) <= self._intact_through]
-        return early[-1].name if early else None  # kept_checkpoints is in step order
+        intact_through = None if steps is None else int(steps[-1]) if len(steps) else -1
+        if steps is None or (name is not None and checkpoint_step(Path(name)) <= intact_through):
+            return ResumePoint(name, intact_through)
+        early = [path for path in kept_checkpoints(self.out_dir) if checkpoint_step(path) <= intact_through]
+        return ResumePoint(early[-1].name if early else None, intact_through)  # kept_checkpoints: in step order
 
     def _refuse_a_foreign_checkpoint(self, state: State, checkpoint: str) -> None:
         """SimulationError before the trajectory is touched if the checkpoint is not this run's: its step is not the
@@ -527,7 +550,6 @@ class Simulation:
         equilibrated = False
         while step < target_step:
             self._refuse_a_full_disk(step)
-            self._stop_if_orphaned(step)
             chunk_end = min((step // out_every + 1) * out_every, target_step)
             if self.plan.respa_inner > 1:
                 options = " post no"  # rRESPA refuses pre no: each chunk is set up anew (as `run N every M`)
@@ -574,21 +596,6 @@ class Simulation:
         self._write_status()
         if self.rank == 0:
             self.write_snapshot()
-
-    def _stop_if_orphaned(self, step: int) -> None:
-        """An MPI worker whose launching process died (SIGKILL, the OOM killer) stops before its next chunk, so no
-        orphan writes the folder after its lock's owner is gone (the lock itself stays held by mpiexec, which
-        inherited it, until the workers are gone). Rank 0 decides; its error exit ends the other ranks."""
-        parent = os.environ.get(PARENT_ENV)
-        if self.rank != 0 or not self.worker or not parent:
-            return
-        try:
-            os.kill(int(parent), 0)
-        except ProcessLookupError:
-            raise SimulationError(f"the ringlmp process that started this MPI run (pid {parent}) is gone: stopped at "
-                                  f"step {step}; resume with `ringlmp run --resume {self.out_dir}`") from None
-        except PermissionError:
-            pass  # alive, another user's: not ours to judge
 
     def _refuse_a_full_disk(self, step: int) -> None:
         """Stop before a chunk whose frame and checkpoint may not fit on the disk (a write cut short by a full disk
@@ -656,9 +663,10 @@ class Simulation:
             self.render()
         plan_file = self.out_dir / PLAN_NAME
         plan_file.write_bytes(pickle.dumps(self.plan))
-        env = dict(os.environ, **{WORKER_ENV: "1", PARENT_ENV: str(os.getpid())})
+        start = self._resume_point() if self.resume else FRESH_START
+        env = dict(os.environ, **{WORKER_ENV: "1", PARENT_ENV: str(os.getpid()), PARENT_HOST_ENV: socket.gethostname()})
         command = [str(mpiexec()), "-n", str(self.config.run.ranks), sys.executable, "-m", "ringlmp.mpi_worker",
-                   str(self.out_dir), str(plan_file), str(target_step)]
+                   str(self.out_dir), str(plan_file), str(target_step), *start.worker_arguments()]
         if not self.show_progress:
             command.append("--quiet")
         try:

@@ -5,6 +5,7 @@ faulted cycles (default 8 on 1 rank, 5 on 2)."""
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import random
@@ -23,6 +24,7 @@ from ringlmp.io import h5md
 
 FAULTS_DIR = Path(__file__).parent / "faults"  # sitecustomize.py: the in-process faults (RINGLMP_FAULT)
 KINDS = ("SIGKILL", "SIGTERM", "frame", "checkpoint")
+LOCK_WAIT_S = 10.0  # s a killed run's processes may take to free its folder
 
 
 def patch(ranks: int):
@@ -69,7 +71,40 @@ def faulted_cycle(command, out: Path, kind: str, rng: random.Random) -> bool:
             os.killpg(process.pid, signal.SIGKILL)  # whatever the fault left of the group
         except ProcessLookupError:
             pass
+        released = lock_released(out)
+        for pid in processes_of(out):  # MPI ranks run in sessions of their own: no group signal reaches them
+            os.kill(pid, signal.SIGKILL)
+    assert released, f"processes of {out} outlived their driver by {LOCK_WAIT_S} s"
     return process.returncode != 0
+
+
+def lock_released(out: Path) -> bool:
+    """Wait up to LOCK_WAIT_S for the run folder's lock to be free, as a user resuming it would: the MPI ranks of
+    a killed driver end within a second (ringlmp.mpi_worker's watch of its parent)."""
+    deadline = time.time() + LOCK_WAIT_S
+    while True:
+        try:
+            with open(out / ".lock", "a") as handle:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+        except FileNotFoundError:
+            return True
+        except BlockingIOError:
+            if time.time() > deadline:
+                return False
+            time.sleep(0.05)
+
+
+def processes_of(out: Path) -> list[int]:
+    """Pids of the processes whose command line names the run folder."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and str(out).encode() in (entry / "cmdline").read_bytes():
+                pids.append(int(entry.name))
+        except OSError:
+            pass
+    return pids
 
 
 @pytest.mark.parametrize("ranks, cycles", [(1, 8), (2, 5)])

@@ -13,16 +13,18 @@ from ringlmp.config import ConfigError
 
 
 def test_the_estimate_bounds_a_real_runs_peak_memory(tmp_path):
-    """The estimate against the peak resident memory of a real run measured by the kernel (getrusage of a child
-    running a 1-rank patch with gravity): it must not be below it, nor far above it."""
+    """The estimate against the peak resident memory of a real run measured by the kernel (VmHWM of a child
+    running a 1-rank patch with gravity): it must not be below it, nor far above it. Not getrusage's ru_maxrss:
+    a child started by vfork and exec inherits its launcher's peak there (pytest's, hundreds of MB into the
+    suite)."""
     script = f"""
-import resource
 from ringlmp import Simulation, from_dict
 config = from_dict({{"patch": {{"size_m": [150.0, 150.0], "tau_dyn": 1.0, "seed": 3}},
                     "run": {{"orbits": 0.0002, "output_interval": 50, "checkpoint_interval": 100000}}}})
 with Simulation(config, {str(tmp_path / "r")!r}, progress=False) as sim:
     sim.run()
-print(config.n_particles, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+peak_kb = open("/proc/self/status").read().split("VmHWM:")[1].split()[0]
+print(config.n_particles, int(peak_kb) * 1024)
 """
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
