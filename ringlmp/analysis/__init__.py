@@ -12,6 +12,7 @@ from .aggregates import Aggregates
 from .body_energy import BodyEnergy
 from .body_mass import BodyMassFunction
 from .clumps import ClumpFinder, find_clump
+from .contrast import SurfaceDensityContrast
 from .dispersion import VelocityDispersion
 from .energy import KineticEnergy
 from .equilibrium import EquilibriumDetector
@@ -29,7 +30,7 @@ from .wakes import WakeSpectrum
 
 __all__ = ["Aggregates", "BodyEnergy", "BodyMassFunction", "ClumpFinder", "EquilibriumDetector", "Frame",
            "H5MDWriter", "KineticEnergy", "OpticalDepth", "OverlapStatistics", "RayTracer", "ShearLattice",
-           "SizeResolved", "ToomreQ", "Trajectory", "TrajectoryError", "TremaineLimit", "VelocityDispersion",
+           "SizeResolved", "SurfaceDensityContrast", "ToomreQ", "Trajectory", "TrajectoryError", "TremaineLimit", "VelocityDispersion",
            "VerticalStructure", "WakeSpectrum", "analyze", "convert_dump", "final_orbit_frames", "final_orbit_quantity",
            "final_orbit_selection", "find_clump", "max_structure_size", "plot_snapshot", "toomre_q",
            "toomre_wavelength", "universe", "write_trajectory"]
