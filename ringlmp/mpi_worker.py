@@ -4,7 +4,7 @@
 Every rank receives the parent's run plan (a pickle the parent wrote; nothing is re-read from the folder's config)
 and where to start (the parent decides it once: ringlmp.simulation.ResumePoint), and drives the same deck through
 its own LAMMPS instance (LAMMPS splits the patch by domain decomposition); rank 0 alone writes the trajectory,
-status and progress. The parent owns the folder's lock; a rank on the parent's host exits within a second of the
+status and progress. The parent owns the folder's lock; a rank on the parent's host exits within seconds of the
 parent's death (an orphan must not write the folder, and one waiting in a collective for a dead rank would wait
 forever).
 """
@@ -25,6 +25,7 @@ from ringlmp.run_folder import STATUS_NAME, RunFolderError, read_status, write_j
 from ringlmp.simulation import PARENT_ENV, PARENT_HOST_ENV, ResumePoint, Simulation, SimulationError
 
 PARENT_POLL_S = 0.5  # s between two looks at the parent
+RANK0_FIRST_S = 2.0  # s the other ranks wait after seeing the parent gone, for rank 0 to write status.json
 ORPHAN_EXIT_CODE = 3
 
 
@@ -49,6 +50,8 @@ def exit_when_orphaned(parent: int, rank: int, run_dir: Path) -> None:
     cut short is what a resume repairs."""
     while process_alive(parent):
         time.sleep(PARENT_POLL_S)
+    if rank != 0:
+        time.sleep(RANK0_FIRST_S)  # rank 0 records why first: the first rank to exit makes hydra kill the others
     if rank == 0:
         try:
             status = read_status(run_dir)
