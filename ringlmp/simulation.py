@@ -31,7 +31,8 @@ from ringlmp.memory import memory_problem
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
 from ringlmp.physics.constants import G
-from ringlmp.physics.hill import hill_box_edges, lammps_to_hill, wrap_into_patch
+from ringlmp.physics.hill import (hill_box_edges, lammps_to_hill, lammps_to_hill_images, lattice_steps,
+                                  nearest_image_counts, wrap_into_patch)
 from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
 from ringlmp.parked_run import expand as expand_parked_checkpoint
 from ringlmp.plan import RunPlan, make_plan
@@ -46,7 +47,7 @@ from ringlmp.watch import BlowUp, EquilibriumStop, check_frame, reference_energy
 
 WORKER_ENV = "RINGLMP_MPI_WORKER"
 PLAN_NAME = ".plan.pickle"
-FRAME_BYTES_PER_PARTICLE = 80  # a frame's position, velocity, angular velocity and id (float64/int64)
+FRAME_BYTES_PER_PARTICLE = 92  # a frame's position, velocity, angular velocity, id (float64/int64), image (int32)
 FRAME_BYTES_FIXED = 4096  # its observables and HDF5 chunk records
 CHECKPOINT_POSITION_TOLERANCE = 1e-6  # m, a checkpoint's positions against the frame written at its step
 PARENT_ENV = "RINGLMP_MPI_PARENT"  # pid of the process that launched mpiexec and holds the folder's lock
@@ -85,7 +86,8 @@ class SimulationError(RuntimeError):
 class State:
     """The particles at one moment, Hill frame, SI, sorted by id: positions (N, 3) m, velocities (N, 3) m/s (shear
     included), spins (N, 3) rad/s, radii (N,) m, masses (N,) kg, ids (N,), box_edges (3, 3) m (rows = lattice
-    vectors), time in s, LAMMPS step and orbits done."""
+    vectors), time in s, LAMMPS step and orbits done; images (N, 3) integer periodic image counts since step 0,
+    positions + images @ box_edges being the positions in the unbounded sheet (docs/h5md_layout.md, "Image")."""
 
     positions: np.ndarray
     velocities: np.ndarray
@@ -97,6 +99,7 @@ class State:
     time: float
     step: int
     orbits: float
+    images: np.ndarray
 
 
 class Simulation:
@@ -126,6 +129,7 @@ class Simulation:
         self._past_stop = False  # this run goes on past an earlier early stop: no watch
         self._mpiexec: subprocess.Popen | None = None
         self._closed = False  # close() ends the Simulation: its lock is gone, so it may not write again
+        self._previous_images: np.ndarray | None = None  # the last state's image counts (LAMMPS keeps them modulo)
         self._given_start: ResumePoint | None = None  # an MPI worker's start, decided by its parent
         if plan is not None:  # an MPI worker: the parent checked the folder, owns its lock and says where to start
             self.plan, self.config, self.resume = plan, plan.config, True
@@ -248,13 +252,27 @@ class Simulation:
         boxlo, boxhi, xy, _yz, _xz, _periodicity, _changed = self.lmp.extract_box()
         lengths = [hi - lo for lo, hi in zip(boxlo, boxhi)]
         edges = hill_box_edges(lengths[0], lengths[1], lengths[2], xy)
-        positions, velocities = wrap_into_patch(lammps_to_hill(self._gather("x", 3)),
-                                                lammps_to_hill(self._gather("v", 3)), edges, self.config.omega_orbit)
+        positions_lammps_hill = lammps_to_hill(self._gather("x", 3))
+        positions, velocities = wrap_into_patch(positions_lammps_hill, lammps_to_hill(self._gather("v", 3)), edges,
+                                                self.config.omega_orbit)
         step = int(self.lmp.extract_global("ntimestep"))
         return State(positions=positions, velocities=velocities, spins=lammps_to_hill(self._gather("omega", 3)),
                      radii=self._gather("radius", 1), masses=self._gather("rmass", 1),
                      ids=np.arange(1, self.lmp.get_natoms() + 1, dtype=np.int64), box_edges=edges,
-                     time=self.plan.schedule.time(step), step=step, orbits=self.plan.schedule.orbits(step))
+                     time=self.plan.schedule.time(step), step=step, orbits=self.plan.schedule.orbits(step),
+                     images=self._image_counts(positions_lammps_hill, positions, edges))
+
+    def _image_counts(self, positions_lammps_hill: np.ndarray, positions: np.ndarray, edges: np.ndarray):
+        """Hill image counts of the particles (collective): LAMMPS's image flags in Hill axes plus the lattice steps
+        wrap_into_patch took from LAMMPS's positions (m) to the written ones; LAMMPS keeps each flag modulo
+        2**IMGBITS, so each count is taken nearest to the previous state's (or, after a resume, to the count the
+        trajectory recorded at the checkpoint's step)."""
+        flags = np.ctypeslib.as_array(self.lmp.gather_atoms("image", 0, 3)).reshape(-1, 3)
+        counts = lammps_to_hill_images(flags) + lattice_steps(positions, positions_lammps_hill, edges)
+        if self._previous_images is not None:
+            counts = nearest_image_counts(counts, self._previous_images, 2 ** self.lmp.extract_setting("IMGBITS"))
+        self._previous_images = counts
+        return counts
 
     @property
     def orbits_done(self) -> float:
@@ -356,6 +374,9 @@ class Simulation:
                     self._set_aside_trajectory()
         self._start_lammps(checkpoint)
         self._segment_start = int(self.lmp.extract_global("ntimestep"))
+        # every rank, before the first state's collective gathers (rank 0 touches the trajectory only after them)
+        self._previous_images = (None if checkpoint is None else
+                                 h5md.recorded_images(self.trajectory_path, self._segment_start))
         self._status = {**read_status(self.out_dir), "pid": os.getpid()}  # every rank: the same reference energy
         self._status.pop("error", None)
         self._status["statepoint"] = statepoint_id(self.config)  # resumed_config has checked it against the run's
@@ -367,7 +388,7 @@ class Simulation:
                     self._prepare_trajectory(state)
                 else:
                     h5md.create(self.trajectory_path, state.radii, state.masses, self._parameters(state.masses),
-                                self.config.to_toml(), creator_version=__version__)
+                                self.config.to_toml(), creator_version=__version__, images=True)
                     self._record_recomputed(state)
             self._equilibrium = self._equilibrium_watch(((), ()))
             try:
@@ -520,7 +541,7 @@ class Simulation:
             return  # a resume recomputing up to the frames it kept: those stay as written
         observables.update(self._interval_observables(state))
         fields = {"position": state.positions, "velocity": state.velocities, "angular_velocity": state.spins,
-                  "id": state.ids, "box/edges": state.box_edges}
+                  "id": state.ids, "image": state.images, "box/edges": state.box_edges}
         h5md.append_frame(self.trajectory_path, state.step, state.time, fields, observables)
 
     def _interval_observables(self, state: State) -> dict[str, np.ndarray]:

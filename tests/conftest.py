@@ -37,10 +37,10 @@ def state_file(tmp_path):
 
 @pytest.fixture
 def write_trajectory(tmp_path):
-    """Factory: write frames (F, N, 3) and return the file path."""
+    """Factory: write frames (F, N, 3) (and image counts (F, N, 3) if given) and return the file path."""
 
     def write(positions, radius, edges, velocities=None, spins=None, mass=None, times=None, omega=OMEGA,
-              name="trajectory.h5", parameters=None):
+              name="trajectory.h5", parameters=None, images=None):
         positions = np.asarray(positions, dtype=float)
         if positions.ndim == 2:
             positions = positions[None]
@@ -54,9 +54,10 @@ def write_trajectory(tmp_path):
         times = np.arange(n_frames) * 100.0 if times is None else times
         attrs = {"G": 6.674e-11, **({"omega_orbit": omega} if omega is not None else {}), **(parameters or {})}
         path = tmp_path / name
-        with H5MDWriter(path, radius, mass, attrs) as writer:
+        with H5MDWriter(path, radius, mass, attrs, images=images is not None) as writer:
             for f in range(n_frames):
-                writer.append(f * 10, times[f], positions[f], velocities[f], spins[f], edges[f])
+                writer.append(f * 10, times[f], positions[f], velocities[f], spins[f], edges[f],
+                              images_hill=None if images is None else images[f])
         return path
 
     return write

@@ -5,21 +5,31 @@ from __future__ import annotations
 from pathlib import Path
 
 import MDAnalysis
+from MDAnalysis.coordinates.H5MD import H5MDReader
 
 from ringlmp.io.h5md import Trajectory
 
 from .pipeline import resolve_trajectory_path
 
 
+class HillH5MDReader(H5MDReader):
+    """MDAnalysis's H5MD reader, also knowing the H5MD length unit "m" of ringlmp's positions and box (MDAnalysis's
+    own table has Angstrom, nm, pm and fm only, and refuses a file in m). Read with convert_units=False: MDAnalysis
+    cannot convert metres, so lengths stay in m and times in s. Pass it as ``format=HillH5MDReader``."""
+
+    _unit_translation = {**H5MDReader._unit_translation,
+                         "length": {**H5MDReader._unit_translation["length"], "m": "m"}}
+
+
 def universe(path) -> MDAnalysis.Universe:
-    """MDAnalysis Universe of a ringlmp trajectory file or run folder (read with MDAnalysis's H5MD reader)."""
+    """MDAnalysis Universe of a ringlmp trajectory file or run folder (read with HillH5MDReader)."""
     path = resolve_trajectory_path(path)
     trajectory = Trajectory(path)  # validates the file and reads radii and masses
     u = MDAnalysis.Universe.empty(trajectory.n_particles, trajectory=True)
     u.add_TopologyAttr("radii", trajectory.radius)
     u.add_TopologyAttr("masses", trajectory.mass)
     u.add_TopologyAttr("ids", range(1, trajectory.n_particles + 1))
-    u.load_new(str(Path(path)), format="H5MD", convert_units=False)
+    u.load_new(str(Path(path)), format=HillH5MDReader, convert_units=False)
     return u
 
 # MDAnalysis writes no LAMMPS dump (it only reads them): the deck's own dump is one, for a standalone run

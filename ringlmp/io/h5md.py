@@ -38,15 +38,21 @@ H5MD_VERSION = (1, 1)
 LIBVER = "latest"  # HDF5 file format of new trajectories: append-only chunk indexes (the module docstring)
 PARTICLE_GROUP = "particles/ring"
 PUBLISHED_FRAMES = "n_frames"  # attribute of PARTICLE_GROUP: frames completely written
-# Lengths carry no H5MD unit attribute: MDAnalysis's H5MD reader rejects "m" even with convert_units=False.
-# Every value is SI (recorded as /parameters attrs units = "SI").
+UNITS_MODULE_VERSION = (1, 0)  # H5MD's units module: /h5md/modules/units, system "SI"
+# Every dimensionful dataset carries an H5MD "unit" attribute (the units module's strings: symbols with signed
+# powers, separated by spaces); every time dataset is in "s". Steps, ids and image counts are dimensionless.
 TIME_SERIES = {  # name: (per-frame shape given N, dtype, unit)
-    "position": (lambda n: (n, 3), "f8", None),
+    "position": (lambda n: (n, 3), "f8", "m"),
     "velocity": (lambda n: (n, 3), "f8", "m s-1"),
     "angular_velocity": (lambda n: (n, 3), "f8", "rad s-1"),
     "id": (lambda n: (n,), "i8", None),
-    "box/edges": (lambda n: (3, 3), "f8", None),
+    # periodic image counts a (Hill axes): the unwrapped position is position + a . box edges (rows)
+    "image": (lambda n: (n, 3), "i4", None),
+    "box/edges": (lambda n: (3, 3), "f8", "m"),
 }
+# series whose step and time are position's, hard-linked (H5MD: image's step and time must be position's);
+# absent from files of older ringlmp versions and from files written without images (converted dumps)
+LINKED_TO_POSITION = ("image",)
 OBSERVABLES = {  # name: (per-frame shape, unit)
     "kinetic_energy_per_mass": ((), "J kg-1"),
     "translational_energy_per_mass": ((), "J kg-1"),
@@ -59,9 +65,9 @@ OBSERVABLES = {  # name: (per-frame shape, unit)
     "pressure_translational": ((3, 3), "kg s-2"),
     "pressure_collisional": ((3, 3), "kg s-2"),
     "pressure_gravitational": ((3, 3), "kg s-2"),
-    "viscosity_translational": ((), "m2 s-1"),
-    "viscosity_collisional": ((), "m2 s-1"),
-    "viscosity_gravitational": ((), "m2 s-1"),
+    "viscosity_translational": ((), "m+2 s-1"),
+    "viscosity_collisional": ((), "m+2 s-1"),
+    "viscosity_gravitational": ((), "m+2 s-1"),
 }
 # observables that are means over the output interval ending at a frame (not functions of the frame's particles)
 INTERVAL_OBSERVABLES = tuple(name for name in OBSERVABLES if name.startswith(("pressure_", "viscosity_")))
@@ -117,21 +123,31 @@ def read_retrying(path, read):
         wait *= 2
 
 
-def _time_series(group: h5py.Group, shape: tuple[int, ...], dtype: str, unit: str | None) -> None:
-    """An H5MD time series (step, time, value) stored one frame per chunk, each chunk with a Fletcher32 checksum: a
-    frame's chunks are written once, at the end of the file, and never rewritten (docs/h5md_layout.md)."""
-    group.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(1,), fletcher32=True)
-    time = group.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(1,), fletcher32=True)
-    time.attrs["unit"] = "s"
-    value = group.create_dataset("value", shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
-                                 chunks=(1, *shape), fletcher32=True)
+def _set_unit(dataset: h5py.Dataset, unit: str | None) -> None:
+    """The H5MD units module's attribute: a scalar ASCII string, e.g. "m s-1" (nothing for dimensionless data)."""
     if unit:
-        value.attrs["unit"] = unit
+        dataset.attrs.create("unit", unit, dtype=h5py.string_dtype("ascii"))
+
+
+def _time_series(group: h5py.Group, shape: tuple[int, ...], dtype: str, unit: str | None,
+                 linked_to: h5py.Group | None = None) -> None:
+    """An H5MD time series (step, time, value) stored one frame per chunk, each chunk with a Fletcher32 checksum: a
+    frame's chunks are written once, at the end of the file, and never rewritten (docs/h5md_layout.md). With
+    `linked_to`, step and time are hard links to that series' own."""
+    if linked_to is not None:
+        group["step"], group["time"] = linked_to["step"], linked_to["time"]
+    else:
+        group.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(1,), fletcher32=True)
+        _set_unit(group.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(1,),
+                                       fletcher32=True), "s")
+    _set_unit(group.create_dataset("value", shape=(0, *shape), maxshape=(None, *shape), dtype=dtype,
+                                   chunks=(1, *shape), fletcher32=True), unit)
 
 
 def create(path: Path, radii: np.ndarray, masses: np.ndarray, parameters: dict, config_toml: str,
-           creator_version: str = "") -> None:
-    """A new, empty trajectory for N particles with fixed radii (m) and masses (kg); `path` must not exist."""
+           creator_version: str = "", images: bool = False) -> None:
+    """A new, empty trajectory for N particles with fixed radii (m) and masses (kg); `path` must not exist.
+    images: whether frames carry periodic image counts (`image`: a run's do; a hand-made start, a dump need not)."""
     n = len(radii)
     with h5py.File(path, "x", locking=False, libver=LIBVER) as h5file:
         root = h5file.create_group("h5md")
@@ -140,15 +156,22 @@ def create(path: Path, radii: np.ndarray, masses: np.ndarray, parameters: dict, 
         creator = root.create_group("creator")
         creator.attrs["name"] = "ringlmp"
         creator.attrs["version"] = creator_version
+        units = root.create_group("modules/units")
+        units.attrs["version"] = np.array(UNITS_MODULE_VERSION)
+        units.attrs.create("system", "SI", dtype=h5py.string_dtype("ascii"))
         ring = h5file.create_group(PARTICLE_GROUP)
         ring.attrs[PUBLISHED_FRAMES] = 0
         box = ring.create_group("box")
         box.attrs["dimension"] = 3
         box.attrs["boundary"] = np.array([b"periodic"] * 3)
         for name, (shape, dtype, unit) in TIME_SERIES.items():
-            _time_series(ring.create_group(name), shape(n), dtype, unit)
-        ring.create_dataset("radius", data=np.asarray(radii, float), fletcher32=True).attrs["unit"] = "m"
-        ring.create_dataset("mass", data=np.asarray(masses, float), fletcher32=True).attrs["unit"] = "kg"
+            if name in LINKED_TO_POSITION:
+                if images:
+                    _time_series(ring.create_group(name), shape(n), dtype, unit, linked_to=ring["position"])
+            else:
+                _time_series(ring.create_group(name), shape(n), dtype, unit)
+        _set_unit(ring.create_dataset("radius", data=np.asarray(radii, float), fletcher32=True), "m")
+        _set_unit(ring.create_dataset("mass", data=np.asarray(masses, float), fletcher32=True), "kg")
         observables = h5file.create_group("observables")
         for name, (shape, unit) in OBSERVABLES.items():
             _time_series(observables.create_group(name), shape, "f8", unit)
@@ -164,12 +187,26 @@ def _series_groups(h5file: h5py.File) -> list[h5py.Group]:
     return [h5file[name] for name in names if name in h5file]
 
 
-def _append(group: h5py.Group, index: int, step: int, time: float, value) -> None:
-    for name in ("step", "time", "value"):
-        group[name].resize(index + 1, axis=0)
-    group["step"][index] = step
-    group["time"][index] = time
-    group["value"][index] = value
+def _series_datasets(h5file: h5py.File) -> list[h5py.Dataset]:
+    """The step, time and value datasets of every time series in the file, each once (image's step and time are
+    hard links to position's)."""
+    datasets = {}
+    for group in _series_groups(h5file):
+        for name in ("step", "time", "value"):
+            datasets.setdefault(group[name], None)
+    return list(datasets)
+
+
+def _rows(group: h5py.Group, step: int, time: float, value) -> dict[h5py.Dataset, object]:
+    return {group["step"]: step, group["time"]: time, group["value"]: value}
+
+
+def _append(rows: dict[h5py.Dataset, object], index: int) -> None:
+    """Write row `index` of each dataset: one frame's rows of every series, a hard-linked dataset once (a dict
+    keyed by dataset holds it once), so no chunk is written twice."""
+    for dataset, row in rows.items():
+        dataset.resize(index + 1, axis=0)
+        dataset[index] = row
 
 
 def _missing_observable(h5file: h5py.File, name: str, frames: int) -> h5py.Group:
@@ -192,16 +229,21 @@ def append_frame(path: Path, step: int, time: float, fields: dict[str, np.ndarra
                  observables: dict[str, np.ndarray]) -> None:
     """Append and publish one frame: fields keyed like TIME_SERIES (Hill frame, SI), observables like OBSERVABLES.
 
-    An observable missing from `observables` is written as NaN; one missing from the file (a file of an older
-    ringlmp, resumed) is created with NaN for the earlier frames."""
+    fields["image"] is written if the file has the series and dropped if not (a file of an older ringlmp, resumed,
+    keeps its layout: the image counts of its earlier frames are unknown). An observable missing from
+    `observables` is written as NaN; one missing from the file (a file of an older ringlmp, resumed) is created
+    with NaN for the earlier frames."""
     with open_file(path, "a") as h5file:
         ring = h5file[PARTICLE_GROUP]
         index = published_frames(h5file)
+        rows = {}
         for name in TIME_SERIES:
-            _append(ring[name], index, step, time, fields[name])
+            if name in ring:
+                rows.update(_rows(ring[name], step, time, fields[name]))
         for name, (shape, _unit) in OBSERVABLES.items():
             group = h5file.get(f"observables/{name}") or _missing_observable(h5file, name, index)
-            _append(group, index, step, time, observables.get(name, np.full(shape, np.nan)))
+            rows.update(_rows(group, step, time, observables.get(name, np.full(shape, np.nan))))
+        _append(rows, index)
         h5file.flush()
         ring.attrs[PUBLISHED_FRAMES] = index + 1
         h5file.flush()
@@ -211,11 +253,30 @@ def append_frame(path: Path, step: int, time: float, fields: dict[str, np.ndarra
 def published_frames(h5file: h5py.File) -> int:
     """Frames completely written: the publish attribute where present, never more than every series holds, and in
     a salvaged file (open_salvaged) only those stored wholly before the cut."""
-    complete = min(min(g[n].shape[0] for n in ("step", "time", "value")) for g in _series_groups(h5file))
+    complete = min(dataset.shape[0] for dataset in _series_datasets(h5file))
     published = h5file[PARTICLE_GROUP].attrs.get(PUBLISHED_FRAMES)
     count = complete if published is None else min(int(published), complete)
     intact_bytes = getattr(h5file, "intact_bytes", None)
     return count if intact_bytes is None else intact_frames(h5file, intact_bytes, count)
+
+
+def recorded_images(path: Path, step: int) -> np.ndarray | None:
+    """The image counts (N, 3) of the trajectory's published frame at `step` (the state a checkpoint resumes), also
+    from a file a crash cut short or left open; None without such a frame, without images, or unreadable."""
+    if not Path(path).is_file():
+        return None
+
+    def read(h5file):
+        ring = h5file[PARTICLE_GROUP]
+        if "image" not in ring:
+            return None
+        at = np.flatnonzero(np.asarray(ring["position/step"][:published_frames(h5file)]) == step)
+        return np.asarray(ring["image/value"][at[-1]], dtype=np.int64) if len(at) else None
+
+    try:
+        return read_retrying(path, read)
+    except (OSError, KeyError, ValueError):
+        return None
 
 
 def energy_history(path: Path, up_to_step: int) -> tuple[np.ndarray, np.ndarray]:
@@ -252,9 +313,8 @@ def truncate_after(path: Path, step: int) -> int:
         count = published_frames(h5file)
         steps = h5file[f"{PARTICLE_GROUP}/position/step"][:count]
         keep = int(np.searchsorted(steps, step, side="right"))
-        for group in _series_groups(h5file):
-            for name in ("step", "time", "value"):
-                group[name].resize(keep, axis=0)
+        for dataset in _series_datasets(h5file):
+            dataset.resize(keep, axis=0)
         h5file[PARTICLE_GROUP].attrs[PUBLISHED_FRAMES] = keep
         h5file.flush()
     return keep
@@ -301,41 +361,53 @@ def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parame
     damaged = path.with_name(f"{path.stem}.damaged-{n}{path.suffix}")
     if path.exists():
         os.replace(path, damaged)
-    create(path, radii, masses, parameters, config_toml, creator_version)
-    copied, unreadable = 0, None
     try:
         old = open_salvaged(damaged) if needs_salvage(damaged) else open_file(damaged)
     except (OSError, ValueError):
+        create(path, radii, masses, parameters, config_toml, creator_version, images=True)
         return RebuildReport(damaged=damaged, frames=0)
-    with old, open_file(path, "a") as new:
-        names = [group.name for group in _series_groups(old)]
-        try:
-            count = published_frames(old)
-            steps = np.asarray(old[f"{PARTICLE_GROUP}/position/step"][:count])
-        except (OSError, KeyError, ValueError):
-            count, steps = 0, np.empty(0, np.int64)
-        for index in range(count):
-            if steps[index] > step:
-                break
-            try:
-                rows = {name: [np.asarray(old[f"{name}/{key}"][index]) for key in ("step", "time", "value")]
-                        for name in names}
-            except (OSError, KeyError, ValueError) as err:
-                unreadable = f"frame {index} (step {int(steps[index])}): {str(err).splitlines()[0]}"
-                break
-            for name, (row_step, row_time, value) in rows.items():
-                _append(new[name], index, row_step, row_time, value)
-            row_step, row_time, _value = rows[f"/{PARTICLE_GROUP}/position"]
-            for name, (shape, _unit) in OBSERVABLES.items():
-                if f"observables/{name}" not in old:  # a file of an older ringlmp: NaN rows keep one per frame
-                    _append(new[f"observables/{name}"], index, row_step, row_time, np.full(shape, np.nan))
-            new.flush()
-            new[PARTICLE_GROUP].attrs[PUBLISHED_FRAMES] = copied = index + 1
-        if RECOMPUTED in old[PARTICLE_GROUP].attrs:
-            new[PARTICLE_GROUP].attrs[RECOMPUTED] = old[PARTICLE_GROUP].attrs[RECOMPUTED]
-            new[PARTICLE_GROUP].attrs[f"{RECOMPUTED}_note"] = old[PARTICLE_GROUP].attrs[f"{RECOMPUTED}_note"]
-        new.flush()
+    with old:
+        images = all(f"{PARTICLE_GROUP}/{name}" in old for name in LINKED_TO_POSITION)  # the old file's layout
+        create(path, radii, masses, parameters, config_toml, creator_version, images=images)
+        with open_file(path, "a") as new:
+            copied, unreadable = _copy_frames(old, new, step)
     return RebuildReport(damaged=damaged, frames=copied, unreadable=unreadable)
+
+
+def _copy_frames(old: h5py.File, new: h5py.File, step: int) -> tuple[int, str | None]:
+    """Copy the intact frames of `old` with step <= `step` into the fresh `new`, as stored, and its recomputed
+    record; returns (frames copied, the first frame that failed to read or None)."""
+    names = [group.name for group in _series_groups(old)]
+    copied, unreadable = 0, None
+    try:
+        count = published_frames(old)
+        steps = np.asarray(old[f"{PARTICLE_GROUP}/position/step"][:count])
+    except (OSError, KeyError, ValueError):
+        count, steps = 0, np.empty(0, np.int64)
+    for index in range(count):
+        if steps[index] > step:
+            break
+        try:
+            stored = {name: [np.asarray(old[f"{name}/{key}"][index]) for key in ("step", "time", "value")]
+                      for name in names}
+        except (OSError, KeyError, ValueError) as err:
+            unreadable = f"frame {index} (step {int(steps[index])}): {str(err).splitlines()[0]}"
+            break
+        rows = {}
+        for name, (row_step, row_time, value) in stored.items():
+            rows.update(_rows(new[name], row_step, row_time, value))
+        row_step, row_time, _value = stored[f"/{PARTICLE_GROUP}/position"]
+        for name, (shape, _unit) in OBSERVABLES.items():
+            if f"observables/{name}" not in old:  # a file of an older ringlmp: NaN rows keep one per frame
+                rows.update(_rows(new[f"observables/{name}"], row_step, row_time, np.full(shape, np.nan)))
+        _append(rows, index)
+        new.flush()
+        new[PARTICLE_GROUP].attrs[PUBLISHED_FRAMES] = copied = index + 1
+    if RECOMPUTED in old[PARTICLE_GROUP].attrs:
+        new[PARTICLE_GROUP].attrs[RECOMPUTED] = old[PARTICLE_GROUP].attrs[RECOMPUTED]
+        new[PARTICLE_GROUP].attrs[f"{RECOMPUTED}_note"] = old[PARTICLE_GROUP].attrs[f"{RECOMPUTED}_note"]
+    new.flush()
+    return copied, unreadable
 
 
 def recorded_config_toml(path: Path) -> str | None:
@@ -356,9 +428,8 @@ def intact_frames(h5file: h5py.File, intact_bytes: int, count: int) -> int:
     that lie wholly in the intact part: the longest run of frames from the first whose every chunk (of every time
     series' value, step and time) ends before `intact_bytes`. A chunk whose index was lost ends the run."""
     try:
-        for group in _series_groups(h5file):
-            for name in ("value", "step", "time"):
-                count = min(count, _intact_rows(group[name], count, intact_bytes))
+        for dataset in _series_datasets(h5file):
+            count = min(count, _intact_rows(dataset, count, intact_bytes))
     except KeyError:  # h5py's error for an object whose metadata lay past the cut
         return 0
     return count
@@ -410,23 +481,30 @@ class H5MDWriter:
     """Append frames to a new Hill-frame H5MD file (converted dumps, synthetic data).
 
     path: output file (replaced); radius (N,) m; mass (N,) kg; parameters: attrs for /parameters (``omega_orbit``
-    in s^-1 is needed for the observables; ``config_toml`` goes to its own attr).
+    in s^-1 is needed for the observables; ``config_toml`` goes to its own attr); images: whether frames carry
+    periodic image counts (a source without them, e.g. a LAMMPS dump of positions only, writes none).
     """
 
-    def __init__(self, path, radius, mass, parameters=None):
+    def __init__(self, path, radius, mass, parameters=None, images: bool = False):
         self.path = Path(path)
         self.radius = np.asarray(radius, dtype=float)
         self.mass = np.asarray(mass, dtype=float)
         self.parameters = dict(parameters or {})
+        self.images = images
         config_toml = self.parameters.pop("config_toml", "")
         self.path.unlink(missing_ok=True)
-        create(self.path, self.radius, self.mass, self.parameters, config_toml)
+        create(self.path, self.radius, self.mass, self.parameters, config_toml, images=images)
 
-    def append(self, step, time, positions_hill, velocities_hill, angular_velocities_hill, box_edges_hill, ids=None):
-        """Write one frame: (N, 3) arrays in m, m s^-1, rad s^-1; (3, 3) edges in m; time in s."""
+    def append(self, step, time, positions_hill, velocities_hill, angular_velocities_hill, box_edges_hill, ids=None,
+               images_hill=None):
+        """Write one frame: (N, 3) arrays in m, m s^-1, rad s^-1; (3, 3) edges in m; time in s; images_hill (N, 3)
+        integer image counts, required by a writer made with images=True and ignored otherwise."""
         ids = np.arange(1, len(self.radius) + 1) if ids is None else ids
+        if self.images and images_hill is None:
+            raise ValueError(f"{self.path}: this writer stores image counts (images=True): pass images_hill")
         fields = {"position": positions_hill, "velocity": velocities_hill,
-                  "angular_velocity": angular_velocities_hill, "id": ids, "box/edges": box_edges_hill}
+                  "angular_velocity": angular_velocities_hill, "id": ids, "image": images_hill,
+                  "box/edges": box_edges_hill}
         omega = self.parameters.get("omega_orbit")
         if omega is None:
             observables = {name: np.full(shape, np.nan) for name, (shape, _unit) in OBSERVABLES.items()}
@@ -451,7 +529,8 @@ class Frame:
     """One frame in the Hill frame, SI units.
 
     positions_hill (N, 3) [m], velocities_hill (N, 3) [m s-1] (shear included), angular_velocities_hill (N, 3)
-    [rad s-1], box_edges_hill (3, 3) [m], time [s].
+    [rad s-1], box_edges_hill (3, 3) [m], time [s]; images_hill (N, 3) integer periodic image counts (None if the
+    file has none: a file of an older ringlmp, a converted dump).
     """
 
     index: int
@@ -461,10 +540,21 @@ class Frame:
     velocities_hill: np.ndarray
     angular_velocities_hill: np.ndarray
     box_edges_hill: np.ndarray
+    images_hill: np.ndarray | None = None
 
     @property
     def lattice(self) -> ShearLattice:
         return ShearLattice.from_edges(self.box_edges_hill)
+
+    @property
+    def unwrapped_positions_hill(self) -> np.ndarray:
+        """Positions in the unbounded sheet [m]: position + image . box edges (H5MD's image rule, the edge
+        vectors being the frame's lattice rows). x is the unwrapped radial position; y is the azimuthal position
+        of that unwrapped particle, shear drift included (docs/h5md_layout.md, "Image")."""
+        if self.images_hill is None:
+            raise TrajectoryError(f"frame {self.index} (step {self.step}) has no image counts (a file of an older "
+                                  "ringlmp or a converted dump): its positions cannot be unwrapped")
+        return self.positions_hill + self.images_hill @ self.box_edges_hill
 
 
 def _select_frames(frames, n_frames_file: int, path) -> np.ndarray:
@@ -533,12 +623,10 @@ def damaged_frames(path) -> dict[int, str]:
         count = published_frames(h5file)
         steps = _rows_readable(h5file[f"{PARTICLE_GROUP}/position/step"], count, fill=-1)
         found = {}
-        for group in _series_groups(h5file):
-            for name in ("step", "time", "value"):
-                dataset = group[name]
-                for index in range(min(count, dataset.shape[0])):
-                    if _row_fails(dataset, index):
-                        found.setdefault(index, f"frame {index} (step {int(steps[index])}): {dataset.name}")
+        for dataset in _series_datasets(h5file):
+            for index in range(min(count, dataset.shape[0])):
+                if _row_fails(dataset, index):
+                    found.setdefault(index, f"frame {index} (step {int(steps[index])}): {dataset.name}")
         return dict(sorted(found.items()))
 
     return read_retrying(path, check)
@@ -606,6 +694,9 @@ class Trajectory:
         if self._has_spin:
             self._check_shape(handle[f"{self._group_name}/angular_velocity/value"], position.shape,
                               "angular_velocity/value")
+        self.has_image = f"{self._group_name}/image/value" in handle  # absent in older files, converted dumps
+        if self.has_image:
+            self._check_shape(handle[f"{self._group_name}/image/value"], position.shape, "image/value")
         self.radius = self._per_particle(handle, "radius", required=True)
         if np.any(~np.isfinite(self.radius)) or np.any(self.radius <= 0):
             raise TrajectoryError(f"{self.path}: '/{self._group_name}/radius' has non-finite or non-positive values")
@@ -738,11 +829,13 @@ class Trajectory:
 
     def __getitem__(self, i: int) -> Frame:
         file_index = int(self.frame_indices[i])
-        names = ["position", "velocity"] + (["angular_velocity"] if self._has_spin else [])
+        names = (["position", "velocity"] + (["angular_velocity"] if self._has_spin else [])
+                 + (["image"] if self.has_image else []))
 
         def read_frame(handle):
             group = handle[self._group_name]
-            return {name: np.asarray(group[f"{name}/value"][file_index], dtype=float) for name in names}
+            return {name: np.asarray(group[f"{name}/value"][file_index],
+                                     dtype=np.int64 if name == "image" else float) for name in names}
 
         try:
             arrays = read_retrying(self.path, read_frame)
@@ -756,7 +849,8 @@ class Trajectory:
                 raise TrajectoryError(f"{self.path}: NaN or inf in '/{self._group_name}/{name}/value' "
                                       f"at frame {file_index}")
         return Frame(file_index, int(self._step_file[file_index]), float(self._time_file[file_index]),
-                     arrays["position"], arrays["velocity"], arrays["angular_velocity"], self.box_edges(file_index))
+                     arrays["position"], arrays["velocity"], arrays["angular_velocity"], self.box_edges(file_index),
+                     arrays.get("image"))
 
     def __iter__(self):
         for i in range(self.n_frames):

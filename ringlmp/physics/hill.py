@@ -46,6 +46,24 @@ def lammps_to_hill(vectors_lammps: np.ndarray) -> np.ndarray:
     return out
 
 
+def lammps_to_hill_images(flags_lammps: np.ndarray) -> np.ndarray:
+    """(N, 3) LAMMPS image flags (ix, iy, iz) -> Hill image counts a = (-iy, ix, iz), int64.
+
+    LAMMPS unwraps (X + ix L_X + iy xy, Y + iy L_Y, Z + iz L_Z); with X = y, Y = -x and the Hill lattice rows of
+    hill_box_edges, e_radial = (L_Y, -xy, 0), e_azimuthal = (0, L_X, 0), that is r_hill + a . edges."""
+    flags = np.asarray(flags_lammps, dtype=np.int64)
+    return np.stack([-flags[..., 1], flags[..., 0], flags[..., 2]], axis=-1)
+
+
+def nearest_image_counts(counts: np.ndarray, reference: np.ndarray, period: int) -> np.ndarray:
+    """The image counts congruent to `counts` modulo `period` that lie nearest to `reference` (the same
+    particles' counts a frame earlier). LAMMPS keeps each image flag modulo 2**IMGBITS (1024 in the wheel's
+    build), which the shear drift of the azimuthal count passes after ~100 orbits; between two frames a count
+    changes by far less than period / 2."""
+    counts = np.asarray(counts, dtype=np.int64)
+    return counts + period * np.rint((np.asarray(reference) - counts) / period).astype(np.int64)
+
+
 def lammps_to_hill_tensor(tensor_lammps: np.ndarray) -> np.ndarray:
     """(..., 3, 3) tensor (e.g. a pressure) on LAMMPS axes -> Hill frame: R T R^T with R the map of lammps_to_hill."""
     rotation = lammps_to_hill(np.eye(3)).T  # column j: the Hill-frame image of LAMMPS axis j
@@ -90,6 +108,13 @@ def wrap_azimuthal(positions_hill: np.ndarray, length_y: float) -> np.ndarray:
     wrapped = np.array(positions_hill, dtype=float)
     wrapped[..., 1] = (wrapped[..., 1] + 0.5 * length_y) % length_y - 0.5 * length_y
     return wrapped
+
+
+def lattice_steps(positions_from: np.ndarray, positions_to: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """(N, 3) integers n with positions_to = positions_from + n . edges: the lattice vectors between two copies of
+    each particle [m in], e.g. a position and its wrap_into_patch; edges: Hill box rows [m]."""
+    displacement = np.asarray(positions_to, dtype=float) - np.asarray(positions_from, dtype=float)
+    return np.rint(np.linalg.solve(np.asarray(edges, dtype=float).T, displacement.T).T).astype(np.int64)
 
 
 def wrap_into_patch(positions_hill: np.ndarray, velocities_hill: np.ndarray, edges: np.ndarray,

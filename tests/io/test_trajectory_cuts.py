@@ -25,7 +25,8 @@ CUTS = (0.1, 1 / 3, 0.5, 2 / 3, 0.9)
 def long_file(write_trajectory):
     rng = np.random.default_rng(7)
     positions = (rng.random((N_FRAMES, N_PARTICLES, 3)) - 0.5) * [100.0, 80.0, 10.0]
-    return write_trajectory(positions, 1.0, box_edges(100.0, 80.0, 0.0), spins=rng.normal(size=positions.shape))
+    return write_trajectory(positions, 1.0, box_edges(100.0, 80.0, 0.0), spins=rng.normal(size=positions.shape),
+                            images=rng.integers(-3, 4, size=positions.shape))
 
 
 def settled(path):
@@ -63,7 +64,7 @@ def test_a_cut_keeps_every_frame_stored_before_it(long_file, tmp_path, fraction)
     assert needs_salvage(cut)
     with h5py.File(SalvagedFile(cut), "r") as salvaged, h5py.File(long_file, "r") as whole:
         assert h5md.intact_frames(salvaged, len(cut.read_bytes()), h5md.published_frames(whole)) == expected
-        for name in ("position", "velocity", "angular_velocity"):
+        for name in ("position", "velocity", "angular_velocity", "image"):
             np.testing.assert_array_equal(salvaged[f"particles/ring/{name}/value"][:expected],
                                           whole[f"particles/ring/{name}/value"][:expected])
     trajectory = h5md.Trajectory(cut)  # ringlmp's reader falls back to the salvaging view by itself

@@ -2,8 +2,9 @@
 
 import numpy as np
 
-from ringlmp.physics.hill import (hill_box_edges, hill_to_lammps, lammps_to_hill, lammps_to_hill_tensor,
-                                  shear_velocity_hill, wrap_azimuthal, wrap_into_patch)
+from ringlmp.physics.hill import (hill_box_edges, hill_to_lammps, lammps_to_hill, lammps_to_hill_images,
+                                  lammps_to_hill_tensor, lattice_steps, nearest_image_counts, shear_velocity_hill,
+                                  wrap_azimuthal, wrap_into_patch)
 
 
 def test_round_trip_is_exact_for_positions_velocities_spins():
@@ -63,3 +64,33 @@ def test_tensors_map_as_the_outer_products_of_mapped_vectors():
     tensors = np.einsum("ni,nj->nij", a, b)  # a pressure tensor is a sum of such products
     expected = np.einsum("ni,nj->nij", lammps_to_hill(a), lammps_to_hill(b))
     np.testing.assert_allclose(lammps_to_hill_tensor(tensors), expected, atol=1e-14)
+
+
+def test_lammps_image_flags_in_hill_axes_unwrap_with_the_hill_edges():
+    rng = np.random.default_rng(5)
+    lx_lmp, ly_lmp, lz, xy = 60.0, 40.0, 10.0, -13.0
+    lammps_lattice = np.array([[lx_lmp, 0, 0], [xy, ly_lmp, 0], [0, 0, lz]])
+    positions_lammps = rng.normal(size=(20, 3)) * 10.0
+    flags = rng.integers(-5, 6, size=(20, 3))
+    unwrapped_lammps = positions_lammps + flags @ lammps_lattice  # LAMMPS's own rule: x + ix a + iy b + iz c
+    images = lammps_to_hill_images(flags)
+    assert images.dtype == np.int64
+    np.testing.assert_allclose(lammps_to_hill(positions_lammps) + images @ hill_box_edges(lx_lmp, ly_lmp, lz, xy),
+                               lammps_to_hill(unwrapped_lammps), atol=1e-12)
+
+
+def test_lattice_steps_count_the_lattice_vectors_wrap_into_patch_took():
+    omega, edges = 2e-4, np.array([[40.0, 7.0, 0.0], [0.0, 60.0, 0.0], [0.0, 0.0, 10.0]])
+    positions = np.array([[21.0, 0.0, 0.0], [-20.5, 29.0, 1.0], [3.0, -2.0, 0.0], [101.0, -95.0, 0.0]])
+    wrapped, _ = wrap_into_patch(positions, shear_velocity_hill(positions, omega), edges, omega)
+    steps = lattice_steps(wrapped, positions, edges)
+    np.testing.assert_allclose(wrapped + steps @ edges, positions, atol=1e-12)
+    np.testing.assert_array_equal(steps[:, 0], [1, -1, 0, 3])
+
+
+def test_image_counts_kept_modulo_a_period_are_taken_nearest_the_previous_frame():
+    period = 1024
+    true_counts = np.array([[0, 511, 0], [-3, 512, 0], [2, -1500, 1]])
+    stored = (true_counts + period // 2) % period - period // 2  # LAMMPS's 10-bit flags
+    previous = true_counts - np.array([[0, 1, 0], [1, 2, 0], [0, -1, 0]])
+    np.testing.assert_array_equal(nearest_image_counts(stored, previous, period), true_counts)

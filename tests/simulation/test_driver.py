@@ -208,9 +208,12 @@ def test_dilute_patch_keeps_the_keplerian_shear_profile_across_box_flips(tmp_pat
 
 def test_trajectory_opens_with_mdanalysis(tmp_path, figure_has_content):
     import MDAnalysis
+    from ringlmp.analysis.universe import HillH5MDReader
     sim = Simulation(small_patch(), tmp_path / "run", progress=False).run()
     universe = MDAnalysis.Universe.empty(sim.config.n_particles, trajectory=False)
-    universe.load_new(str(sim.trajectory_path), format="H5MD", convert_units=False)
+    with pytest.raises(RuntimeError, match="length unit 'm' is not recognized"):  # MDAnalysis's table lacks m
+        universe.load_new(str(sim.trajectory_path), format="H5MD", convert_units=False)
+    universe.load_new(str(sim.trajectory_path), format=HillH5MDReader, convert_units=False)
     assert universe.atoms.n_atoms == sim.config.n_particles
     assert len(universe.trajectory) == len(frames(sim.trajectory_path)["step"])
     universe.trajectory[-1]
