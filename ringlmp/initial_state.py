@@ -236,7 +236,8 @@ def particle_count(config: Config) -> int:
 def from_rebound(config: Config, path: str | Path) -> ParticleState:
     """The last snapshot of a REBOUND shearing-sheet file (Simulationarchive or save_to_file; SI units), converted
     to the Hill frame by ringlmp.io.rebound. Its OMEGA must be the config's (to 1e-6 relative: a REBOUND run in
-    other units fails here) and its patch the config's; spins start at zero (REBOUND has none)."""
+    other units fails here) and its patch the config's; spins from the side file of an archive ringlmp wrote
+    (ringlmp.io.rebound.spins_path), else zero (REBOUND particles do not spin)."""
     from ringlmp.io import rebound
     path = Path(path)
     try:

@@ -67,12 +67,13 @@ def run_movie(args) -> int:
 
 
 def _convert_rebound(args) -> int:
-    """A REBOUND .bin (every snapshot of an archive) -> H5MD, or an H5MD frame -> a REBOUND .bin."""
+    """A REBOUND .bin (every snapshot of an archive) -> H5MD, or an H5MD trajectory (its --frames) -> a REBOUND
+    Simulationarchive .bin with its spins in the side file beside it."""
     from ringlmp.io import rebound
     from ringlmp.io.h5md import H5MDWriter, Trajectory
     from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
     if rebound.is_rebound_file(args.dump):
-        frames = [rebound.read(args.dump, i) for i in range(rebound.count_snapshots(args.dump))]
+        frames = rebound.read_archive(args.dump)
         first = frames[0]
         sigma = particles_surface_density(first.masses, first.box_edges[0, 0] * first.box_edges[1, 1])
         parameters = {"omega_orbit": first.omega_orbit, "G": first.gravitational_constant,
@@ -86,14 +87,9 @@ def _convert_rebound(args) -> int:
                 writer.append(step, frame.time, frame.positions, frame.velocities, frame.spins, frame.box_edges)
         print(args.out)
         return 0
-    trajectory = Trajectory(args.dump, omega_orbit=args.omega)
-    if not -len(trajectory) <= args.frame < len(trajectory):
-        raise ValueError(f"--frame {args.frame}: {args.dump} has {len(trajectory)} frames (0 to {len(trajectory) - 1}, "
-                         "or -1 for the last)")
-    frame = trajectory[args.frame]
-    print(rebound.write(args.out, frame.positions_hill, frame.velocities_hill, trajectory.radius,
-                        trajectory.mass, frame.box_edges_hill, frame.time, trajectory.omega_orbit,
-                        trajectory.gravitational_constant))
+    trajectory = Trajectory(args.dump, frames=args.frames, omega_orbit=args.omega)
+    print(rebound.write_archive(args.out, trajectory))
+    print(rebound.spins_path(args.out))
     return 0
 
 
@@ -144,7 +140,8 @@ def _configure_movie(movie_parser) -> None:
 def _configure_convert(convert_parser) -> None:
     convert_parser.add_argument("dump", help="dump file with columns id x y z vx vy vz omegax omegay omegaz "
                                              "radius mass; or a REBOUND shearing-sheet .bin (-> H5MD); or an H5MD "
-                                             "file when -o ends in .bin (its --frame -> a REBOUND simulation)")
+                                             "file when -o ends in .bin (its --frames -> a REBOUND Simulationarchive, "
+                                             "spins in OUT's .spins.npz beside it)")
     convert_parser.add_argument("-o", "--out", default="trajectory.h5", help="output H5MD file")
     add_renamed(convert_parser, "--output", "-o/--out")
     convert_parser.add_argument("--config", help="ringlmp config TOML (gives Omega and the LAMMPS timestep)")
@@ -153,5 +150,7 @@ def _configure_convert(convert_parser) -> None:
     convert_parser.add_argument("--timestep", type=_positive(float, "--timestep"),
                                 help="LAMMPS timestep [s] (overrides the config; under rRESPA one LAMMPS step is M "
                                 "contact steps)")
-    convert_parser.add_argument("--frame", type=int, default=-1, help="H5MD -> REBOUND: the frame (default last)")
+    convert_parser.add_argument("--frames", type=parse_frames,
+                                help="H5MD -> REBOUND: start:stop[:step] or i,j,k (file frame indices; default all)")
+    add_renamed(convert_parser, "--frame", "--frames")
     convert_parser.set_defaults(func=run_convert)

@@ -102,9 +102,13 @@ def test_numeric_options_out_of_range_are_refused_before_anything_runs(tmp_path,
 
 def test_convert_names_the_frame_range(tmp_path, state_file):
     start = state_file(np.array([[0.0, 0.0, 0.0]]), np.zeros((1, 3)), np.diag([30.0, 30.0, 100.0]))
-    result = cli("convert", str(start), "-o", str(tmp_path / "out.bin"), "--frame", "999", "--omega", "1e-4")
+    result = cli("convert", str(start), "-o", str(tmp_path / "out.bin"), "--frames", "999", "--omega", "1e-4")
     assert_one_line_error(result)
-    assert "--frame 999" in result.stderr and "1 frames" in result.stderr
+    assert "frames [999] out of range 0..0" in result.stderr
+    assert not (tmp_path / "out.bin").exists()
+    renamed = cli("convert", str(start), "-o", str(tmp_path / "out.bin"), "--frame", "0", "--omega", "1e-4")
+    assert_one_line_error(renamed)
+    assert "--frame is now --frames" in renamed.stderr
 
 
 @pytest.mark.parametrize("status", ['{"step": "abc"}', '{"checkpoint": 5, "step": 10}', '{"step": true}'])

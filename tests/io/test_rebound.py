@@ -92,16 +92,71 @@ def test_a_rebound_file_starts_a_run_and_a_wrong_omega_is_refused(tmp_path):
         initial_particles(config)
 
 
+def ringlmp_trajectory(path, n_frames=5, n=40, clock_lag=0.0):
+    """A ringlmp trajectory of a polydisperse spinning patch; frame k at t = 600 k s with the shear offset of a run
+    whose clock is `clock_lag` s ahead of its time (0 for a fresh run)."""
+    rng = np.random.default_rng(4)
+    radii = rng.uniform(0.5, 1.5, n)
+    masses = 4.0 / 3.0 * np.pi * radii**3 * rng.uniform(300.0, 900.0, n)
+    with H5MDWriter(path, radii, masses, {"omega_orbit": OMEGA, "G": G, "timestep": 0.3}) as writer:
+        for k in range(n_frames):
+            positions, velocities, _radii, _masses, _edges, _time = random_frame(n=n, seed=10 + k)
+            time = 600.0 * k
+            s = rb.shear_offset(time + clock_lag, OMEGA, LX, LY)
+            edges = np.array([[LX, -s, 0.0], [0.0, LY, 0.0], [0.0, 0.0, LZ]])
+            writer.append(10 * k, time, positions, velocities, rng.normal(0.0, 1e-3, (n, 3)), edges)
+    return Trajectory(path)
+
+
+@pytest.mark.parametrize("clock_lag", [0.0, 1234.5])
+def test_a_trajectory_round_trips_through_a_simulationarchive_spins_and_times_included(tmp_path, clock_lag):
+    trajectory = ringlmp_trajectory(tmp_path / "t.h5", clock_lag=clock_lag)
+    path = rb.write_archive(tmp_path / "sheet.bin", trajectory)
+    archive = rebound.Simulationarchive(str(path))  # REBOUND's own reader: one snapshot per frame
+    assert len(archive) == trajectory.n_frames
+    for frame, sim in zip(trajectory, archive):
+        assert (sim.integrator, sim.boundary, sim.N, sim.dt, sim.OMEGA) == ("sei", "shear", 40, 0.3, OMEGA)
+        assert sim.t == pytest.approx(frame.time + clock_lag, abs=1e-6)  # REBOUND's t is the shear clock
+    back = rb.read_archive(path)
+    assert [frame.time for frame in back] == trajectory.times.tolist()
+    for frame, got in zip(trajectory, back):
+        np.testing.assert_allclose(got.positions, frame.positions_hill, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(got.velocities, frame.velocities_hill)
+        np.testing.assert_array_equal(got.spins, frame.angular_velocities_hill)
+        np.testing.assert_array_equal(got.radii, trajectory.radius)
+        np.testing.assert_array_equal(got.masses, trajectory.mass)
+        np.testing.assert_allclose(got.box_edges[:2, :2], frame.box_edges_hill[:2, :2], rtol=0, atol=1e-9)
+    assert rb.read(path, 2).time == trajectory.times[2]
+
+
+def test_an_archive_without_its_side_file_has_zero_spins_and_a_foreign_side_file_is_refused(tmp_path):
+    trajectory = ringlmp_trajectory(tmp_path / "t.h5")
+    path = rb.write_archive(tmp_path / "sheet.bin", trajectory)
+    side = rb.spins_path(path)
+    assert side.name == "sheet.spins.npz"
+    other = rb.write_archive(tmp_path / "other.bin", trajectory, frames=slice(0, 3))
+    side.rename(tmp_path / "kept.npz")
+    frames = rb.read_archive(path)
+    assert not np.any([frame.spins for frame in frames]) and frames[1].time == trajectory.times[1]
+    rb.spins_path(other).rename(side)  # another archive's spins
+    with pytest.raises(rb.ReboundError, match="sheet.spins.npz.*3 frames of spins.*5 snapshots"):
+        rb.read_archive(path)
+
+
 def test_convert_goes_both_ways(tmp_path):
-    positions, velocities, radii, masses, edges, time = random_frame(n=12)
-    with H5MDWriter(tmp_path / "t.h5", radii, masses, {"omega_orbit": OMEGA}) as writer:
-        writer.append(7, time, positions, velocities, np.zeros_like(positions), edges)
+    trajectory = ringlmp_trajectory(tmp_path / "t.h5")
     assert main(["convert", str(tmp_path / "t.h5"), "-o", str(tmp_path / "t.bin")]) == 0
+    assert rb.spins_path(tmp_path / "t.bin").is_file()
     assert main(["convert", str(tmp_path / "t.bin"), "-o", str(tmp_path / "back.h5")]) == 0
     back = Trajectory(tmp_path / "back.h5")
-    np.testing.assert_allclose(back[0].positions_hill, positions, atol=1e-12)
-    np.testing.assert_allclose(back[0].box_edges_hill[0, 1], edges[0, 1], atol=1e-9)
-    assert back.omega_orbit == OMEGA
+    assert back.n_frames == trajectory.n_frames and back.omega_orbit == OMEGA
+    np.testing.assert_array_equal(back.times, trajectory.times)
+    np.testing.assert_allclose(back[-1].positions_hill, trajectory[-1].positions_hill, atol=1e-12)
+    np.testing.assert_array_equal(back[-1].angular_velocities_hill, trajectory[-1].angular_velocities_hill)
+    np.testing.assert_allclose(back[-1].box_edges_hill[0, 1], trajectory[-1].box_edges_hill[0, 1], atol=1e-9)
+    assert main(["convert", str(tmp_path / "t.h5"), "-o", str(tmp_path / "last.bin"), "--frames", "-1"]) == 0
+    assert rb.count_snapshots(tmp_path / "last.bin") == 1
+    assert rb.read(tmp_path / "last.bin").time == trajectory.times[-1]
 
 
 def test_rebound_box_holds_the_vertical_swing_so_free_particles_follow_the_epicycle():
