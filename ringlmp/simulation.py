@@ -266,10 +266,11 @@ class Simulation:
         """Hill image counts of the particles (collective): LAMMPS's image flags in Hill axes plus the lattice steps
         wrap_into_patch took from LAMMPS's positions (m) to the written ones; LAMMPS keeps each flag modulo
         2**IMGBITS, so each count is taken nearest to the previous state's (or, after a resume, to the count the
-        trajectory recorded at the checkpoint's step)."""
+        trajectory recorded at the checkpoint's step; not if that holds other particles: another run's checkpoint,
+        which the resume then refuses)."""
         flags = np.ctypeslib.as_array(self.lmp.gather_atoms("image", 0, 3)).reshape(-1, 3)
         counts = lammps_to_hill_images(flags) + lattice_steps(positions, positions_lammps_hill, edges)
-        if self._previous_images is not None:
+        if self._previous_images is not None and self._previous_images.shape == counts.shape:
             counts = nearest_image_counts(counts, self._previous_images, 2 ** self.lmp.extract_setting("IMGBITS"))
         self._previous_images = counts
         return counts
