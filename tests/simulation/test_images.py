@@ -1,8 +1,10 @@
 """The trajectory's periodic image counts: position + image . box edges is each particle's path in the unbounded
-sheet, across radial crossings, box flips and a resume (on 2 ranks), against the analytic epicycle."""
+sheet, across radial crossings, box flips and a resume (on 2 ranks, past LAMMPS's 10-bit image flags), against the
+analytic epicycle."""
 
 from __future__ import annotations
 
+import h5py
 import numpy as np
 
 from ringlmp import Simulation, from_dict
@@ -11,6 +13,7 @@ from ringlmp.io.h5md import Trajectory
 LENGTH_X, LENGTH_Y = 20.0, 60.0  # m
 SPACING = 2.5  # m between lattice sites: rows never meet (they all swing alike), so no particle ever collides
 AMPLITUDE = 25.0  # m, radial epicycle amplitude: beyond L_x, so every particle crosses both radial edges
+WRAP = 1024  # LAMMPS keeps image flags modulo 2**10 (the wheel's IMGBITS)
 
 
 def lattice_start(state_file, omega):
@@ -40,6 +43,10 @@ def test_unwrapped_positions_follow_the_unbounded_epicycles_through_crossings_fl
                         "run": {"orbits": 0.3, "output_interval": "0.01 orbits", "checkpoint_interval": "1 orbits"}})
     with Simulation(config, tmp_path / "run", progress=False) as sim:
         sim.run()
+    # as if the run had drifted 1024 azimuthal periods, LAMMPS's 10-bit flags' whole range: the resumed frames must
+    # go on from the recorded counts, not from LAMMPS's wrapped flags
+    with h5py.File(tmp_path / "run" / "trajectory.h5", "a") as h5file:
+        h5file["particles/ring/image/value"][...] += np.array([0, WRAP, 0], dtype=np.int32)
     resumed = config.replace(run={"orbits": 0.6, "output_interval": "0.01 orbits", "checkpoint_interval": "1 orbits",
                                   "ranks": 2})
     with Simulation(resumed, tmp_path / "run", resume=True, progress=False) as sim:
@@ -55,6 +62,6 @@ def test_unwrapped_positions_follow_the_unbounded_epicycles_through_crossings_fl
     assert np.abs(np.diff(wrapped[:, :, 0], axis=0)).max() > 0.9 * LENGTH_X  # seen as jumps in the stored x
     assert np.abs(np.diff(-np.array([frame.box_edges_hill[0, 1] for frame in frames]))).max() > 0.5 * LENGTH_Y  # flips
     assert np.abs(np.diff(unwrapped[:, :, 0], axis=0)).max() < 2.0 * np.pi * 0.01 * AMPLITUDE * 1.01  # no jump of L_x
-    expected = epicycle_unbounded(positions0, trajectory.times, omega)
+    expected = epicycle_unbounded(positions0, trajectory.times, omega) + [0.0, WRAP * LENGTH_Y]
     np.testing.assert_allclose(unwrapped[..., :2], expected, rtol=0, atol=1e-6)
     np.testing.assert_array_equal(images[..., 2], 0)
