@@ -35,7 +35,7 @@ def __getattr__(name):
     # Simulation imports LAMMPS lazily, so `import ringlmp` stays cheap and needs no MPI.
     if name == "Simulation":
         from ringlmp.simulation import Simulation
-        globals()["Simulation"] = Simulation  # resolved once (pdoc and help() then see it like any attribute)
+        globals()["Simulation"] = Simulation  # resolved once (help() then sees it like any attribute)
         return Simulation
     raise AttributeError(f"module 'ringlmp' has no attribute {name!r}")
 

@@ -1,51 +1,43 @@
-"""The documentation site builds cleanly (docs/build.py: user guide, records, pdoc API reference), so it never rots."""
+"""The documentation site (mkdocs.yml: the user guide, the records, the API reference from the docstrings) builds
+with `mkdocs build --strict`: a broken link or anchor, a nav entry without its page or a docstring mkdocstrings
+cannot render fails the build, so the site cannot rot."""
 
 from __future__ import annotations
 
 import importlib.util
-import re
 import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[2]
-spec = importlib.util.spec_from_file_location("docs_build", ROOT / "docs" / "build.py")
-docs_build = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(docs_build)
+spec = importlib.util.spec_from_file_location("api_reference", ROOT / "docs" / "api_reference.py")
+api_reference = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(api_reference)
+
+GUIDE = ["index", "install", "first_run", "configs", "analysis", "campaigns", "mpi_slurm"]
+RECORDS = ["index", "design", "contact_model", "gravity", "analysis", "campaign", "performance", "results", "sizes",
+           "h5md_layout", "campaigns/index"]
 
 
-def test_site_builds_without_a_warning_or_a_broken_link(tmp_path):
-    pytest.importorskip("pdoc")
-    # a subprocess: pdoc imports the source checkout's modules, which must not clash with this test process's
-    result = subprocess.run([sys.executable, str(ROOT / "docs" / "build.py"), str(tmp_path)], capture_output=True,
-                            text=True, timeout=240)
+def test_site_builds_strictly_with_every_page_and_the_api_reference(tmp_path):
+    # a subprocess: mkdocstrings reads the source checkout, not this process's imported modules
+    result = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--config-file",
+                             str(ROOT / "mkdocs.yml"), "--site-dir", str(tmp_path)], capture_output=True, text=True,
+                            timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
-    guide = tmp_path / "docs" / "guide"
-    for page in ("index", "install", "first_run", "configs", "analysis", "campaigns", "mpi_slurm"):
-        assert (guide / f"{page}.html").stat().st_size > 500
-    assert (tmp_path / "docs" / "h5md_layout.html").is_file() and (tmp_path / "docs" / "design.html").is_file()
-    api = guide / "api" / "ringlmp"
-    # the reference is generated from the docstrings: a docstring's text is on its module's page
-    assert "REBOUND&#39;s shearing sheet" in (api / "io" / "rebound.html").read_text() or \
-        "REBOUND's shearing sheet" in (api / "io" / "rebound.html").read_text()
-    assert (api / "simulation.html").is_file() and (api / "analysis" / "movie.html").is_file()
-    assert 'href="install.html"' in (guide / "index.html").read_text()  # .md links became .html
-    dead = []  # every local link and image of our pages leads to a file of the built site
-    for page in tmp_path.rglob("*.html"):
-        if guide / "api" in page.parents:  # pdoc's own pages (their search script holds templates)
-            continue
-        for target in re.findall(r'(?:href|src)="([^"#]+)', page.read_text()):
-            if not re.match(r"[a-z]+:", target) and not (page.parent / target).exists():
-                dead.append(f"{page.relative_to(tmp_path)} -> {target}")
-    assert not dead, dead
-    assert (tmp_path / "docs" / "campaigns" / "README.html").is_file()  # reached only through links
+    pages = [f"guide/{name}" for name in GUIDE] + RECORDS
+    assert all((tmp_path / f"{page}.html").stat().st_size > 2000 for page in pages)
+    assert 'href="install.html"' in (tmp_path / "guide" / "index.html").read_text()  # .md links became .html
+    api = tmp_path / "api"
+    assert sorted(path.stem for path in api.glob("*.html")) == sorted(api_reference.public_modules())
+    # the reference is generated from the docstrings: a module's and a method's docstring are on their module's page
+    assert "REBOUND shearing-sheet interchange" in (api / "ringlmp.io.rebound.html").read_text()
+    assert "is the one increment" in (api / "ringlmp.simulation.html").read_text()  # Simulation.run
 
 
-def test_broken_links_are_found(tmp_path):
-    page = tmp_path / "page.md"
-    (tmp_path / "there.md").write_text("# there\n")
-    page.write_text("# t\n[ok](there.md) [web](https://example.org/x.md) [bad](missing.md#part)\n")
-    docs_build.ROOT = tmp_path  # problems are named relative to the root
-    assert docs_build.broken_links(page) == ["page.md: link to missing.md: no such file"]
+def test_every_public_module_has_a_page_and_private_ones_none():
+    modules = api_reference.public_modules()
+    assert {"ringlmp", "ringlmp.simulation", "ringlmp.analysis", "ringlmp.analysis.movie", "ringlmp.io.rebound",
+            "ringlmp.cli"} <= set(modules)
+    assert not any(part.startswith("_") for name in modules for part in name.split("."))
+    assert modules.index("ringlmp.analysis") < modules.index("ringlmp.analysis.movie")
