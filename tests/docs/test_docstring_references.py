@@ -1,5 +1,5 @@
-"""Every dotted ringlmp name a docstring mentions (``ringlmp.x.y``) exists: the API reference's cross-references
-cannot rot (pdoc itself does not check them)."""
+"""Every dotted ringlmp name a docstring or a documentation page mentions (``ringlmp.x.y``) exists: the API
+reference's cross-references and the pages' names of modules and functions cannot rot (MkDocs checks links only)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,11 @@ from pathlib import Path
 import ringlmp
 
 PACKAGE = Path(ringlmp.__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[2]
+PAGES = [ROOT / "README.md", ROOT / "examples" / "README.md", *sorted((ROOT / "docs").glob("*.md")),
+         *sorted((ROOT / "docs" / "guide").glob("*.md")), ROOT / "docs" / "campaigns" / "README.md"]
 REFERENCE = re.compile(r"\bringlmp(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
+PAGE_REFERENCE = re.compile(r"(?<![\w/.-])" + REFERENCE.pattern)  # not part of a path (../api/ringlmp.config.md)
 
 
 def resolves(name: str) -> bool:
@@ -47,4 +51,10 @@ def test_the_checker_catches_a_broken_name():
 
 def test_every_docstring_reference_resolves():
     broken = sorted({f"{path}: {name}" for path, name in docstring_references() if not resolves(name)})
+    assert broken == []
+
+
+def test_every_page_reference_resolves():
+    broken = sorted({f"{page.relative_to(ROOT)}: {name}" for page in PAGES
+                     for name in PAGE_REFERENCE.findall(page.read_text()) if not resolves(name.rstrip("."))})
     assert broken == []
