@@ -5,6 +5,7 @@ cannot render fails the build, so the site cannot rot."""
 from __future__ import annotations
 
 import importlib.util
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -41,3 +42,10 @@ def test_every_public_module_has_a_page_and_private_ones_none():
             "ringlmp.cli"} <= set(modules)
     assert not any(part.startswith("_") for name in modules for part in name.split("."))
     assert modules.index("ringlmp.analysis") < modules.index("ringlmp.analysis.movie")
+
+
+def test_readme_links_lead_to_files():
+    # README.md is no page of the site (its links are relative to the repository), so MkDocs does not check it
+    targets = re.findall(r"\]\(([^)\s#]+)", (ROOT / "README.md").read_text())
+    local = [link for link in targets if not re.match(r"[a-z]+:", link)]
+    assert local and [link for link in local if not (ROOT / link).exists()] == []
