@@ -10,7 +10,16 @@
 
 using namespace LAMMPS_NS;
 
-static const char *const LAMMPS_ABI_VERSION = "22 Jul 2025";
+// The LAMMPS version whose headers the plugin is compiled with: the pip build's wheel, or the site's LAMMPS
+// (CMakeLists.txt defines it for a plain-CMake build). LAMMPS only warns when it differs from its own, so the
+// marker below lets ringlmp refuse a plugin built for another version (ringlmp.plugin_location.built_for).
+#ifndef RINGLMP_LAMMPS_VERSION
+#define RINGLMP_LAMMPS_VERSION "22 Jul 2025"
+#endif
+
+static const char *const LAMMPS_ABI_VERSION = RINGLMP_LAMMPS_VERSION;
+extern "C" __attribute__((used)) const char ringlmp_built_for_lammps[] =
+    "ringlmp-plugin-built-for-LAMMPS: " RINGLMP_LAMMPS_VERSION;
 
 static void *create_fix_hill(void *lmp, int argc, char **argv)
 {
