@@ -12,7 +12,7 @@ import importlib.metadata
 import os
 from pathlib import Path
 
-from ringlmp.plugin_location import plugin_file
+from ringlmp.plugin_location import PLUGIN_VARIABLE, built_for, plugin_file, version_text, wheel_lammps_version
 
 PLUGIN_STYLES = (("fix", "hill"), ("pair", "cohesion/bridge"), ("pair", "ring/contact"))
 CORE_STYLES = (("pair", "granular"), ("fix", "deform"))
@@ -73,8 +73,19 @@ def lmp_executable() -> Path:
     return Path(lammps_module().__file__).parent / "lmp"
 
 
+def check_plugin_version(path: Path, lammps_version: int | None) -> None:
+    """Refuse a plugin compiled for another LAMMPS than `lammps_version` (YYYYMMDD): LAMMPS itself only warns, and
+    a plugin compiled with another version's headers misreads its classes (a site's $RINGLMP_PLUGIN)."""
+    built = built_for(path)
+    if built is not None and lammps_version is not None and built != lammps_version:
+        raise LammpsUnavailable(f"the plugin {path} was built for LAMMPS {version_text(built)}, this LAMMPS is "
+                                f"{version_text(lammps_version)}: unset {PLUGIN_VARIABLE} for the plugin pip built, "
+                                "or run the plugin with the LAMMPS it was built for (docs/guide/install.md)")
+
+
 def subprocess_environment() -> dict[str, str]:
     """Environment for running the wheel's lmp binary directly: MPI on the loader path, our plugin autoloaded."""
+    check_plugin_version(plugin_file(), wheel_lammps_version())
     env = dict(os.environ)
     lib_dirs = [str(mpi_library().parent), str(Path(lammps_module().__file__).parent)]
     if env.get("LD_LIBRARY_PATH"):
@@ -92,6 +103,11 @@ def new_lammps(cmdargs: list[str] | None = None, required_styles=CORE_STYLES + P
     lmp = lammps.lammps(cmdargs=args, comm=comm) if comm is not None else lammps.lammps(cmdargs=args)
     path = plugin_file()
     if not all(lmp.has_style(kind, name) for kind, name in PLUGIN_STYLES):
+        try:
+            check_plugin_version(path, lmp.version())
+        except LammpsUnavailable:
+            lmp.close()
+            raise
         lmp.command(f"plugin load {path}")
     missing = [f"{kind} {name}" for kind, name in required_styles if not lmp.has_style(kind, name)]
     if missing:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from pathlib import Path
@@ -140,12 +141,14 @@ def _cmd_render(args) -> int:
 def _cmd_info(args) -> int:
     from ringlmp import __version__
     from ringlmp.lammps_runtime import CORE_STYLES, PLUGIN_STYLES, mpi_library, new_lammps
-    from ringlmp.plugin_location import plugin_file
+    from ringlmp.plugin_location import PLUGIN_VARIABLE, built_for, plugin_file, version_text
     lmp = new_lammps(["-log", "none", "-screen", "none"], required_styles=())
     print(f"ringlmp {__version__}")
     print(f"LAMMPS {lmp.version()} (Python module {lmp.__class__.__module__})")
     print(f"MPI library: {mpi_library()}  (MPI support in LAMMPS: {lmp.has_mpi_support})")
-    print(f"plugin: {plugin_file()}")
+    plugin, built = plugin_file(), built_for(plugin_file())
+    print(f"plugin: {plugin} (built for LAMMPS {version_text(built) if built else 'unrecorded'}"
+          + (f"; from {PLUGIN_VARIABLE})" if os.environ.get(PLUGIN_VARIABLE) else ")"))
     for kind, name in CORE_STYLES + PLUGIN_STYLES + (("pair", "coul/long"), ("kspace", "pppm")):
         print(f"  {kind:7s} {name:18s} {'yes' if lmp.has_style(kind, name) else 'MISSING'}")
     lmp.close()
