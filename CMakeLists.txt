@@ -8,11 +8,12 @@
 cmake_minimum_required(VERSION 3.20)
 project(ringlmp LANGUAGES CXX)
 
-# The LAMMPS versions the plugin is tested against (YYYYMMDD): the oldest by .ci/run's plain-CMake build, the
-# newest by the pip build's wheel. Older ones lack APIs the plugin uses (Neighbor::add_request, Modify::get_fix_by_id).
-set(RINGLMP_LAMMPS_OLDEST 20240829)
+# The LAMMPS versions the plugin is tested against (YYYYMMDD): the oldest by .ci/run's plain-CMake build
+# (.ci/site_lammps.sh), the newest by the pip build's wheel; 29 Aug 2024 by hand. Older ones lack what the plugin
+# uses: 23 Jun 2022 has another Pair::transfer_history, 6 Jan 2022 (Debian bookworm) no Neighbor::add_request.
+set(RINGLMP_LAMMPS_OLDEST 20230802)
 set(RINGLMP_LAMMPS_NEWEST 20250722)
-set(RINGLMP_LAMMPS_TESTED "29 Aug 2024 (stable) and 22 Jul 2025 (stable)")
+set(RINGLMP_LAMMPS_TESTED "the stable releases 2 Aug 2023, 29 Aug 2024 and 22 Jul 2025")
 
 # "29 Aug 2024" (version.h's LAMMPS_VERSION) -> 20240829 in out_var
 function(lammps_date_number date_text out_var)

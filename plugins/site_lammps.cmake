@@ -144,7 +144,7 @@ if(LAMMPS_VERSION_NUMBER LESS RINGLMP_LAMMPS_OLDEST)
   lammps_date_text(${RINGLMP_LAMMPS_OLDEST} oldest_text)
   message(FATAL_ERROR "LAMMPS ${LAMMPS_VERSION_TEXT} (${RINGLMP_LAMMPS_FOUND}) is older than ringlmp's plugin "
           "supports: LAMMPS ${oldest_text} or newer is needed (tested: ${RINGLMP_LAMMPS_TESTED}). Older versions "
-          "lack the APIs the plugin uses (Neighbor::add_request, Modify::get_fix_by_id).")
+          "lack APIs the plugin uses (Pair::transfer_history of today, Neighbor::add_request, Modify::get_fix_by_id).")
 endif()
 if(LAMMPS_VERSION_NUMBER GREATER RINGLMP_LAMMPS_NEWEST)
   message(WARNING "LAMMPS ${LAMMPS_VERSION_TEXT} is newer than ringlmp's plugin has been tested with "
