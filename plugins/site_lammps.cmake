@@ -148,7 +148,7 @@ if(LAMMPS_VERSION_NUMBER LESS RINGLMP_LAMMPS_OLDEST)
 endif()
 if(LAMMPS_VERSION_NUMBER GREATER RINGLMP_LAMMPS_NEWEST)
   message(WARNING "LAMMPS ${LAMMPS_VERSION_TEXT} is newer than ringlmp's plugin has been tested with "
-          "(${RINGLMP_LAMMPS_TESTED}): check it with tests/build/test_site_lammps.py (docs/guide/install.md)")
+          "(${RINGLMP_LAMMPS_TESTED}): check it with tests/plugins/test_site_lammps.py (docs/guide/install.md)")
 endif()
 message(STATUS "ringlmp plugin for LAMMPS ${LAMMPS_VERSION_TEXT} (${LAMMPS_VERSION}) from ${RINGLMP_LAMMPS_FOUND}")
 message(STATUS "  headers: ${LAMMPS_HEADER_DIR}; definitions: ${LAMMPS_DEFINITIONS}; MPI: ${RINGLMP_MPI}")
