@@ -5,7 +5,7 @@
 # (<prefix>/lib/cmake/LAMMPS), and ringlmp's plugin built against it with plain CMake, as a site would.
 #   .ci/site_lammps.sh OUT_DIR [LAMMPS_WHEEL_VERSION MPICH_VERSION]
 # -> OUT_DIR/env exports RINGLMP_SITE_LAMMPS_PLUGIN, RINGLMP_SITE_LMP and RINGLMP_SITE_MPIEXEC, read by
-# tests/build/test_site_lammps.py. Needs python3, cmake and a C++17 compiler; downloads from PyPI only.
+# tests/plugins/test_site_lammps.py. Needs python3, cmake and a C++17 compiler; downloads from PyPI only.
 # 29 Aug 2024 passes too: .ci/site_lammps.sh OUT_DIR 2024.8.29.1.0 4.2.3 (it bundles MPICH 4.2.2).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
