@@ -1,9 +1,9 @@
 """The plugin built with plain CMake against a site's LAMMPS (CMakeLists.txt outside pip) runs ringlmp's decks in
 that LAMMPS as the pip-built plugin does in the wheel.
 
-.ci/run builds it against a second LAMMPS, the oldest supported, 2 Aug 2023 (.ci/site_lammps.sh), and sets RINGLMP_SITE_LAMMPS_PLUGIN,
-RINGLMP_SITE_LMP and RINGLMP_SITE_MPIEXEC; without them these tests fail on CI and are skipped elsewhere. A site
-checks its own build the same way (docs/guide/install.md)."""
+.ci/run builds it against a second LAMMPS, the oldest supported, 2 Aug 2023 (.ci/site_lammps.sh), and sets
+RINGLMP_SITE_LAMMPS_PLUGIN, RINGLMP_SITE_LMP and RINGLMP_SITE_MPIEXEC; without them these tests fail on CI and are
+skipped elsewhere. A site checks its own build the same way (docs/guide/install.md)."""
 
 from __future__ import annotations
 
