@@ -185,5 +185,6 @@ def test_the_wheel_refuses_a_plugin_built_for_the_site_lammps(site):
     result = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     site_version = version_text(built_for(site["RINGLMP_SITE_LAMMPS_PLUGIN"]))
-    assert site_version != version_text(wheel_lammps_version()), "the site build is of the wheel's LAMMPS version"
+    if site_version == version_text(wheel_lammps_version()):
+        missing(f"the site build is of the wheel's LAMMPS version, {site_version}")
     assert f"built for LAMMPS {site_version}, this LAMMPS is {version_text(wheel_lammps_version())}" in result.stdout
