@@ -1,8 +1,9 @@
-/* The LAMMPS plugin registration record, as the PLUGIN package of LAMMPS 22 Jul 2025 reads it.
+/* The LAMMPS plugin registration record, as the PLUGIN package of LAMMPS reads it (the same from 2 Aug 2023
+ * to 22 Jul 2025).
  *
- * The PyPI wheel ships no lammpsplugin.h, so ringlmp declares the record itself. The layout must match
- * the loader in the wheel's liblammps.so; tests/test_plugin_loading.py checks that every style we register
- * is found with has_style after `plugin load`.
+ * The PyPI wheels and installed LAMMPS packages ship no lammpsplugin.h, so ringlmp declares the record itself.
+ * The layout must match the loader in liblammps.so: ringlmp.lammps_runtime.new_lammps checks every style we
+ * register with has_style after `plugin load`, and tests/plugins/test_site_lammps.py runs the styles in 2 Aug 2023.
  */
 #ifndef RINGLMP_LAMMPSPLUGIN_ABI_H
 #define RINGLMP_LAMMPSPLUGIN_ABI_H
