@@ -184,6 +184,7 @@ def _configure_run(parser) -> None:
 def _configure_render(parser) -> None:
     parser.add_argument("config")
     parser.add_argument("-o", "--out", required=True, help="directory to write")
+    parser.add_argument("--ranks", type=int, help="MPI ranks the deck is for, run.ranks")
     add_set_option(parser)
     parser.add_argument("--force", action="store_true", help="replace a run already in the directory (its results "
                         "and checkpoints are removed, as by run --force)")

@@ -71,10 +71,11 @@ def test_set_and_ranks_override_the_config(tmp_path):
     config_path = tmp_path / "c.toml"
     config_path.write_text(small().to_toml())
     result = cli("render", str(config_path), "-o", str(tmp_path / "d"), "--set", "contact.restitution_n=0.5",
-                 "--set", "patch.size_m=[30.0, 36.0]")
+                 "--set", "patch.size_m=[30.0, 36.0]", "--ranks", "3")
     assert result.returncode == 0, result.stderr
     rendered = load(tmp_path / "d" / "config.toml")
     assert rendered.physics.contact.restitution_n == 0.5 and rendered.patch.size_m == (30.0, 36.0)
+    assert rendered.run.ranks == 3
     bad = cli("render", str(config_path), "-o", str(tmp_path / "e"), "--set", "contact.restitution_n=1.5")
     assert bad.returncode != 0 and "contact.restitution_n" in bad.stderr and "Traceback" not in bad.stderr
     unknown = cli("render", str(config_path), "-o", str(tmp_path / "f"), "--set", "contact.nope=1")
