@@ -5,13 +5,15 @@ soft-sphere code should keep the overlaps at the spring's design scale (x_max = 
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ringlmp.physics.overlaps import overlap_statistics
 
 from .base import AnalysisBase, quantity
+from .figures import save
 
 THRESHOLDS = (0.01, 0.05)  # overlap in diameters of the particle
 
@@ -53,20 +55,26 @@ class OverlapStatistics(AnalysisBase):
         return entry
 
     def figures(self, out_dir) -> dict[str, str]:
-        r = self.results
-        orbits = np.asarray(r.time) * self.trajectory.omega_orbit / (2 * np.pi)
         figure = Figure(figsize=(6, 4.5), layout="constrained")
-        top, bottom = figure.subplots(2, 1, sharex=True)
-        top.plot(orbits, r.fraction_above_1pct, label="overlap > 1 % of a diameter")
-        top.plot(orbits, r.fraction_above_5pct, label="overlap > 5 % of a diameter")
-        top.set(ylabel="fraction of particles", ylim=(0.0, max(1e-3, 1.2 * float(np.max(r.fraction_above_1pct)))),
-                title="overlaps of touching spheres")
-        top.legend(fontsize=8)
-        bottom.semilogy(orbits, np.maximum(r.max_overlap_diameters, 1e-6), color="k", label="largest overlap")
-        for threshold, style in zip(THRESHOLDS, ("--", ":")):
-            bottom.axhline(threshold, color="tab:red", ls=style, lw=0.8, label=f"{threshold:.0%} of a diameter")
-        bottom.set(xlabel="time [orbits]", ylabel="largest overlap [diameters]")
-        bottom.legend(fontsize=8)
-        FigureCanvasAgg(figure)
-        figure.savefig(out_dir / "overlaps.png", dpi=120)
+        draw_overlaps(figure.subplots(2, 1, sharex=True), self.results, self.trajectory.omega_orbit)
+        save(figure, Path(out_dir) / "overlaps.png")
         return {"overlaps": "overlaps.png"}
+
+
+def draw_overlaps(axes, results, omega_orbit):
+    """OverlapStatistics results against time [orbits] on two Axes: the fractions of particles overlapping by more
+    than 1 % and 5 % of a diameter on axes[0], the largest overlap [diameters] with the thresholds on axes[1];
+    omega_orbit [s-1]; returns axes."""
+    top, bottom = axes
+    orbits = np.asarray(results.time) * omega_orbit / (2 * np.pi)
+    top.plot(orbits, results.fraction_above_1pct, label="overlap > 1 % of a diameter")
+    top.plot(orbits, results.fraction_above_5pct, label="overlap > 5 % of a diameter")
+    top.set(ylabel="fraction of particles", title="overlaps of touching spheres",
+            ylim=(0.0, max(1e-3, 1.2 * float(np.max(results.fraction_above_1pct)))))
+    top.legend(fontsize=8)
+    bottom.semilogy(orbits, np.maximum(results.max_overlap_diameters, 1e-6), color="k", label="largest overlap")
+    for threshold, style in zip(THRESHOLDS, ("--", ":")):
+        bottom.axhline(threshold, color="tab:red", ls=style, lw=0.8, label=f"{threshold:.0%} of a diameter")
+    bottom.set(xlabel="time [orbits]", ylabel="largest overlap [diameters]")
+    bottom.legend(fontsize=8)
+    return axes

@@ -5,11 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from ringlmp.physics.hill import peculiar_velocities
 
 from .base import AnalysisBase, quantity
-from .figures import Figure, _save, plot_snapshot
+from .figures import plot_snapshot, save
 
 DEFAULT_BINS = 4
 IDENTICAL_SPREAD = 1e-9  # relative radius spread below which the particles count as identical (one bin)
@@ -111,23 +112,30 @@ class SizeResolved(AnalysisBase):
         if not self.polydisperse or len(self.results.height) == 0:
             return {}
         out_dir = Path(out_dir)
-        r = self.results
-        centres = np.sqrt(r.edges[:-1] * r.edges[1:])
         figure = Figure(figsize=(6, 6), layout="constrained")
-        top, bottom = figure.subplots(2, 1, sharex=True)
-        for axis, label in enumerate("xyz"):
-            top.errorbar(centres, r.dispersion[:, :, axis].mean(axis=0), yerr=r.dispersion[:, :, axis].std(axis=0),
-                         marker="o", label=f"sigma_{label}")
-        top.set(xscale="log", yscale="log", ylabel="velocity dispersion [m/s]")
-        top.legend()
-        bottom.errorbar(centres, r.height.mean(axis=0), yerr=r.height.std(axis=0), marker="o", label="rms height")
-        # harmonic vertical oscillation without collisions: rms height = sigma_z / Omega (docs/sizes.md)
-        bottom.plot(centres, r.dispersion[:, :, 2].mean(axis=0) / self.trajectory.omega_orbit, "s--",
-                    label="sigma_z / Omega")
-        bottom.set(xscale="log", yscale="log", xlabel="particle radius (bin centre) [m]", ylabel="height [m]")
-        bottom.legend()
-        _save(figure, out_dir / "sizes_profiles.png")
+        draw_size_profiles(figure.subplots(2, 1, sharex=True), self.results, self.trajectory.omega_orbit)
+        save(figure, out_dir / "sizes_profiles.png")
         last = self._last
         plot_snapshot(last.positions_hill, self.trajectory.radius, last.box_edges_hill, out_dir / "snapshot_sizes.png",
                       colors=self.trajectory.radius, color_label="radius [m]", cmap="viridis")
         return {"sizes_profiles": "sizes_profiles.png", "snapshot_sizes": "snapshot_sizes.png"}
+
+
+def draw_size_profiles(axes, results, omega_orbit):
+    """SizeResolved results against particle radius (bin centres [m]) on two Axes: the velocity dispersion per
+    axis [m s-1] on axes[0], the rms height [m] with sigma_z / Omega (no collisions) on axes[1], each the mean and
+    spread over the frames; omega_orbit [s-1]; returns axes."""
+    top, bottom = axes
+    centres = np.sqrt(results.edges[:-1] * results.edges[1:])
+    for axis, label in enumerate("xyz"):
+        top.errorbar(centres, results.dispersion[:, :, axis].mean(axis=0),
+                     yerr=results.dispersion[:, :, axis].std(axis=0), marker="o", label=f"sigma_{label}")
+    top.set(xscale="log", yscale="log", ylabel="velocity dispersion [m/s]")
+    top.legend()
+    bottom.errorbar(centres, results.height.mean(axis=0), yerr=results.height.std(axis=0), marker="o",
+                    label="rms height")
+    # harmonic vertical oscillation without collisions: rms height = sigma_z / Omega (docs/sizes.md)
+    bottom.plot(centres, results.dispersion[:, :, 2].mean(axis=0) / omega_orbit, "s--", label="sigma_z / Omega")
+    bottom.set(xscale="log", yscale="log", xlabel="particle radius (bin centre) [m]", ylabel="height [m]")
+    bottom.legend()
+    return axes

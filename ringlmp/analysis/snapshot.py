@@ -1,6 +1,8 @@
 """The snapshot figure: a title line saying what was run, an overhead view coloured by peculiar speed (or height), a
 surface-density panel, and an equal-aspect edge-on view. Used by `ringlmp run` (snapshot.png), `ringlmp analyze`
-and `ringlmp movie`.
+and `ringlmp movie`; its panels (draw_overhead, draw_surface_density, draw_edge_on) draw on any given Axes, the
+whole figure (draw_snapshot, draw_trajectory_frame) into any given Figure or SubFigure, and the plot_* wrappers
+write PNGs.
 
 Axes: Hill frame, x radial (horizontal), y orbital (vertical in the overhead views), z up; lengths in m. Particles
 are drawn as circles of their true radius in data units on equal-aspect axes, so a sphere looks round in every
@@ -14,6 +16,7 @@ import tomllib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
 from ringlmp.physics.hill import peculiar_speed
@@ -23,22 +26,6 @@ FIGURE_WIDTH = 11.0  # inches
 MIN_EDGE_HEIGHT = 0.7  # inches: the edge-on panel of a very thin layer stays readable
 DENSITY_CELL_RADII = 3.0  # surface-density cells of ~3 radii (~3 particles each at tau ~ 1) ...
 DENSITY_SMOOTHING_CELLS = 1.5  # ... smoothed by a Gaussian of 1.5 cells: ~5 radii, Poisson noise ~20 %
-
-
-def discs(axes, centres, radii, colors=None, cmap="viridis", clim=None):
-    """Particles as true-size circles [data units] on `axes`; returns the collection (for colour bars)."""
-    diameters = 2 * np.broadcast_to(radii, (len(centres),))
-    collection = EllipseCollection(diameters, diameters, np.zeros(len(centres)), units="xy", offsets=centres,
-                                   offset_transform=axes.transData, linewidths=0)
-    if colors is None:
-        collection.set_facecolor("0.2")
-    else:
-        collection.set_array(np.asarray(colors))
-        collection.set_cmap(cmap)
-        if clim is not None:
-            collection.set_clim(*clim)
-    axes.add_collection(collection)
-    return collection
 
 
 def run_metadata(parameters: dict) -> dict:
@@ -114,43 +101,99 @@ def surface_density(positions_hill, masses, lattice: ShearLattice, cell: float, 
     return counts / (h_x * h_y), [-half_x, half_x, -half_y, half_y]
 
 
+def discs(axes, centres, radii, colors=None, cmap="viridis", norm=None):
+    """Particles as true-size circles [data units] on `axes`, in the given order (later ones on top); returns the
+    collection (for colour bars). colors: (N,) values mapped through cmap and norm (a Normalize; None: their range),
+    or None for dark grey."""
+    diameters = 2 * np.broadcast_to(radii, (len(centres),))
+    collection = EllipseCollection(diameters, diameters, np.zeros(len(centres)), units="xy", offsets=centres,
+                                   offset_transform=axes.transData, linewidths=0)
+    if colors is None:
+        collection.set_facecolor("0.2")
+    else:
+        collection.set_array(np.asarray(colors))
+        collection.set_cmap(cmap)
+        if norm is not None:
+            collection.set_norm(norm)
+    axes.add_collection(collection)
+    return collection
+
+
+def _ordered(order, positions_hill, radii, colors):
+    """Particles re-ordered for drawing (the last drawn shows on top)."""
+    radii = np.broadcast_to(radii, (len(positions_hill),))[order]
+    return positions_hill[order], radii, None if colors is None else np.asarray(colors)[order]
+
+
+def draw_overhead(ax, positions_hill, radii, box_edges, colors=None, cmap="viridis", norm=None):
+    """The patch seen from above on `ax`: x radial across, y orbital up [m], equal aspect, the highest particles
+    drawn last (as a viewer above the ring sees them); returns ax. radii (N,) or scalar [m]; box_edges (3, 3) Hill
+    lattice rows [m]; colors, cmap, norm as for discs."""
+    lattice = ShearLattice.from_edges(box_edges)
+    positions, radii, colors = _ordered(np.argsort(positions_hill[:, 2]), positions_hill, radii, colors)
+    discs(ax, positions[:, :2], radii, colors, cmap, norm)
+    ax.set(xlim=(-0.5 * lattice.length_radial, 0.5 * lattice.length_radial), xlabel="x (radial) [m]",
+           ylim=(-0.5 * lattice.length_azimuthal, 0.5 * lattice.length_azimuthal), ylabel="y (orbital) [m]",
+           aspect="equal")
+    return ax
+
+
+def draw_edge_on(ax, positions_hill, radii, box_edges, colors=None, cmap="viridis", norm=None, z_extent=None):
+    """The patch seen edge-on from -y on `ax`: x radial across, z up [m], equal aspect (the layer's true thickness
+    against the patch width), z from -z_extent to z_extent [m] (default: the highest particle's top), the nearest
+    particles drawn last; returns ax. Other arguments as draw_overhead."""
+    lattice = ShearLattice.from_edges(box_edges)
+    if z_extent is None:
+        z_extent = max(float(np.abs(positions_hill[:, 2]).max() + np.max(radii)), 1e-9)
+    positions, radii, colors = _ordered(np.argsort(-positions_hill[:, 1]), positions_hill, radii, colors)
+    discs(ax, positions[:, [0, 2]], radii, colors, cmap, norm)
+    ax.set(xlim=(-0.5 * lattice.length_radial, 0.5 * lattice.length_radial), xlabel="x (radial) [m]",
+           ylim=(-z_extent, z_extent), ylabel="z [m]", aspect="equal")
+    return ax
+
+
+def draw_surface_density(ax, positions_hill, radii, box_edges, masses=None):
+    """The surface density seen from above on `ax` (x radial across, y orbital up [m]): kg m-2 if masses (N,) [kg]
+    are given, else particles per m2, on cells of DENSITY_CELL_RADII largest radii smoothed over
+    DENSITY_SMOOTHING_CELLS cells (surface_density), grey levels; returns ax (its image: ax.images[0])."""
+    lattice = ShearLattice.from_edges(box_edges)
+    sigma, extent = surface_density(positions_hill, masses, lattice, smoothing=DENSITY_SMOOTHING_CELLS,
+                                    cell=max(DENSITY_CELL_RADII * float(np.max(radii)), lattice.length_radial / 128))
+    ax.imshow(sigma.T, origin="lower", extent=extent, cmap="Greys", aspect="equal", interpolation="bilinear")
+    ax.set(xlabel="x (radial) [m]", ylabel="y (orbital) [m]")
+    return ax
+
+
 def draw_snapshot(figure, positions_hill, radii, box_edges, colors=None, color_label=None, cmap="viridis",
                   title=None, *, velocities_hill=None, omega_orbit=None, masses=None, z_extent=None,
-                  clim=None) -> None:
-    """Draw the snapshot panels into an empty `figure` (see plot_snapshot for the arguments)."""
+                  clim=None):
+    """Draw the snapshot panels into an empty `figure` (a Figure or SubFigure); returns it. z_extent [m] and clim
+    (colour range) fix the scales (a movie keeps them over its frames); other arguments as plot_snapshot."""
     lattice = ShearLattice.from_edges(box_edges)
-    half_x, half_y = 0.5 * lattice.length_radial, 0.5 * lattice.length_azimuthal
-    radius_max = float(np.max(radii))
     if z_extent is None:
-        z_extent = max(float(np.abs(positions_hill[:, 2]).max() + radius_max), 1e-9)
+        z_extent = max(float(np.abs(positions_hill[:, 2]).max() + np.max(radii)), 1e-9)
     if colors is None and velocities_hill is not None and omega_orbit is not None:
         colors = 1e3 * peculiar_speed(positions_hill, velocities_hill, omega_orbit)
         color_label, cmap = "peculiar speed |v − v_shear| [mm s⁻¹]", "inferno"
     elif colors is None:
         colors, color_label, cmap = positions_hill[:, 2], "height z [m]", "coolwarm"
-    if clim is None:
-        clim = (np.percentile(colors, 1), np.percentile(colors, 99))
-    grid = figure.add_gridspec(2, 2, height_ratios=[2 * half_y / (2 * half_x) * 0.5 * FIGURE_WIDTH,
+    norm = Normalize(*(clim if clim is not None else np.percentile(colors, [1, 99])))
+    half_x, half_y = 0.5 * lattice.length_radial, 0.5 * lattice.length_azimuthal
+    grid = figure.add_gridspec(2, 2, height_ratios=[half_y / half_x * 0.5 * FIGURE_WIDTH,
                                                     max(MIN_EDGE_HEIGHT, FIGURE_WIDTH * z_extent / half_x)])
     top, density = figure.add_subplot(grid[0, 0]), figure.add_subplot(grid[0, 1])
     edge = figure.add_subplot(grid[1, :])
-    collection = discs(top, positions_hill[:, :2], radii, colors, cmap, clim)
-    top.set(xlim=(-half_x, half_x), ylim=(-half_y, half_y), aspect="equal", xlabel="x (radial) [m]",
-            ylabel="y (orbital) [m]", title="overhead")
-    figure.colorbar(collection, ax=top, label=color_label or "", shrink=0.8, location="bottom")
-    sigma, extent = surface_density(positions_hill, masses, lattice, smoothing=DENSITY_SMOOTHING_CELLS,
-                                    cell=max(DENSITY_CELL_RADII * radius_max, lattice.length_radial / 128))
-    image = density.imshow(sigma.T, origin="lower", extent=extent, cmap="Greys", aspect="equal",
-                           interpolation="bilinear")
-    density.set(xlabel="x (radial) [m]", ylabel="y (orbital) [m]",
-                title=f"surface density (smoothed over ~{DENSITY_CELL_RADII * DENSITY_SMOOTHING_CELLS:.1f} R)")
-    figure.colorbar(image, ax=density, shrink=0.8, location="bottom",
+    draw_overhead(top, positions_hill, radii, box_edges, colors, cmap, norm).set_title("overhead")
+    figure.colorbar(top.collections[0], ax=top, label=color_label or "", shrink=0.8, location="bottom")
+    draw_surface_density(density, positions_hill, radii, box_edges, masses).set_title(
+        f"surface density (smoothed over ~{DENSITY_CELL_RADII * DENSITY_SMOOTHING_CELLS:.1f} R)")
+    figure.colorbar(density.images[0], ax=density, shrink=0.8, location="bottom",
                     label="Σ [kg m⁻²]" if masses is not None else "particles per m²")
-    discs(edge, positions_hill[:, [0, 2]], radii, colors, cmap, clim)
-    edge.set(xlim=(-half_x, half_x), ylim=(-z_extent, z_extent), aspect="equal", xlabel="x (radial) [m]",
-             ylabel="z [m]", title="edge-on (equal aspect)")
+    draw_edge_on(edge, positions_hill, radii, box_edges, colors, cmap, norm, z_extent).set_title(
+        "edge-on (equal aspect)")
     if title:
         figure.suptitle(title, fontsize="medium")
+    return figure
 
 
 def figure_size(box_edges, z_extent: float) -> tuple[float, float]:
@@ -161,28 +204,44 @@ def figure_size(box_edges, z_extent: float) -> tuple[float, float]:
     return FIGURE_WIDTH, top + edge + 2.2  # titles, labels and colour bars
 
 
-def plot_snapshot(positions_hill, radii, box_edges, path, colors=None, color_label=None, cmap="viridis",
-                  title=None, *, velocities_hill=None, omega_orbit=None, masses=None, dpi=120):
-    """Snapshot of one frame (paper Fig. 3 style): overhead view, surface density, edge-on view, title line.
-
-    positions_hill (N, 3) [m]; radii (N,) or scalar [m]; box_edges (3, 3) Hill lattice rows [m]; path: PNG file.
-    Colour: per-particle `colors` with `color_label` and `cmap`; else the peculiar speed if velocities_hill
-    (N, 3) [m s-1] and omega_orbit [s-1] are given; else the height z. masses (N,) [kg] make the density panel
-    Sigma in kg m-2 (else particles per m2). title: the line above the panels (see snapshot_title).
-    """
-    z_extent = max(float(np.abs(positions_hill[:, 2]).max() + np.max(radii)), 1e-9)
-    figure = Figure(figsize=figure_size(box_edges, z_extent), layout="constrained")
-    draw_snapshot(figure, positions_hill, radii, box_edges, colors, color_label, cmap, title,
-                  velocities_hill=velocities_hill, omega_orbit=omega_orbit, masses=masses, z_extent=z_extent)
+def _save(figure, path, dpi):
     FigureCanvasAgg(figure)
     figure.savefig(path, dpi=dpi)
 
 
-def plot_trajectory_frame(trajectory, frame, path, **options) -> None:
-    """plot_snapshot of a Trajectory frame with everything the file knows: speed colours, masses, the title line
-    from /parameters (config_toml)."""
+def _snapshot_figure(positions_hill, radii, box_edges) -> Figure:
+    """An empty figure sized for the snapshot of these particles (figure_size)."""
+    z_extent = max(float(np.abs(positions_hill[:, 2]).max() + np.max(radii)), 1e-9)
+    return Figure(figsize=figure_size(box_edges, z_extent), layout="constrained")
+
+
+def plot_snapshot(positions_hill, radii, box_edges, path, colors=None, color_label=None, cmap="viridis",
+                  title=None, *, velocities_hill=None, omega_orbit=None, masses=None, dpi=120):
+    """Snapshot of one frame (paper Fig. 3 style) written to `path` (PNG): overhead view, surface density, edge-on
+    view, title line (draw_snapshot draws it into a given figure).
+
+    positions_hill (N, 3) [m]; radii (N,) or scalar [m]; box_edges (3, 3) Hill lattice rows [m].
+    Colour: per-particle `colors` with `color_label` and `cmap`; else the peculiar speed if velocities_hill
+    (N, 3) [m s-1] and omega_orbit [s-1] are given; else the height z. masses (N,) [kg] make the density panel
+    Sigma in kg m-2 (else particles per m2). title: the line above the panels (see snapshot_title).
+    """
+    figure = draw_snapshot(_snapshot_figure(positions_hill, radii, box_edges), positions_hill, radii, box_edges,
+                           colors, color_label, cmap, title, velocities_hill=velocities_hill,
+                           omega_orbit=omega_orbit, masses=masses)
+    _save(figure, path, dpi)
+
+
+def draw_trajectory_frame(figure, trajectory, frame, **options):
+    """draw_snapshot of a Trajectory frame into `figure` with everything the file knows: speed colours, masses, the
+    title line from /parameters (config_toml); returns the figure."""
     metadata = run_metadata({"omega_orbit": trajectory.omega_orbit, **trajectory.parameters})
-    plot_snapshot(frame.positions_hill, trajectory.radius, frame.box_edges_hill, path,
-                  title=snapshot_title(metadata, frame.time, trajectory.n_particles),
-                  velocities_hill=frame.velocities_hill, omega_orbit=trajectory.omega_orbit,
-                  masses=trajectory.mass if trajectory.has_mass else None, **options)
+    return draw_snapshot(figure, frame.positions_hill, trajectory.radius, frame.box_edges_hill,
+                         title=snapshot_title(metadata, frame.time, trajectory.n_particles),
+                         velocities_hill=frame.velocities_hill, omega_orbit=trajectory.omega_orbit,
+                         masses=trajectory.mass if trajectory.has_mass else None, **options)
+
+
+def plot_trajectory_frame(trajectory, frame, path, dpi=120, **options) -> None:
+    """draw_trajectory_frame written to `path` (PNG): the driver's snapshot.png."""
+    figure = _snapshot_figure(frame.positions_hill, trajectory.radius, frame.box_edges_hill)
+    _save(draw_trajectory_frame(figure, trajectory, frame, **options), path, dpi)
