@@ -71,6 +71,21 @@ def assert_figure_has_content(path, min_ink=0.005):
 
 
 @pytest.fixture
+def no_new_figures(monkeypatch):
+    """Call it, then draw: the test fails if the drawing made a Figure (it belongs on the caller's Axes)."""
+    from matplotlib.figure import Figure
+    made = []
+    original = Figure.__init__
+
+    def counting(self, *args, **kwargs):
+        made.append(self)
+        original(self, *args, **kwargs)
+
+    yield lambda: monkeypatch.setattr(Figure, "__init__", counting)
+    assert not made, f"{len(made)} figure(s) made by a function given its Axes"
+
+
+@pytest.fixture
 def figure_has_content():
     """The figure-content check, as a fixture for test modules that cannot import conftest."""
     return assert_figure_has_content

@@ -6,9 +6,11 @@ Per run, the equilibrium-averaged values of its analysis.json (written by ringlm
 missing, older than the trajectory, or made by other versions of the diagnostics) become one CSV row. With
 partial=True (`sweep report --partial`) runs still running, paused, killed or failed are reported too from the
 frames written so far (an interim report: column `state`, `orbits_done`); their analysis goes to
-CAMPAIGN_DIR/partial/<id>/, never into a run folder another process owns. Runs whose clump reaches the clump
-finder's branch limit (a quarter of the patch side: the structure spans the patch, the paper's red boxes) are
-flagged `spans_patch` and outlined red in the snapshot grid.
+CAMPAIGN_DIR/partial/<id>/, never into a run folder another process owns; column `orbits_asked` is the
+campaign's length, and a run short of it (not done) is framed red in the snapshot grids and marked red in the
+figures against cohesion (the paper's red boxes: stopped early). Runs whose clump reaches the clump finder's
+branch limit (a quarter of the patch side: the structure spans the patch) are flagged `spans_patch`. Every figure
+gives a run the same colour (report_figures.run_colors).
 
 Several campaigns report together into one directory (`sweep report A.toml B.toml --out DIR`): the runs of all of
 them, grouped by every physics key that differs between any two of them -- a softening-1 campaign reported with a
@@ -25,6 +27,7 @@ from pathlib import Path
 from ringlmp.campaign import report_figures as figures_of
 from ringlmp.campaign import store
 from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS, RunEvolution, run_evolution, write_evolution
+from ringlmp.campaign.report_snapshots import snapshot_grids
 from ringlmp.campaign.report_window import write_window
 from ringlmp.campaign.report_tables import write_report_tables
 from ringlmp.campaign.spec import Campaign, CampaignError
@@ -70,6 +73,7 @@ def row_for(run: store.RunState, analysis: dict) -> dict:
         "v_esc_over_omega_r": escape_speed(config) / (config.omega_orbit * config.reference_radius),
         "n_particles": config.n_particles, "patch_radial_m": lx, "patch_azimuthal_m": ly,
         "toomre_wavelength_m": config.toomre_wavelength, "orbits_done": run.orbits_done,
+        "orbits_asked": run.orbits_total,
         "equilibrated": analysis.get("equilibrium", {}).get("equilibrated"),
         "equilibrium_time_s": analysis.get("equilibrium", {}).get("time", {}).get("value")})
     if row["equilibrium_time_s"] is not None:
@@ -112,13 +116,6 @@ def _reportable(run: store.RunState, partial: bool) -> bool:
         return True
     return partial and run.state in PARTIAL_STATES and run.orbits_done > 0 and \
         (run.directory / "trajectory.h5").is_file()
-
-
-def _run_label(row: dict, keys: tuple[str, ...]) -> str:
-    """A run's short name in tables and legends: its id's first 6 digits and the values of the varied keys (c for
-    cohesion)."""
-    values = ", ".join(figures_of.label_text(key, row[key]) for key in keys)
-    return f"{row['id'][:6]} {values}".strip()
 
 
 def varied_keys(campaigns: list[Campaign]) -> tuple[str, ...]:
@@ -189,30 +186,34 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         writer.writerows(rows)
     figures = []
     if rows:
-        by_id = {run.statepoint.id: run for run, _ in done}
         groups = figures_of.group_columns(rows, keys)
+        ordered = figures_of.in_group_order(rows, groups)
+        style = {"colors": figures_of.run_colors(row["id"] for row in ordered),  # one colour per run everywhere
+                 "labels": {row["id"]: figures_of.run_label(row, keys) for row in rows}}
+        trajectories = {run.statepoint.id: run.directory / "trajectory.h5" for run, _ in done}
         figures.append(figures_of.versus_cohesion(
             rows, groups, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
                            ("clump_max_number_density_m2", "max number density [m$^{-2}$]"),
                            ("largest_aggregate_share", "largest aggregate: share of particles")],
-            out_dir / "fig5_clumps_vs_cohesion.png", "Fig. 5"))
+            out_dir / "fig5_clumps_vs_cohesion.png", "Fig. 5", colors=style["colors"]))
         figures.append(figures_of.versus_cohesion(
             rows, groups, [("tau_phys", "photometric optical depth tau_phys")],
-            out_dir / "fig6_tau_phys_vs_cohesion.png", "Fig. 6", tau_plateau=True))
-        figures.extend(figures_of.snapshot_grids(
-            rows, groups, {run.statepoint.id: analysis_directory(run, campaign) for run, campaign in done}, out_dir))
-        figures.append(figures_of.kinetic_energy_figure(rows, groups, by_id, out_dir / "fig8_kinetic_energy.png"))
-        figures.append(figures_of.speed_figure(rows, groups, by_id, out_dir / "fig10_speeds.png"))
+            out_dir / "fig6_tau_phys_vs_cohesion.png", "Fig. 6", tau_plateau=True, colors=style["colors"]))
+        figures.extend(snapshot_grids(rows, groups, trajectories, out_dir))
+        figures.append(figures_of.kinetic_energy_figure(rows, groups, trajectories,
+                                                        out_dir / "fig8_kinetic_energy.png", **style))
+        figures.append(figures_of.speed_figure(rows, groups, trajectories, out_dir / "fig10_speeds.png", **style))
         for key in groups[3:]:
             if all(isinstance(row[key], (int, float)) and row[key] > 0 for row in rows):
-                figures.append(figures_of.trend_figure(rows, groups, key, out_dir / f"trend_{key}.png"))
-        evolutions = [RunEvolution(_run_label(row, keys), {"id": row["id"], **{key: row[key] for key in keys}},
+                figures.append(figures_of.trend_figure(rows, groups, key, out_dir / f"trend_{key}.png",
+                                                       colors=style["colors"]))
+        evolutions = [RunEvolution(style["labels"][row["id"]], {"id": row["id"], **{key: row[key] for key in keys}},
                                    run_evolution(run.directory / "trajectory.h5"),
                                    run.statepoint.config.omega_orbit * run.statepoint.config.reference_radius)
                       for row, (run, _) in zip(rows, done)]
-        figures.append(write_evolution(evolutions, out_dir, times_orbits)["figure"])
+        figures.append(write_evolution(evolutions, out_dir, times_orbits, colors=style["colors"])["figure"])
         if window is not None:
-            figures.extend(write_window(evolutions, out_dir, window, keys)["figures"])
+            figures.extend(write_window(evolutions, out_dir, window, keys, colors=style["colors"])["figures"])
     tables = write_report_tables([(row, run.statepoint.config) for row, (run, _) in zip(rows, done)],
                                  out_dir / "report.md",
                                  f"Campaign {name}" + (" (interim: runs not done included)" if partial else ""))

@@ -26,8 +26,9 @@ from pathlib import Path
 from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from ringlmp.campaign.report_figures import legend_below, run_colors, save
 
 MAX_FRAMES = 60  # frames analysed per run (every k-th of its frames, the last always among them)
 DEFAULT_TIMES_ORBITS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0)  # equal_time.md rows, where runs have frames near them
@@ -124,8 +125,10 @@ def frame_spacing(rows: list[dict]) -> float:
     return float(np.median(np.diff(times))) if len(times) > 1 else 0.0
 
 
-def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAULT_TIMES_ORBITS) -> dict[str, Path]:
-    """evolution.csv, equal_time.md and evolution.png of the runs; times_orbits: the equal-time table's times."""
+def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAULT_TIMES_ORBITS,
+                    colors: dict | None = None) -> dict[str, Path]:
+    """evolution.csv, equal_time.md and evolution.png (draw_evolution, its legend below) of the runs; times_orbits:
+    the equal-time table's times; colors: run id -> colour (default report_figures.run_colors of the runs)."""
     from ringlmp.analysis.aggregates import MIN_MEMBERS
 
     paths = {"csv": out_dir / "evolution.csv", "table": out_dir / "equal_time.md", "figure": out_dir / "evolution.png"}
@@ -164,21 +167,30 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
                          f"{row['aggregates_count']:d}; {row['share_in_aggregates']:.2g} |")
         lines.append("")
     paths["table"].write_text("\n".join(lines))
-    figure = Figure(figsize=(7, 14), layout="constrained")
-    axes = figure.subplots(6, 1, sharex=True)
-    panels = (("wake_amplitude", "strongest wave: relative amplitude A", "linear"),
-              ("wake_pitch_deg", "strongest wave: pitch [deg, trailing > 0]", "linear"),
-              ("sigma_z_m_s", "sigma_z [m s$^{-1}$]", "log"),
-              ("kinetic_energy_j_kg", "kinetic energy per mass [J kg$^{-1}$]", "log"),
-              ("fraction_faster_5mm_s", "fraction faster than 5 mm s$^{-1}$", "linear"),
-              ("largest_aggregate_share", "largest aggregate: share of particles", "linear"))
-    for ax, (column, label, scale) in zip(axes, panels):
-        for run in runs:
-            ax.plot([r["orbits"] for r in run.rows], [r[column] for r in run.rows], marker=".", label=run.label)
-        ax.set(ylabel=label, yscale=scale)
+    figure = Figure(figsize=(7, 13), layout="constrained")
+    axes = figure.subplots(len(EVOLUTION_PANELS), 1, sharex=True)
+    draw_evolution(axes, runs, colors or run_colors(run.columns["id"] for run in runs))
     axes[0].set_title("evolution of each run (single frames)")
-    axes[0].legend(fontsize=6)
-    axes[-1].set_xlabel("time [orbits]")
-    FigureCanvasAgg(figure)
-    figure.savefig(paths["figure"], dpi=110)
+    legend_below(figure, axes)
+    save(figure, paths["figure"])
     return paths
+
+
+EVOLUTION_PANELS = (("wake_amplitude", "strongest wave:\nrelative amplitude A", "linear"),
+                    ("wake_pitch_deg", "strongest wave: pitch\n[deg, trailing > 0]", "linear"),
+                    ("sigma_z_m_s", "sigma_z [m s$^{-1}$]", "log"),
+                    ("kinetic_energy_j_kg", "kinetic energy\nper mass [J kg$^{-1}$]", "log"),
+                    ("fraction_faster_5mm_s", "fraction faster\nthan 5 mm s$^{-1}$", "linear"),
+                    ("largest_aggregate_share", "largest aggregate:\nshare of particles", "linear"))
+
+
+def draw_evolution(axes, runs: list[RunEvolution], colors: dict):
+    """EVOLUTION_PANELS against time [orbits] on `axes` (one per panel), each run a line of its colour (colors:
+    run id -> colour) labelled by its label; returns axes."""
+    for ax, (column, label, scale) in zip(axes, EVOLUTION_PANELS):
+        for run in runs:
+            ax.plot([r["orbits"] for r in run.rows], [r[column] for r in run.rows], marker=".",
+                    color=colors[run.columns["id"]], label=run.label, gid=run.columns["id"])
+        ax.set(ylabel=label, yscale=scale)
+    axes[-1].set_xlabel("time [orbits]")
+    return axes

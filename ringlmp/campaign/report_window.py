@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import NullFormatter
 
 from ringlmp.campaign.report_evolution import COLUMNS, RunEvolution, frame_spacing
-from ringlmp.campaign.report_figures import ENSEMBLE_KEYS, label_text, save, trend_means
+from ringlmp.campaign.report_figures import (ENSEMBLE_KEYS, GROUP_MARKERS, GROUP_STYLES, label_text, legend_below,
+                                            run_colors, save, ticks_at_values, trend_means)
 
 WINDOW_SLACK = 0.01  # frames this share of the run's frame spacing outside the window still belong to it
 QUANTITIES = tuple(c for c in COLUMNS if c not in ("orbits", "structure"))  # averaged single-frame columns
@@ -70,9 +70,10 @@ def _plus_minus(row: dict, column: str, scale: float = 1.0, digits: str = ".3g")
 
 
 def write_window(runs: list[RunEvolution], out_dir: Path, window: tuple[float, float],
-                 swept_keys: tuple[str, ...]) -> dict[str, Path | list[Path]]:
+                 swept_keys: tuple[str, ...], colors: dict | None = None) -> dict[str, Path | list[Path]]:
     """window.csv, window.md and the window figures (window_figure against each numeric swept key with more than
-    one value) of the runs over window = (start, stop) [orbits]; swept_keys: the report's varied keys."""
+    one value) of the runs over window = (start, stop) [orbits]; swept_keys: the report's varied keys; colors: run
+    id -> colour (default report_figures.run_colors of the runs)."""
     from ringlmp.analysis.aggregates import MIN_MEMBERS
 
     start, stop = window
@@ -107,38 +108,45 @@ def write_window(runs: list[RunEvolution], out_dir: Path, window: tuple[float, f
             continue
         line_keys = tuple(k for k in swept_keys if k != key and k not in ENSEMBLE_KEYS)
         paths["figures"].append(window_figure(rows, key, line_keys, out_dir / f"window_{key}.png",
-                                              f"means over {start:g}–{stop:g} orbits"))
+                                              f"means over {start:g}–{stop:g} orbits", colors))
     return paths
 
 
-def window_figure(rows: list[dict], x_key: str, line_keys: tuple[str, ...], path: Path, title: str) -> Path:
-    """The window means (PANELS) against x_key: each run a point with its standard deviation over the window's
-    frames as error bar (open: its frames do not cover the window), one line per value of line_keys through the
-    mean over seeds (ENSEMBLE_KEYS) at each x."""
+def draw_window(axes, rows: list[dict], x_key: str, line_keys: tuple[str, ...], colors: dict):
+    """The window means (PANELS) against x_key on `axes` (one per panel): each run a point of its colour (colors:
+    run id -> colour) with its standard deviation over the window's frames as error bar (open: its frames do not
+    cover the window), one grey line per value of line_keys through the mean over seeds (ENSEMBLE_KEYS) at each x;
+    returns axes."""
     lines: dict[tuple, list[dict]] = {}
     for row in rows:
         lines.setdefault(tuple(row.get(k) for k in line_keys), []).append(row)
-    figure = Figure(figsize=(6.5, 2.0 * len(PANELS)), layout="constrained")
-    axes = figure.subplots(len(PANELS), 1, sharex=True, squeeze=False)[:, 0]
     for ax, (column, label, scale) in zip(axes, PANELS):
         for index, (line_key, line) in enumerate(sorted(lines.items(), key=lambda item: str(item[0]))):
-            color = f"C{index % 10}"
             line = sorted(line, key=lambda r: r[x_key])
             for row in line:
-                error = row.get(column + "_err")
-                ax.errorbar(row[x_key], row[column], yerr=error if error is not None else None, fmt="o",
-                            color=color, mfc=color if row["covers_window"] else "none", capsize=3)
-            ax.plot(*trend_means(line, x_key, column), "-", color=color,
+                error, color = row.get(column + "_err"), colors[row["id"]]
+                ax.errorbar(row[x_key], row[column], yerr=error, fmt=GROUP_MARKERS[index % len(GROUP_MARKERS)],
+                            color=color, mfc=color if row["covers_window"] else "none", capsize=3, zorder=2,
+                            gid=row["id"])
+            style, marker = GROUP_STYLES[index % len(GROUP_STYLES)], GROUP_MARKERS[index % len(GROUP_MARKERS)]
+            ax.plot(*trend_means(line, x_key, column), style, color="0.45", lw=1, zorder=1)
+            ax.plot([], [], style, marker=marker, color="0.45", lw=1,  # the legend's entry
                     label=", ".join(label_text(k, v) for k, v in zip(line_keys, line_key)) or None)
         ax.set(ylabel=label, yscale=scale)
     if all(row[x_key] > 0 for row in rows):
-        at = sorted({row[x_key] for row in rows})
-        axes[-1].set_xscale("log")
-        axes[-1].set_xticks(at, [f"{x:g}" for x in at])
-        axes[-1].xaxis.set_minor_formatter(NullFormatter())
+        ticks_at_values(axes[-1], [row[x_key] for row in rows])
     axes[-1].set_xlabel(x_key)
+    return axes
+
+
+def window_figure(rows: list[dict], x_key: str, line_keys: tuple[str, ...], path: Path, title: str,
+                  colors: dict | None = None) -> Path:
+    """draw_window on a new figure with its legend below, written to `path`; colors default to run_colors of the
+    rows."""
+    figure = Figure(figsize=(6.5, 2.0 * len(PANELS) + 0.8), layout="constrained")
+    axes = figure.subplots(len(PANELS), 1, sharex=True, squeeze=False)[:, 0]
+    draw_window(axes, rows, x_key, line_keys, colors or run_colors(row["id"] for row in rows))
     axes[0].set_title(f"{title}\n(points: runs, error bars: spread over the frames,\nopen: frames do not cover the "
                       "window; lines: mean over seeds)", fontsize=8)
-    if any(line_keys):
-        axes[0].legend(fontsize=6)
+    legend_below(figure, axes)
     return save(figure, path)

@@ -23,20 +23,6 @@ TIMES = np.linspace(0.0, 2 * np.pi / OMEGA, 12)  # s: one orbit
 SERIES = np.linspace(1.0, 2.0, 12)
 
 
-@pytest.fixture
-def no_new_figures(monkeypatch):
-    """Fails a test whose drawing makes a Figure: the drawing belongs on the caller's Axes."""
-    made = []
-    original = Figure.__init__
-
-    def counting(self, *args, **kwargs):
-        made.append(self)
-        original(self, *args, **kwargs)
-
-    yield lambda: monkeypatch.setattr(Figure, "__init__", counting)
-    assert not made, f"{len(made)} figure(s) made by a function given its Axes"
-
-
 def _results_sizes():
     edges = np.array([0.5, 1.0, 2.0])
     return SimpleNamespace(edges=edges, dispersion=np.full((3, 2, 3), 1e-3), height=np.full((3, 2), 2.0))

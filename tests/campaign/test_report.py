@@ -7,6 +7,7 @@ import json
 import math
 
 import pytest
+from matplotlib.colors import to_hex
 
 from ringlmp.campaign import load_campaign, report, run_local
 from ringlmp.campaign.report import escape_speed
@@ -15,9 +16,35 @@ from ringlmp.campaign.report_tables import OVERVIEW_HEADER
 QUIET = dict(log=lambda *_: None)
 
 
-def test_report_summary_and_figures(tiny_campaign, figure_has_content):
+def _drawn_figures(monkeypatch) -> dict:
+    """Every figure a report writes, by file name (the save of each figure module recorded)."""
+    from ringlmp.campaign import report_evolution, report_figures, report_snapshots, report_window
+    drawn, original = {}, report_figures.save
+
+    def recording(figure, path, **options):
+        drawn[path.name] = figure
+        return original(figure, path, **options)
+
+    for module in (report_figures, report_evolution, report_snapshots, report_window):
+        monkeypatch.setattr(module, "save", recording)
+    return drawn
+
+
+def _run_colours(figure) -> dict[str, set]:
+    """The colours of the artists of each run (gid = its id) in a figure."""
+    colours: dict[str, set] = {}
+    for ax in figure.axes:
+        for artist in [*ax.lines, *ax.patches]:
+            if artist.get_gid():
+                colour = artist.get_color() if hasattr(artist, "get_color") else artist.get_edgecolor()
+                colours.setdefault(artist.get_gid(), set()).add(to_hex(colour))
+    return colours
+
+
+def test_report_summary_and_figures(tiny_campaign, figure_has_content, monkeypatch):
     campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.05, 2.0]\n"patch.tau_dyn" = [0.4, 0.5]'))
     assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)] == ["done"] * 4
+    drawn = _drawn_figures(monkeypatch)
     result = report(campaign, n_rays=20_000, **QUIET)
     with open(result["summary"]) as handle:
         rows = list(csv.DictReader(handle))
@@ -25,7 +52,7 @@ def test_report_summary_and_figures(tiny_campaign, figure_has_content):
     for column in ("id", "cohesion.strength", "patch.tau_dyn", "particles.density", "contact.restitution_n",
                    "clump_semi_major_axis_m", "clump_max_number_density_m2", "tau_phys", "sigma_x_m_s",
                    "sigma_z_m_s", "kinetic_energy_total_j_kg", "wake_wavelength_m", "wake_pitch_angle_deg",
-                   "spans_patch", "v_esc_over_omega_r"):
+                   "spans_patch", "v_esc_over_omega_r", "orbits_asked"):
         assert column in rows[0]
     for row, sp in zip(rows, campaign.statepoints):
         analysis = json.loads((campaign.run_directory(sp) / "analysis.json").read_text())
@@ -78,6 +105,14 @@ def test_report_summary_and_figures(tiny_campaign, figure_has_content):
     assert result["equal_time"].read_text().startswith("# Runs at equal times")
     for path in result["figures"]:
         figure_has_content(path)
+    colours = {}  # one colour per run in every line figure of the report
+    for name in ("fig5_clumps_vs_cohesion.png", "fig6_tau_phys_vs_cohesion.png", "fig8_kinetic_energy.png",
+                 "fig10_speeds.png", "evolution.png"):
+        in_figure = _run_colours(drawn[name])
+        assert set(in_figure) == {sp.id for sp in campaign.statepoints}, name
+        for run_id, seen in in_figure.items():
+            colours.setdefault(run_id, set()).update(seen)
+    assert all(len(seen) == 1 for seen in colours.values()) and len(set.union(*colours.values())) == 4
 
 
 def test_escape_speed_matches_design_note():
@@ -139,10 +174,21 @@ def test_group_columns_split_on_swept_keys_that_split_runs():
     assert group_columns(softened, ("cohesion.strength", "contact.softening"))[-1] == "contact.softening"
 
 
+def _grid_rows(rows, run_directories: dict, png) -> int:
+    """The rows of snapshot cells of the report's grid (one softening each), checked against the written PNG's
+    shape; run_directories: run id -> its folder."""
+    from matplotlib.image import imread
+    from ringlmp.campaign.report_snapshots import grid_cells, grid_layout
+    _, cells = grid_cells(rows, {row["id"]: run_directories[row["id"]] / "trajectory.h5" for row in rows})
+    layout = grid_layout(cells, ("patch.tau_dyn", "contact.softening"))
+    height, width = imread(png).shape[:2]
+    assert height / width == pytest.approx(layout.size()[1] / layout.size()[0], rel=0.01)
+    return layout.n_rows
+
+
 def test_softening_sweep_report_keeps_softenings_apart(tiny_campaign, figure_has_content):
     """Two softenings at each cohesion: two rows of snapshots (not one drawn over the other), a trend figure; with
     a window, every run averaged over it (the runs end before its end: flagged) and drawn against both keys."""
-    from matplotlib.image import imread
     campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.05, 2.0]\n'
                                            '"contact.softening" = [1.0, 2.0]'))
     assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)] == ["done"] * 4
@@ -150,8 +196,8 @@ def test_softening_sweep_report_keeps_softenings_apart(tiny_campaign, figure_has
     names = {path.name: path for path in result["figures"]}
     assert {"trend_contact.softening.png", "window_contact.softening.png", "window_cohesion.strength.png"} <= set(names)
     assert result["window"].read_text().count(" ⚠ |") == 4
-    grid = imread(names["snapshots_rho1000_eps0.8.png"])
-    assert grid.shape[0] / grid.shape[1] == pytest.approx((2 * 3.2 + 0.6) / 6.8, rel=0.05)  # one row: 3.8 / 6.8
+    runs = {row["id"]: campaign.runs_directory / row["id"] for row in result["rows"]}
+    assert _grid_rows(result["rows"], runs, names["snapshots_rho1000_eps0.8.png"]) == 2
     for path in result["figures"]:
         figure_has_content(path)
     assert {(row["cohesion.strength"], row["contact.softening"]) for row in result["rows"]} == \
@@ -162,7 +208,6 @@ def test_campaigns_reported_together_are_grouped_by_what_differs_between_them(ti
                                                                               figure_has_content):
     """A softening-1 campaign and a softening-2 one, reported together: the base softening splits them as if swept,
     evolution.csv names each run's softening, and a run two campaign files share is reported once."""
-    from matplotlib.image import imread
     sweep = '[sweep]\n"cohesion.strength" = [0.05, 2.0]'
     soft1 = tiny_campaign(sweep, name="soft1")
     soft2 = tiny_campaign(sweep, name="soft2", extra="[base.contact]\nsoftening = 2.0\n")
@@ -178,8 +223,9 @@ def test_campaigns_reported_together_are_grouped_by_what_differs_between_them(ti
         [(0.05, 1.0), (0.05, 2.0), (2.0, 1.0), (2.0, 2.0)]
     names = {path.name: path for path in result["figures"]}
     assert "trend_contact.softening.png" in names
-    grid = imread(names["snapshots_rho1000_eps0.8.png"])
-    assert grid.shape[0] / grid.shape[1] == pytest.approx((2 * 3.2 + 0.6) / 6.8, rel=0.05)  # a row per softening
+    runs = {row["id"]: directory for campaign in campaigns[:2] for row in result["rows"]
+            if (directory := campaign.runs_directory / row["id"]).is_dir()}
+    assert _grid_rows(result["rows"], runs, names["snapshots_rho1000_eps0.8.png"]) == 2  # a row per softening
     for path in result["figures"]:
         figure_has_content(path)
     with open(tmp_path / "together" / "evolution.csv") as handle:
@@ -191,7 +237,7 @@ def test_campaigns_reported_together_are_grouped_by_what_differs_between_them(ti
 
 def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
     """patch.size_lambda zipped with tau_dyn is a list per run: hashable in groups, printed as 2x2."""
-    from ringlmp.campaign.report_figures import _groups, _label, group_columns
+    from ringlmp.campaign.report_figures import _group_labels, _groups, group_columns
     rows = [{"patch.tau_dyn": tau, "particles.density": 1000.0, "contact.restitution_n": 0.8,
              "patch.size_lambda": size, "cohesion.strength": c, "cohesion_paper_equivalent_pa": c}
             for tau, size in ((0.8, [2.0, 2.0]), (1.8, [1.5, 1.5])) for c in (1.11, 2.05)]
@@ -201,7 +247,7 @@ def test_a_swept_list_such_as_the_patch_size_groups_and_labels():
     assert columns[-1] == "patch.size_lambda"
     groups = _groups(rows, columns)
     assert len(groups) == 3 and all(len(group) == 2 for group in groups.values())
-    assert "size_lambda=3x3" in _label((0.8, 1000.0, 0.8, (3.0, 3.0)), columns)
+    assert _group_labels(groups, columns)[(0.8, 1000.0, 0.8, (3.0, 3.0))] == "tau=0.8, size_lambda=3x3"
 
 
 def test_a_swept_list_of_names_labels_with_plus():
@@ -215,7 +261,7 @@ def test_a_swept_list_of_names_labels_with_plus():
 def test_trend_figure_pools_seeds_into_one_line(tmp_path, figure_has_content):
     """Two seeds at softening 4 are two points of one line whose value there is their mean."""
     from ringlmp.campaign import report_figures
-    rows = [{"patch.tau_dyn": 1.4, "particles.density": 1000.0, "contact.restitution_n": 0.8,
+    rows = [{"id": f"run{s:g}{seed}", "patch.tau_dyn": 1.4, "particles.density": 1000.0, "contact.restitution_n": 0.8,
              "contact.softening": s, "patch.seed": seed, "cohesion.strength": 2.05, "wake_amplitude": a,
              "wake_amplitude_err": 0.05} for s, seed, a in ((2.0, 1, 0.4), (4.0, 1, 0.2), (4.0, 2, 0.3))]
     columns = report_figures.group_columns(rows, ("cohesion.strength", "contact.softening", "patch.seed"))
