@@ -24,6 +24,10 @@ from ringlmp.physics.lattice import ShearLattice
 
 FIGURE_WIDTH = 11.0  # inches
 MIN_EDGE_HEIGHT = 0.7  # inches: the edge-on panel of a very thin layer stays readable
+LABELS_BESIDE = 1.0  # inches beside a panel for its y tick labels and label
+OVERHEAD_BELOW = 1.4  # inches above and below an overhead panel: its title, x labels, colour bar and its label
+EDGE_BELOW = 0.8  # inches above and below the edge-on panel: its title and x labels
+TITLE_HEIGHT = 0.4  # inches: the title line
 DENSITY_CELL_RADII = 3.0  # surface-density cells of ~3 radii (~3 particles each at tau ~ 1) ...
 DENSITY_SMOOTHING_CELLS = 1.5  # ... smoothed by a Gaussian of 1.5 cells: ~5 radii, Poisson noise ~20 %
 
@@ -178,9 +182,7 @@ def draw_snapshot(figure, positions_hill, radii, box_edges, colors=None, color_l
     elif colors is None:
         colors, color_label, cmap = positions_hill[:, 2], "height z [m]", "coolwarm"
     norm = Normalize(*(clim if clim is not None else np.percentile(colors, [1, 99])))
-    half_x, half_y = 0.5 * lattice.length_radial, 0.5 * lattice.length_azimuthal
-    grid = figure.add_gridspec(2, 2, height_ratios=[half_y / half_x * 0.5 * FIGURE_WIDTH,
-                                                    max(MIN_EDGE_HEIGHT, FIGURE_WIDTH * z_extent / half_x)])
+    grid = figure.add_gridspec(2, 2, height_ratios=_row_heights(lattice, z_extent))
     top, density = figure.add_subplot(grid[0, 0]), figure.add_subplot(grid[0, 1])
     edge = figure.add_subplot(grid[1, :])
     draw_overhead(top, positions_hill, radii, box_edges, colors, cmap, norm).set_title("overhead")
@@ -196,12 +198,18 @@ def draw_snapshot(figure, positions_hill, radii, box_edges, colors=None, color_l
     return figure
 
 
+def _row_heights(lattice: ShearLattice, z_extent: float) -> tuple[float, float]:
+    """Inches of the snapshot's two rows at FIGURE_WIDTH: the overhead panels (each half the width, at the patch's
+    aspect) with their titles, labels and colour bars, and the equal-aspect edge-on panel (z in +-z_extent [m])."""
+    overhead = (0.5 * FIGURE_WIDTH - LABELS_BESIDE) * lattice.length_azimuthal / lattice.length_radial
+    edge = max(MIN_EDGE_HEIGHT, (FIGURE_WIDTH - LABELS_BESIDE) * 2 * z_extent / lattice.length_radial)
+    return overhead + OVERHEAD_BELOW, edge + EDGE_BELOW
+
+
 def figure_size(box_edges, z_extent: float) -> tuple[float, float]:
-    """Inches (width, height) of a snapshot figure for a patch: the overhead panels' aspect and the edge-on strip."""
-    lattice = ShearLattice.from_edges(box_edges)
-    top = 0.5 * FIGURE_WIDTH * lattice.length_azimuthal / lattice.length_radial
-    edge = max(MIN_EDGE_HEIGHT, FIGURE_WIDTH * 2 * z_extent / lattice.length_radial)
-    return FIGURE_WIDTH, top + edge + 2.2  # titles, labels and colour bars
+    """Inches (width, height) of a snapshot figure for a patch whose particles reach z_extent [m] (_row_heights and
+    the title line)."""
+    return FIGURE_WIDTH, sum(_row_heights(ShearLattice.from_edges(box_edges), z_extent)) + TITLE_HEIGHT
 
 
 def _save(figure, path, dpi):

@@ -204,11 +204,11 @@ def versus_cohesion(rows, columns, panels, path, title, tau_plateau=False, color
     return save(figure, path)
 
 
-TREND_PANELS = (("wake_amplitude", "wake_amplitude_err", "strongest wave: relative amplitude A"),
-                ("kinetic_energy_total_j_kg", "kinetic_energy_total_err_j_kg", "kinetic energy per mass [J kg$^{-1}$]"),
+TREND_PANELS = (("wake_amplitude", "wake_amplitude_err", "strongest wave:\nrelative amplitude A"),
+                ("kinetic_energy_total_j_kg", "kinetic_energy_total_err_j_kg", "kinetic energy\nper mass [J kg$^{-1}$]"),
                 ("sigma_z_m_s", "sigma_z_err_m_s", "sigma_z [m s$^{-1}$]"),
                 ("tau_phys", "tau_phys_err", "tau_phys"),
-                ("clump_semi_major_axis_m", "clump_semi_major_axis_err_m", "clump semi-major axis [m]"))
+                ("clump_semi_major_axis_m", "clump_semi_major_axis_err_m", "clump semi-major\naxis [m]"))
 
 
 ENSEMBLE_KEYS = ("patch.seed",)  # pooled in trend figures: realisations of one statepoint, not a trend
@@ -243,6 +243,7 @@ def draw_trend(axes, rows, columns, key, colors):
     for ax, (column, err_column, label) in zip(axes, TREND_PANELS):
         draw_runs_against(ax, labelled, key, column, colors, err_column, mean_line=trend_means)
         ax.set(ylabel=label)
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
         ticks_at_values(ax, [r[key] for r in rows])
     axes[-1].set_xlabel(key + " (points: runs; lines: mean over seeds)")
     return axes
