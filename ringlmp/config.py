@@ -34,6 +34,10 @@ PKDGRAV_PARTS = ("sliding", "tangential_damping", "rolling_limit", "twisting_lim
                  "history_transfer")
 KERNEL_RULE_PARTS = ("sliding", "limit_springs", "history_transfer")  # rules of pair ring/contact, not numbers
 CONTACT_KERNELS = ("auto", "fused", "granular")  # the same forces (ring/contact = granular + cohesion/bridge)
+# run.launcher's named launchers (the mpich wheel's mpiexec: ranks on this machine; Slurm's srun: any nodes of the
+# job); any other value is a site's launcher command, to which ringlmp appends -n RANKS (ringlmp.launcher)
+LAUNCHERS = ("mpiexec", "srun")
+_LAUNCHER_WORD = re.compile(r"^[A-Za-z0-9_./+@:=,%-]+$")
 PACKING_LIMIT_TAU = 10.0  # largest dynamical optical depth accepted (a multi-layer, very dense ring)
 MAX_INITIAL_FILLING = 0.3  # largest volume fraction of the initial layer the jittered-lattice placement fills
 VELOCITY_DISTRIBUTIONS = ("gaussian", "uniform")  # a fresh start's velocity about the shear, per Hill axis
@@ -95,6 +99,18 @@ def _integer(where: str, value: Any, low: int, high: int | None = None) -> int:
 def _choice(where: str, value: Any, choices: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in choices:
         raise ConfigError(f"{where} = {value!r}: must be one of {', '.join(repr(c) for c in choices)}")
+    return value
+
+
+def _launcher(where: str, value: Any) -> str:
+    """A named launcher (LAUNCHERS) or a site's launcher command of plain words (it is run without a shell)."""
+    if value in LAUNCHERS:
+        return value
+    words = value.split() if isinstance(value, str) else []
+    if not words or not all(_LAUNCHER_WORD.match(word) for word in words):
+        raise ConfigError(f"{where} = {value!r}: must be 'mpiexec' (the mpich wheel's, ranks on this machine), 'srun' "
+                          "(Slurm's, ranks on the job's nodes) or a site's MPI launcher command of plain words, e.g. "
+                          "'/opt/mpich/bin/mpiexec -bind-to core' (ringlmp appends -n RANKS)")
     return value
 
 
@@ -332,6 +348,7 @@ class Run:
     output_interval: int | float = 0.05  # steps (int) or orbits (float, from "X orbits")
     checkpoint_interval: int | float = 0.25  # steps (int) or orbits (float)
     ranks: int = 1
+    launcher: str = "mpiexec"  # starts the ranks of a run with ranks > 1: "mpiexec", "srun" or a site command
     contact_kernel: str = "auto"  # "fused" (pair ring/contact), "granular" (granular + cohesion/bridge), "auto"
     viscosity: bool = True  # interval-averaged pressure tensor parts and viscosities in every frame (fix ring/stress)
     # orbits after the kinetic energy's detected equilibrium start at which the run ends early; false: run.orbits
@@ -347,6 +364,7 @@ class Run:
             else:
                 object.__setattr__(self, name, _interval(f"run.{name}", value))
         _integer("run.ranks", self.ranks, 1, 1024)
+        _launcher("run.launcher", self.launcher)
         _choice("run.contact_kernel", self.contact_kernel, CONTACT_KERNELS)
         if not isinstance(self.viscosity, bool):
             raise ConfigError(f"run.viscosity = {self.viscosity!r}: must be true or false")

@@ -192,10 +192,10 @@ def clear_run_files(out_dir: Path) -> None:
         (out_dir / name).unlink(missing_ok=True)
 
 
-# what a resume may change: run control, the contact kernel (the same forces; its history carries over), the
-# viscosity measurement (it changes no force) and the early stop at equilibrium
-RUN_CONTROL_FIELDS = ("orbits", "output_interval", "checkpoint_interval", "ranks", "contact_kernel", "viscosity",
-                      "stop_after_equilibrium")
+# what a resume may change: run control (the ranks and their launcher too), the contact kernel (the same forces;
+# its history carries over), the viscosity measurement (it changes no force) and the early stop at equilibrium
+RUN_CONTROL_FIELDS = ("orbits", "output_interval", "checkpoint_interval", "ranks", "launcher", "contact_kernel",
+                      "viscosity", "stop_after_equilibrium")
 PHYSICS_CHANGE_HINT = "a resume continues the same physics; start a new run folder for new physics"
 
 

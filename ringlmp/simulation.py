@@ -30,6 +30,7 @@ from ringlmp.initial_state import initial_particles
 from ringlmp.memory import memory_problem
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
+from ringlmp.launcher import launch_command, ranks_on_this_node
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import (hill_box_edges, lammps_to_hill, lammps_to_hill_images, lattice_steps,
                                   nearest_image_counts, wrap_into_patch)
@@ -136,7 +137,7 @@ class Simulation:
             self._given_start = start or FRESH_START
             return
         if not resume and config is not None:  # before the lock would make the folder
-            problem = memory_problem(config.n_particles, config.run.ranks)
+            problem = memory_problem(config.n_particles, ranks_on_this_node(config.run.launcher, config.run.ranks))
             if problem is not None:
                 raise ConfigError(f"patch: {problem}; make the patch smaller (patch.size_lambda, patch.size_m) or "
                                   "run on a machine with more memory")
@@ -183,7 +184,7 @@ class Simulation:
 
     def request_stop(self, reason: str) -> None:
         """Stop after the current chunk (frame, checkpoint and status written), raising Stopped; safe to call from
-        a signal handler. A multi-rank run passes the request on to mpiexec as SIGTERM."""
+        a signal handler. A multi-rank run passes the request on to its launcher (mpiexec, srun) as SIGTERM."""
         self._stop_reason = reason
         if self._mpiexec is not None and self._mpiexec.poll() is None:
             self._mpiexec.terminate()
@@ -222,6 +223,11 @@ class Simulation:
         from ringlmp.lammps_runtime import new_lammps
         self.lmp = new_lammps(["-log", "none", "-screen", "none"], required_styles=self._required_styles())
         self.rank = self.lmp.extract_setting("world_rank")
+        world = self.lmp.extract_setting("world_size")
+        if self.worker and world != self.config.run.ranks:  # e.g. srun without PMI: ranks that each write alone
+            raise SimulationError(f"run.launcher = {self.config.run.launcher!r} started ranks that are not one MPI job "
+                                  f"of run.ranks = {self.config.run.ranks} (this one is in a job of {world}); with a "
+                                  "site's srun, pass --mpi=pmi2")
         self._execute(f'log "{self.out_dir / LOG_NAME}"' + (" append" if restart_file else ""))
         self._execute(deck.render_deck(self.plan, standalone=False, restart_file=restart_file,
                                        directory=self.out_dir))
@@ -680,19 +686,19 @@ class Simulation:
                 pass
 
     def _run_under_mpiexec(self, target_step: int) -> "Simulation":
-        from ringlmp.lammps_runtime import mpiexec
         if self.rank == 0 and not (self.out_dir / STATUS_NAME).is_file() and newest_checkpoint(self.out_dir) is None:
             self.render()
         plan_file = self.out_dir / PLAN_NAME
         plan_file.write_bytes(pickle.dumps(self.plan))
         start = self._resume_point() if self.resume else FRESH_START
         env = dict(os.environ, **{WORKER_ENV: "1", PARENT_ENV: str(os.getpid()), PARENT_HOST_ENV: socket.gethostname()})
-        command = [str(mpiexec()), "-n", str(self.config.run.ranks), sys.executable, "-m", "ringlmp.mpi_worker",
-                   str(self.out_dir), str(plan_file), str(target_step), *start.worker_arguments()]
+        command = launch_command(self.config.run.launcher, self.config.run.ranks) + [
+            sys.executable, "-m", "ringlmp.mpi_worker", str(self.out_dir), str(plan_file), str(target_step),
+            *start.worker_arguments()]
         if not self.show_progress:
             command.append("--quiet")
         try:
-            # mpiexec inherits the folder lock's descriptor: a flock lasts while any holder keeps it open, so the
+            # the launcher inherits the folder lock's descriptor: a flock lasts while any holder keeps it open, so the
             # folder stays locked until the workers are gone, even if this process is SIGKILLed
             self._mpiexec = subprocess.Popen(command, env=env, pass_fds=(self._lock.fileno(),))
             returncode = self._mpiexec.wait()

@@ -32,12 +32,13 @@ def parse_set(text: str) -> tuple[str, str, object]:
 
 def _overrides(args) -> dict[str, dict]:
     """The config fields the command line sets, by section: --set SECTION.FIELD=VALUE, then the shorthands
-    --orbits (run.orbits, the run's total length), --ranks (run.ranks), --stop-after-equilibrium."""
+    --orbits (run.orbits, the run's total length), --ranks (run.ranks), --launcher (run.launcher),
+    --stop-after-equilibrium."""
     sections: dict[str, dict] = {}
     for section, field, value in getattr(args, "set", None) or ():
         sections.setdefault(section, {})[field] = value
     run = sections.setdefault("run", {})
-    for name in ("orbits", "ranks", "stop_after_equilibrium"):
+    for name in ("orbits", "ranks", "launcher", "stop_after_equilibrium"):
         if getattr(args, name, None) is not None:
             run[name] = getattr(args, name)
     return {section: fields for section, fields in sections.items() if fields}
@@ -171,6 +172,8 @@ def _configure_run(parser) -> None:
     parser.add_argument("--more-orbits", type=float, metavar="N",
                         help="with --resume: run N orbits more than the run has done")
     parser.add_argument("--ranks", type=int, help="MPI ranks of the run, run.ranks")
+    parser.add_argument("--launcher", metavar="LAUNCHER", help="what starts the ranks, run.launcher: mpiexec (the "
+                        "mpich wheel's, this machine), srun (Slurm's, the job's nodes) or a site's command")
     add_set_option(parser)
     parser.add_argument("--stop-after-equilibrium", type=_orbits_or_false, metavar="ORBITS",
                         help="override run.stop_after_equilibrium: end the run this many orbits after its kinetic "

@@ -84,3 +84,6 @@ def test_set_and_ranks_override_the_config(tmp_path):
     assert malformed.returncode == 2 and "SECTION.FIELD=VALUE" in malformed.stderr
     ranks = cli("run", str(config_path), "--out", str(tmp_path / "h"), "--ranks", "0")
     assert ranks.returncode != 0 and "run.ranks" in ranks.stderr
+    launcher = cli("run", str(config_path), "--out", str(tmp_path / "i"), "--launcher", "srun;reboot")
+    assert launcher.returncode == 2 and "run.launcher = 'srun;reboot'" in launcher.stderr
+    assert not (tmp_path / "i").exists()
