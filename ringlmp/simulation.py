@@ -596,7 +596,8 @@ class Simulation:
                     raise SimulationError(f"blow-up in {self.out_dir} at step {step} "
                                           f"({steps.orbits(step):.4g} orbits): {err}; {kept}") from None
             equilibrated = self._equilibrium_stop is not None
-            at_checkpoint = step % ckpt_every == 0 or step == target_step or equilibrated
+            stopping = self._stop_reason is not None  # SIGTERM, a walltime warning: keep this chunk's work too
+            at_checkpoint = step % ckpt_every == 0 or step == target_step or equilibrated or stopping
             if at_checkpoint:
                 if step % ckpt_every != 0:  # the segment's end: the deck's `restart` did not write this one
                     self._execute(f'write_restart "{self.out_dir / deck.checkpoint_name(step, partial=True)}"')

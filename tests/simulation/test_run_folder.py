@@ -278,6 +278,7 @@ def test_request_stop_ends_the_run_after_its_chunk_with_everything_written(tmp_p
     assert status["state"] == "killed" and status["error"] == "asked to stop"
     assert 0 < step < config.n_contact_steps and status["step"] == step
     assert steps_of(tmp_path / "s" / "trajectory.h5")[-1] == step  # the chunk's frame is there
+    assert status["checkpoint_step"] == step and (tmp_path / "s" / status["checkpoint"]).is_file()  # and its work
 
 
 def test_a_closed_simulation_refuses_to_run_and_changes_nothing(tmp_path):
