@@ -20,18 +20,23 @@ class LauncherNotFound(RuntimeError):
     """run.launcher names a program that is not on this machine."""
 
 
-def launch_command(launcher: str, ranks: int) -> list[str]:
-    """The words that start `ranks` ranks of one MPI job with run.launcher `launcher` (the worker command follows);
-    LauncherNotFound if its program is not on PATH."""
+def launch_words(launcher: str, ranks: int) -> list[str]:
+    """The words that start `ranks` ranks of one MPI job with run.launcher `launcher` (the worker command follows),
+    as a job script shows them: a site's program is not looked up (its module may be loaded only in the job)."""
     if launcher == "mpiexec":
         from ringlmp.lammps_runtime import mpiexec
         return [str(mpiexec()), "-n", str(ranks)]
-    words = list(SRUN) if launcher == "srun" else launcher.split()
+    return (list(SRUN) if launcher == "srun" else launcher.split()) + ["-n", str(ranks)]
+
+
+def launch_command(launcher: str, ranks: int) -> list[str]:
+    """launch_words, with its program found on this machine's PATH (else LauncherNotFound)."""
+    words = launch_words(launcher, ranks)
     if shutil.which(words[0]) is None:
         raise LauncherNotFound(f"run.launcher = {launcher!r}: {words[0]} not found on this machine (PATH="
                                f"{os.environ.get('PATH', '')}); load the site's MPI module or name the launcher by "
                                "its path")
-    return words + ["-n", str(ranks)]
+    return words
 
 
 def ranks_on_this_node(launcher: str, ranks: int) -> int:

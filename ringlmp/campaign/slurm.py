@@ -3,13 +3,22 @@
 `submit` writes CAMPAIGN_DIR/slurm/manifest-K.json (task index -> run directory) and array-K.sh (rendered from
 templates/slurm/array.sh.j2, which extends base.sh.j2) for the runs still to do, then `sbatch --parsable`s it
 unless dry_run. Each task (ringlmp.campaign.task) decides from the run's own files whether to start, resume or skip,
-so a requeued or resubmitted task is safe. Status comes from `squeue` (queued/running tasks) and, where accounting
-is enabled, `sacct`; otherwise from each run's status.json.
+so a requeued or resubmitted task is safe. Each run's job has slurm.nodes x slurm.ranks_per_node = run.ranks ranks,
+started by run.launcher. With slurm.requeue (the default) Slurm warns the task slurm.walltime_warning seconds before
+the walltime (SIGUSR1); the task stops its run at a checkpoint and submits its own index of the array script again
+(`resubmit_task`, ringlmp.campaign.task). A new job, not `scontrol requeue`: a requeued job keeps its id, so its
+first srun step has the same PMI name as the killed one ("JOBID.0"), from which mpich names its node's shared memory
+(/dev/shm/mpich_shm_<hash of the name>_<node>); the killed step's segment is still there and the new ranks fail
+in MPI_Init (found on this project's single-node Slurm).
+Status comes from `squeue` (queued/running tasks) and, where accounting is enabled, `sacct`; otherwise from each
+run's status.json.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import fcntl
+import os
 import shlex
 import shutil
 import subprocess
@@ -20,7 +29,9 @@ from pathlib import Path
 import jinja2
 
 from ringlmp.campaign import store
-from ringlmp.campaign.spec import PLAIN_TOKEN, Campaign, CampaignError
+from ringlmp.campaign.spec import (DEFAULT_WALLTIME, PLAIN_TOKEN, Campaign, CampaignError, job_layout,
+                                   walltime_seconds, walltime_warning)
+from ringlmp.launcher import launch_words
 
 ARRAY_TEMPLATE = "array.sh.j2"
 SLURM_DIR = "slurm"
@@ -53,9 +64,15 @@ def render_array_script(campaign: Campaign, manifest: Path, n_tasks: int, python
     if not PLAIN_TOKEN.match(str(log_dir)):
         raise CampaignError(f"campaign directory {campaign.directory}: Slurm #SBATCH lines need a path of plain "
                             "characters (no spaces)")
+    ranks, launcher = campaign.max_ranks, campaign.launcher
+    walltime = settings.get("walltime", DEFAULT_WALLTIME)
+    nodes, ranks_per_node = job_layout(settings, ranks, launcher)
     return _environment().get_template(ARRAY_TEMPLATE).render(
         job_name=settings.get("job_name", f"ringlmp-{campaign.name}"[:64].replace(" ", "_")),
-        cpus_per_task=campaign.max_ranks, walltime=settings.get("walltime", "01:00:00"),
+        ranks=ranks, forked=launcher == "mpiexec" or ranks == 1, nodes=nodes, ranks_per_node=ranks_per_node,
+        launcher=launcher, launch_words=launch_words(launcher, ranks),
+        requeue=settings.get("requeue", True) and walltime_seconds(walltime) > 0,
+        walltime_warning=walltime_warning(settings), walltime=walltime,
         partition=settings.get("partition"), account=settings.get("account"), qos=settings.get("qos"),
         mem=settings.get("mem"), extra_directives=settings.get("extra_directives", []),
         setup=settings.get("setup", []), max_parallel=settings.get("max_parallel"), n_tasks=n_tasks,
@@ -65,6 +82,35 @@ def render_array_script(campaign: Campaign, manifest: Path, n_tasks: int, python
 def _jobs(campaign: Campaign) -> list[dict]:
     data = store.read_json(campaign.directory / SLURM_DIR / JOBS_NAME)
     return data.get("jobs", [])
+
+
+def _sbatch(script: Path, *options: str) -> str:
+    """`sbatch --parsable [options] script` from the script's folder; the job id (CampaignError if refused)."""
+    if shutil.which("sbatch") is None:
+        raise CampaignError("sbatch not found: is Slurm installed? (use --dry-run to only write the script)")
+    result = subprocess.run(["sbatch", "--parsable", *options, str(script)], capture_output=True, text=True,
+                            timeout=60, cwd=script.parent)
+    if result.returncode != 0:
+        raise CampaignError(f"sbatch failed (exit code {result.returncode}): {result.stderr.strip()}")
+    return result.stdout.strip().split(";")[0]
+
+
+def _record_job(slurm_dir: Path, job: dict) -> None:
+    """Add a submitted job to jobs.json, under a lock: the tasks of an array resubmit themselves at once."""
+    with open(slurm_dir / f".{JOBS_NAME}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        jobs = store.read_json(slurm_dir / JOBS_NAME).get("jobs", [])
+        store.write_json_atomic(slurm_dir / JOBS_NAME, {"jobs": jobs + [job]})
+
+
+def resubmit_task(manifest: Path, index: int) -> str:
+    """Submit task `index` of the array script written with `manifest` again, alone, as a new job (squeue then
+    shows it as NEWID_index, which jobs.json maps to the manifest's run); returns the new job id."""
+    script = manifest.with_name(manifest.name.replace("manifest-", "array-")).with_suffix(".sh")
+    job_id = _sbatch(script, f"--array={index}")
+    _record_job(manifest.parent, {"job_id": job_id, "manifest": str(manifest), "script": str(script), "n_tasks": 1,
+                                  "submitted": time.time(), "resubmits": os.environ.get("SLURM_JOB_ID")})
+    return job_id
 
 
 def squeue_tasks(campaign: Campaign) -> dict[str, str] | None:
@@ -139,16 +185,9 @@ def submit(campaign: Campaign, dry_run: bool = False, retry_failed: bool = False
     if dry_run:
         log(f"ringlmp sweep: dry run, wrote {script} ({len(todo)} tasks) and {manifest}; submit with: sbatch {script}")
         return {"script": script, "manifest": manifest, "n_tasks": len(todo), "job_id": None}
-    if shutil.which("sbatch") is None:
-        raise CampaignError("sbatch not found: is Slurm installed? (use --dry-run to only write the script)")
-    result = subprocess.run(["sbatch", "--parsable", str(script)], capture_output=True, text=True, timeout=60,
-                            cwd=slurm_dir)
-    if result.returncode != 0:
-        raise CampaignError(f"sbatch failed (exit code {result.returncode}): {result.stderr.strip()}")
-    job_id = result.stdout.strip().split(";")[0]
-    jobs = _jobs(campaign) + [{"job_id": job_id, "manifest": str(manifest), "script": str(script),
-                               "n_tasks": len(todo), "submitted": time.time()}]
-    store.write_json_atomic(slurm_dir / JOBS_NAME, {"jobs": jobs})
+    job_id = _sbatch(script)
+    _record_job(slurm_dir, {"job_id": job_id, "manifest": str(manifest), "script": str(script),
+                            "n_tasks": len(todo), "submitted": time.time()})
     log(f"ringlmp sweep: submitted job array {job_id} ({len(todo)} tasks): {script}")
     return {"script": script, "manifest": manifest, "n_tasks": len(todo), "job_id": job_id}
 

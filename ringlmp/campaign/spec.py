@@ -20,6 +20,7 @@ A campaign file (TOML)::
     [slurm]                      # only for --executor slurm
     partition = "debug"
     walltime = "02:00:00"
+    nodes = 4                    # per run; run.ranks = nodes x ranks_per_node, started by run.launcher = "srun"
 
 A statepoint is the physics of one run and its id a hash of the whole of it (ringlmp.statepoint), so the same
 physics always maps to the same run directory whatever order or spelling the campaign file used.
@@ -32,6 +33,7 @@ it is.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from dataclasses import dataclass, field
@@ -47,7 +49,13 @@ CAMPAIGN_KEYS = ("campaign", "base", "sweep", "slurm")
 
 
 SLURM_KEYS = {"partition": str, "account": str, "qos": str, "walltime": str, "mem": str, "max_parallel": int,
-              "job_name": str, "extra_directives": list, "setup": list}
+              "job_name": str, "extra_directives": list, "setup": list, "nodes": int, "ranks_per_node": int,
+              "requeue": bool, "walltime_warning": int}
+DEFAULT_WALLTIME = "01:00:00"
+DEFAULT_WALLTIME_WARNING = 300  # s before the walltime: room for a chunk, its checkpoint and the stop
+MAX_NODES = 4096
+MAX_RANKS_PER_NODE = 1024
+MAX_SIGNAL_SECONDS = 65535  # the largest lead time sbatch --signal takes
 _WALLTIME = re.compile(r"^(\d+-)?\d{1,3}(:\d{2}){0,2}$")
 PLAIN_TOKEN = re.compile(r"^[A-Za-z0-9_.,:=@%+/-]+$")
 _DIRECTIVE = re.compile(r"^--[A-Za-z-]+(=[A-Za-z0-9_.,:=@%+/-]+)?$")
@@ -95,6 +103,11 @@ class Campaign:
     @property
     def max_ranks(self) -> int:
         return max(sp.config.run.ranks for sp in self.statepoints)
+
+    @property
+    def launcher(self) -> str:
+        """run.launcher of the runs (run control: one for the whole campaign, [base.run])."""
+        return self.statepoints[0].config.run.launcher if self.statepoints else "mpiexec"
 
 
 def _set_key(data: dict, key: str, value: Any, where: str) -> None:
@@ -166,6 +179,44 @@ def _check_plan(config: Config, index: int, values: dict) -> None:
         raise CampaignError(f"statepoint {index} ({swept}): {err}") from None
 
 
+def walltime_seconds(walltime: str) -> int:
+    """Seconds of a Slurm time limit: "M", "M:S", "H:M:S", "D-H", "D-H:M" or "D-H:M:S"."""
+    days, _, clock = walltime.rpartition("-")
+    parts = [int(part) for part in clock.split(":")]
+    if days:
+        hours, minutes, seconds = (parts + [0, 0])[:3]
+        return int(days) * 86400 + hours * 3600 + minutes * 60 + seconds
+    if len(parts) < 3:
+        return parts[0] * 60 + (parts[1] if len(parts) == 2 else 0)
+    return parts[0] * 3600 + parts[1] * 60 + parts[2]
+
+
+def walltime_warning(slurm: dict[str, Any]) -> int:
+    """Seconds before the walltime at which each job is warned (SIGUSR1) to checkpoint and requeue its run:
+    slurm.walltime_warning, by default 300 s or half the walltime if that is shorter."""
+    if "walltime_warning" in slurm:
+        return slurm["walltime_warning"]
+    return min(DEFAULT_WALLTIME_WARNING, walltime_seconds(slurm.get("walltime", DEFAULT_WALLTIME)) // 2)
+
+
+def job_layout(slurm: dict[str, Any], ranks: int, launcher: str) -> tuple[int, int]:
+    """(nodes, ranks per node) of each run's job from slurm.nodes and slurm.ranks_per_node (either or both; one
+    node by default), which must multiply to the runs' run.ranks; several nodes need a launcher that reaches them."""
+    nodes, per_node = slurm.get("nodes"), slurm.get("ranks_per_node")
+    if nodes is None:
+        nodes = 1 if per_node is None else ranks // per_node
+    if per_node is None:
+        per_node = ranks // nodes
+    if nodes * per_node != ranks:
+        given = " x ".join(f"slurm.{key} = {slurm[key]}" for key in ("nodes", "ranks_per_node") if key in slurm)
+        raise CampaignError(f"{given}: does not give the runs' run.ranks = {ranks} (run.ranks must be slurm.nodes "
+                            "x slurm.ranks_per_node; set run.ranks in [base.run])")
+    if nodes > 1 and launcher == "mpiexec":
+        raise CampaignError(f"slurm.nodes = {nodes} with run.launcher = 'mpiexec': the mpich wheel's mpiexec starts "
+                            "ranks on its own node only; set run.launcher = \"srun\" (or the site's MPI launcher)")
+    return nodes, per_node
+
+
 def validate_slurm_table(table: dict[str, Any]) -> dict[str, Any]:
     """Check the campaign's [slurm] table; values reach a batch script, so only plain tokens are allowed."""
     checked = {}
@@ -173,12 +224,17 @@ def validate_slurm_table(table: dict[str, Any]) -> dict[str, Any]:
         if key not in SLURM_KEYS:
             raise CampaignError(f"unknown key slurm.{key}: allowed are {', '.join(sorted(SLURM_KEYS))}")
         kind = SLURM_KEYS[key]
-        if isinstance(value, bool) or not isinstance(value, kind):
+        if (isinstance(value, bool) and kind is not bool) or not isinstance(value, kind):
             raise CampaignError(f"slurm.{key} = {value!r}: must be a {kind.__name__}")
         if key == "walltime" and not _WALLTIME.match(value):
             raise CampaignError(f"slurm.walltime = {value!r}: must be Slurm time like \"02:00:00\" or \"1-12:00:00\"")
         elif key == "max_parallel" and value < 1:
             raise CampaignError(f"slurm.max_parallel = {value}: must be at least 1")
+        elif key in ("nodes", "ranks_per_node", "walltime_warning"):
+            high = {"nodes": MAX_NODES, "ranks_per_node": MAX_RANKS_PER_NODE,
+                    "walltime_warning": MAX_SIGNAL_SECONDS}[key]
+            if not 1 <= value <= high:
+                raise CampaignError(f"slurm.{key} = {value}: allowed range is [1, {high}]")
         elif key == "extra_directives":
             for item in value:
                 if not isinstance(item, str) or not _DIRECTIVE.match(item):
@@ -190,7 +246,19 @@ def validate_slurm_table(table: dict[str, Any]) -> dict[str, Any]:
         elif kind is str and not PLAIN_TOKEN.match(value):
             raise CampaignError(f"slurm.{key} = {value!r}: only letters, digits and _ . , : = @ % + / - allowed")
         checked[key] = value
+    walltime = walltime_seconds(checked.get("walltime", DEFAULT_WALLTIME))
+    if walltime > 0 and walltime_warning(checked) >= walltime:  # 0: no time limit, no warning
+        raise CampaignError(f"slurm.walltime_warning = {walltime_warning(checked)}: must be shorter than "
+                            f"slurm.walltime ({walltime} s)")
     return checked
+
+
+def with_slurm(campaign: Campaign, **values: Any) -> Campaign:
+    """The campaign with [slurm] keys set (the command line's --nodes), checked as if the file had them."""
+    slurm = validate_slurm_table({**campaign.slurm, **values})
+    if campaign.statepoints:
+        job_layout(slurm, campaign.max_ranks, campaign.launcher)
+    return dataclasses.replace(campaign, slurm=slurm)
 
 
 def _base_data(data: dict, source_dir: Path) -> dict:
@@ -264,8 +332,9 @@ def from_mapping(data: dict, source: Path | None = None, directory: Path | None 
                                 f"({sp.values} vs {statepoints[ids[sp.id]].values}): a sweep value has no effect")
         ids[sp.id] = sp.index
     sweep_keys = tuple(dict.fromkeys(key for combo in combos for key in combo))
-    return Campaign(name=name, source=source, directory=Path(directory).resolve(), statepoints=tuple(statepoints),
-                    sweep_keys=sweep_keys, slurm=validate_slurm_table(slurm))
+    campaign = Campaign(name=name, source=source, directory=Path(directory).resolve(),
+                        statepoints=tuple(statepoints), sweep_keys=sweep_keys, slurm={})
+    return with_slurm(campaign, **slurm)
 
 
 def load_campaign(path: str | Path, directory: str | Path | None = None, check_plans: bool = True) -> Campaign:

@@ -80,6 +80,11 @@ def _cmd_sweep(args) -> int:
         return _report(args, words)
     args.campaign = words[0] if words else None
     campaign = _campaign(args)
+    if args.nodes is not None:
+        if args.executor != "slurm":
+            raise CampaignError("--nodes is an option of --executor slurm (slurm.nodes: the nodes of each run's job)")
+        from ringlmp.campaign.spec import with_slurm
+        campaign = with_slurm(campaign, nodes=args.nodes)
     if action == "status":
         return _status(campaign, args.executor)
     from ringlmp.campaign import parking
@@ -143,6 +148,8 @@ def _configure_sweep(sweep) -> None:
     sweep.add_argument("--executor", choices=("local", "slurm"), default="local",
                        help="local subprocesses (default) or a Slurm job array")
     sweep.add_argument("--max-cores", type=int, help="local core budget (default: os.cpu_count())")
+    sweep.add_argument("--nodes", type=int, help="slurm: nodes of each run's job, slurm.nodes (run.ranks = nodes x "
+                       "slurm.ranks_per_node, started by run.launcher = srun or a site's launcher)")
     sweep.add_argument("--dry-run", action="store_true",
                        help="validate and prepare run directories (slurm: write the array script) without running")
     sweep.add_argument("--retry-failed", action="store_true",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import random
 import shutil
 import socket
 import subprocess
@@ -89,7 +90,10 @@ class SingleNodeSlurm:
         for name in ("state", "spool"):
             (self.root / name).mkdir()
         cpus = os.cpu_count() or 1
+        # job ids of their own: mpich names a node's shared memory after the srun step ("JOBID.STEP"), and a
+        # killed step's segment outlives it in /dev/shm, where a later session's job 1 would find it and fail
         self.conf.write_text(f"""ClusterName=ringlmptest
+FirstJobId={random.randint(10_000, 60_000_000)}
 SlurmctldHost={self.host}
 SlurmUser=root
 SlurmdUser=root
