@@ -698,6 +698,7 @@ class Simulation:
             *start.worker_arguments()]
         if not self.show_progress:
             command.append("--quiet")
+        started = time.time()
         try:
             # the launcher inherits the folder lock's descriptor: a flock lasts while any holder keeps it open, so the
             # folder stays locked until the workers are gone, even if this process is SIGKILLed
@@ -715,11 +716,13 @@ class Simulation:
             self._mpiexec = None
         if returncode != 0:
             try:
-                error = read_status(self.out_dir).get("error")
+                status = read_status(self.out_dir)
             except RunFolderError:
-                error = None
-            raise SimulationError(error or f"MPI run in {self.out_dir} failed (exit code {returncode}); "
-                                  f"see {self.out_dir / LOG_NAME}")
+                status = {}
+            fresh = status.get("updated", 0) >= started  # a worker's own reason, not an earlier run's
+            raise SimulationError(status["error"] if fresh and status.get("error") else
+                                  f"MPI run in {self.out_dir} failed: run.launcher = {self.config.run.launcher!r} "
+                                  f"exited with code {returncode}; see its output and {self.out_dir / LOG_NAME}")
         self.resume = True
         return self
 

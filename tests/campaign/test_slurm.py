@@ -266,9 +266,10 @@ def test_a_walltime_warning_stops_the_run_and_the_task_resubmitted_finishes_it(s
 @pytest.mark.slow
 def test_a_run_longer_than_its_walltime_goes_on_in_new_jobs_until_done(slurm, tiny_campaign):
     """Slurm's own clock: one-minute jobs, warned 30 s before their end (slurm.walltime_warning's default for so
-    short a walltime), run a one-rank run that needs several of them on this machine (~0.06 orbits per job here
-    under load, ~0.3 on idle cores: at least two jobs either way); it ends done with every frame once."""
-    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]', orbits=0.4,
+    short a walltime), carry a one-rank run over several of them (0.12-0.26 orbit per job on this project's 2
+    shared cores: 0.8 orbit took 4 jobs in 115 s; cores several times faster still need two); it ends done with
+    every frame once."""
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]', orbits=0.8,
                                            extra='[slurm]\npartition = "debug"\nwalltime = "00:01:00"'))
     options = sbatch_options(render_array_script(campaign, campaign.directory / "m.json", 1))
     assert (options["--time"], options["--signal"]) == ("00:01:00", "B:USR1@30")

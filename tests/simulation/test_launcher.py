@@ -79,3 +79,16 @@ def test_a_resume_may_change_the_launcher(tmp_path):
     (tmp_path / "r" / "config.toml").write_text(run_config(ranks=2).to_toml())
     resumed = resumed_config(tmp_path / "r", run_config(ranks=64, launcher="srun"))
     assert (resumed.run.ranks, resumed.run.launcher) == (64, "srun")
+
+
+def test_a_failing_launcher_is_named_not_an_earlier_runs_error(tmp_path):
+    """The ranks died before writing a word (MPI_Init failed, the launcher refused): the error names the launcher and
+    its exit code, not the reason an earlier stop left in status.json."""
+    with Simulation(run_config(), tmp_path / "r", progress=False) as sim:
+        sim.run()
+    status = json.loads((tmp_path / "r" / "status.json").read_text())
+    (tmp_path / "r" / "status.json").write_text(json.dumps({**status, "state": "killed", "error": "an old stop"}))
+    with pytest.raises(SimulationError, match=r"run.launcher = 'false' exited with code 1") as failure:
+        with Simulation(run_config(ranks=2, launcher="false"), tmp_path / "r", resume=True, progress=False) as sim:
+            sim.run(more_orbits=0.002)
+    assert "an old stop" not in str(failure.value)
