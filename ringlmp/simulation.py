@@ -30,6 +30,7 @@ from ringlmp.initial_state import initial_particles
 from ringlmp.memory import memory_problem
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
+from ringlmp.launcher import launch_command, ranks_on_this_node
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import (hill_box_edges, lammps_to_hill, lammps_to_hill_images, lattice_steps,
                                   nearest_image_counts, wrap_into_patch)
@@ -136,7 +137,7 @@ class Simulation:
             self._given_start = start or FRESH_START
             return
         if not resume and config is not None:  # before the lock would make the folder
-            problem = memory_problem(config.n_particles, config.run.ranks)
+            problem = memory_problem(config.n_particles, ranks_on_this_node(config.run.launcher, config.run.ranks))
             if problem is not None:
                 raise ConfigError(f"patch: {problem}; make the patch smaller (patch.size_lambda, patch.size_m) or "
                                   "run on a machine with more memory")
@@ -183,7 +184,7 @@ class Simulation:
 
     def request_stop(self, reason: str) -> None:
         """Stop after the current chunk (frame, checkpoint and status written), raising Stopped; safe to call from
-        a signal handler. A multi-rank run passes the request on to mpiexec as SIGTERM."""
+        a signal handler. A multi-rank run passes the request on to its launcher (mpiexec, srun) as SIGTERM."""
         self._stop_reason = reason
         if self._mpiexec is not None and self._mpiexec.poll() is None:
             self._mpiexec.terminate()
@@ -222,6 +223,11 @@ class Simulation:
         from ringlmp.lammps_runtime import new_lammps
         self.lmp = new_lammps(["-log", "none", "-screen", "none"], required_styles=self._required_styles())
         self.rank = self.lmp.extract_setting("world_rank")
+        world = self.lmp.extract_setting("world_size")
+        if self.worker and world != self.config.run.ranks:  # e.g. srun without PMI: ranks that each write alone
+            raise SimulationError(f"run.launcher = {self.config.run.launcher!r} started ranks that are not one MPI job "
+                                  f"of run.ranks = {self.config.run.ranks} (this one is in a job of {world}); with a "
+                                  "site's srun, pass --mpi=pmi2")
         self._execute(f'log "{self.out_dir / LOG_NAME}"' + (" append" if restart_file else ""))
         self._execute(deck.render_deck(self.plan, standalone=False, restart_file=restart_file,
                                        directory=self.out_dir))
@@ -590,7 +596,8 @@ class Simulation:
                     raise SimulationError(f"blow-up in {self.out_dir} at step {step} "
                                           f"({steps.orbits(step):.4g} orbits): {err}; {kept}") from None
             equilibrated = self._equilibrium_stop is not None
-            at_checkpoint = step % ckpt_every == 0 or step == target_step or equilibrated
+            stopping = self._stop_reason is not None  # SIGTERM, a walltime warning: keep this chunk's work too
+            at_checkpoint = step % ckpt_every == 0 or step == target_step or equilibrated or stopping
             if at_checkpoint:
                 if step % ckpt_every != 0:  # the segment's end: the deck's `restart` did not write this one
                     self._execute(f'write_restart "{self.out_dir / deck.checkpoint_name(step, partial=True)}"')
@@ -680,19 +687,20 @@ class Simulation:
                 pass
 
     def _run_under_mpiexec(self, target_step: int) -> "Simulation":
-        from ringlmp.lammps_runtime import mpiexec
         if self.rank == 0 and not (self.out_dir / STATUS_NAME).is_file() and newest_checkpoint(self.out_dir) is None:
             self.render()
         plan_file = self.out_dir / PLAN_NAME
         plan_file.write_bytes(pickle.dumps(self.plan))
         start = self._resume_point() if self.resume else FRESH_START
         env = dict(os.environ, **{WORKER_ENV: "1", PARENT_ENV: str(os.getpid()), PARENT_HOST_ENV: socket.gethostname()})
-        command = [str(mpiexec()), "-n", str(self.config.run.ranks), sys.executable, "-m", "ringlmp.mpi_worker",
-                   str(self.out_dir), str(plan_file), str(target_step), *start.worker_arguments()]
+        command = launch_command(self.config.run.launcher, self.config.run.ranks) + [
+            sys.executable, "-m", "ringlmp.mpi_worker", str(self.out_dir), str(plan_file), str(target_step),
+            *start.worker_arguments()]
         if not self.show_progress:
             command.append("--quiet")
+        started = time.time()
         try:
-            # mpiexec inherits the folder lock's descriptor: a flock lasts while any holder keeps it open, so the
+            # the launcher inherits the folder lock's descriptor: a flock lasts while any holder keeps it open, so the
             # folder stays locked until the workers are gone, even if this process is SIGKILLed
             self._mpiexec = subprocess.Popen(command, env=env, pass_fds=(self._lock.fileno(),))
             returncode = self._mpiexec.wait()
@@ -708,11 +716,13 @@ class Simulation:
             self._mpiexec = None
         if returncode != 0:
             try:
-                error = read_status(self.out_dir).get("error")
+                status = read_status(self.out_dir)
             except RunFolderError:
-                error = None
-            raise SimulationError(error or f"MPI run in {self.out_dir} failed (exit code {returncode}); "
-                                  f"see {self.out_dir / LOG_NAME}")
+                status = {}
+            fresh = status.get("updated", 0) >= started  # a worker's own reason, not an earlier run's
+            raise SimulationError(status["error"] if fresh and status.get("error") else
+                                  f"MPI run in {self.out_dir} failed: run.launcher = {self.config.run.launcher!r} "
+                                  f"exited with code {returncode}; see its output and {self.out_dir / LOG_NAME}")
         self.resume = True
         return self
 
