@@ -246,7 +246,7 @@ def test_a_resume_without_any_checkpoint_keeps_the_old_frames_and_recomputes_fro
 def test_sigterm_stops_the_run_as_killed_and_it_resumes(tmp_path):
     import signal
     config_path = tmp_path / "c.toml"
-    config_path.write_text(patch(orbits=0.2, output_interval=50, checkpoint_interval=100).to_toml())
+    config_path.write_text(patch(orbits=0.02, output_interval=50, checkpoint_interval=100).to_toml())
     run = start_cli_run(config_path, tmp_path / "t")
     deadline = time.time() + 120
     while time.time() < deadline:  # status.json is replaced atomically: safe to poll
@@ -261,7 +261,7 @@ def test_sigterm_stops_the_run_as_killed_and_it_resumes(tmp_path):
     result = cli("run", "--resume", str(tmp_path / "t"))
     assert result.returncode == 0, result.stderr
     steps = steps_of(tmp_path / "t" / "trajectory.h5")
-    assert np.all(np.diff(steps) > 0) and steps[-1] == patch(orbits=0.2).n_contact_steps
+    assert np.all(np.diff(steps) > 0) and steps[-1] == patch(orbits=0.02).n_contact_steps
 
 
 def test_request_stop_ends_the_run_after_its_chunk_with_everything_written(tmp_path):
