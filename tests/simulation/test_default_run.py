@@ -1,4 +1,4 @@
-"""The built-in default patch grows strong trailing self-gravity wakes in its 1.5 orbits (README, "Using it"):
+"""The built-in default patch grows strong trailing self-gravity wakes by its end (README, "Using it"):
 rms surface-density contrast >= 0.5 on lambda_c / 8 cells (a uniform layer's Poisson floor is 0.10), pitch
 trailing, wavelength a fraction of lambda_c. Slow: the full default run, ~5 CPU minutes."""
 
