@@ -28,7 +28,7 @@ SOURCES = {
     "9d34f00929c1": "issue30", "b0f4a1b83f47": "issue30",
     # issue 30, the candidates one at a time and the no-cohesion reference (candidates*.toml)
     "d908254dc11b": "issue30", "504f7ad3bda2": "issue30", "03d0db714094": "issue30", "8074c03540ee": "issue30",
-    "01d05042ae87": "issue30", "d0c64e3ba219": "issue30", "a5cd511312c6": "issue30",
+    "01d05042ae87": "issue30", "d0c64e3ba219": "issue30", "a5cd511312c6": "issue30", "60a00dc82d97": "issue30",
     # issue 30 item 4, the paper's stiffness (paper_stiffness.toml)
     "2b7cb1365a2a": "issue30", "313cabc9889a": "issue30", "528db7b679d9": "issue30", "25a660c27747": "issue30",
 }
