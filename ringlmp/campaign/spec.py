@@ -2,13 +2,11 @@
 
 A campaign file (TOML)::
 
+    base = "base.toml"           # the base config: a path (relative to this file), or inline tables instead:
+                                 # [base.patch] tau_dyn = 1.4 ... (not both)
     [campaign]
     name = "cohesion"            # default: the file's stem
     directory = "cohesion"       # campaign directory, relative to this file (default: the name)
-
-    base = "base.toml"           # either a path (relative to this file) ...
-    [base.patch]                 # ... or inline config tables (not both)
-    tau_dyn = 1.4
 
     [sweep]
     mode = "product"             # "product" (every combination, default) or "zip" (lists walked together)
