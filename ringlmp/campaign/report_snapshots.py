@@ -2,11 +2,12 @@
 any further group column (softening, seed) down.
 
 Each cell is one run: a square overhead view (x radial across, y orbital up; Hill frame, m) with its edge-on strip
-(x across, z up) beneath at the same scale. The whole grid shares one time -- the latest every run of the grid
-reached, each run drawn at its frame nearest to it --, one colour scale (the particles' height z) and one z-range.
-Axis labels are on the outer edges only, the varied parameters title the rows and columns, and a red frame marks a
-run stopped before the campaign's asked length (the paper's red boxes: stopped early, its analysis perhaps not of
-an equilibrium).
+(x across, z up) beneath at the same scale. The whole grid shares one time -- the latest every run of the grid that
+reached the campaign's asked length reached, each run drawn at its frame nearest to it --, one colour scale (the
+particles' height z) and one z-range. Axis labels are on the outer edges only, the varied parameters title the rows
+and columns, and a red frame marks a run stopped before the campaign's asked length (the paper's red boxes:
+stopped early, drawn at its last frame if that comes before the grid's time; one run killed early must not pull
+the whole grid back to its end).
 """
 
 from __future__ import annotations
@@ -55,11 +56,13 @@ class Cell:
 
 
 def grid_cells(rows: list[dict], trajectory_paths: dict) -> tuple[float, list[Cell]]:
-    """The common time [orbits] of the rows' runs (report_times.common_time) and a Cell per row at its run's frame
-    nearest to it; trajectory_paths: run id -> trajectory.h5."""
+    """The common time [orbits] of the rows' runs that were not stopped early (report_times.common_time; of all of
+    them if every one was) and a Cell per row at its run's frame nearest to it (a run stopped early: its last frame
+    if it ended before); trajectory_paths: run id -> trajectory.h5."""
     from ringlmp.io.h5md import Trajectory
     trajectories = [Trajectory(trajectory_paths[row["id"]]) for row in rows]
-    time = common_time(trajectories)
+    finished = [t for row, t in zip(rows, trajectories) if not stopped_early(row)]
+    time = common_time(finished or trajectories)
     cells = []
     for row, trajectory in zip(rows, trajectories):
         nearest = nearest_frame(trajectory, time)
@@ -268,7 +271,8 @@ def draw_snapshot_grid(figure, cells: list[Cell], time_orbits: float, down=("pat
     figure.colorbar(ScalarMappable(norm, COLORMAP), cax=bar, extend="both").set_label("height z [m]", fontsize=7)
     bar.tick_params(labelsize=6)
     heading = [title] if title else []
-    heading.append(f"every run at t = {time_orbits:.3g} orbits (the latest all reached)")
+    heading.append(f"every run at t = {time_orbits:.3g} orbits (the latest all finished runs reached; red: stopped "
+                   "early, at its last frame if earlier)")
     figure.text(0.5, 1 - 0.08 / height, _fill(heading, width, 9), ha="center", va="top", fontsize=9)
     figure.text(0.5, 0.06 / height, _fill(_caption(cells, paper_equivalent), width, 6.5), ha="center",
                 va="bottom", fontsize=6.5)

@@ -53,14 +53,17 @@ def grid(campaign_rows):
     return figure, time, cells
 
 
-def test_every_cell_is_drawn_at_the_latest_time_all_runs_reached(campaign_rows, grid):
+def test_every_cell_is_drawn_at_the_latest_time_the_finished_runs_reached(campaign_rows, grid):
+    """The killed run (0.2 of 0.4 orbits) does not pull the grid back: the others are drawn at 0.4, it at its end."""
     from ringlmp.io.h5md import Trajectory
+    rows, paths = campaign_rows
     _, time, cells = grid
-    assert time == pytest.approx(0.2)  # the short run's end: the latest time every run reached
-    assert time == pytest.approx(common_time([Trajectory(path) for path in campaign_rows[1].values()]))
+    finished = [paths[row["id"]] for row in rows if row["state"] == "done"]
+    assert time == pytest.approx(0.4) == pytest.approx(common_time([Trajectory(path) for path in finished]))
     for cell in cells:
-        assert cell.time_orbits == pytest.approx(time)
-        assert cell.frame.time * OMEGA / (2 * math.pi) == pytest.approx(time)
+        expected = 0.2 if cell.row["state"] == "killed" else time
+        assert cell.time_orbits == pytest.approx(expected)
+        assert cell.frame.time * OMEGA / (2 * math.pi) == pytest.approx(expected)
 
 
 def test_the_grid_shares_one_colour_scale_and_one_z_range(grid):
@@ -121,7 +124,7 @@ def test_labels_are_on_the_outer_edges_and_the_parameters_title_rows_and_columns
         assert texts.count(f"c = {c:.3g} Pa") == 1  # one title per column
     for tau in TAUS:
         assert texts.count(f"τ_dyn = {tau:g}") == 1  # one per row
-    assert any("every run at t = 0.2 orbits" in text for text in texts)
+    assert any("every run at t = 0.4 orbits" in text for text in texts)
     assert any("red frame: run stopped before the campaign's asked length" in text for text in texts)
 
 
