@@ -271,8 +271,7 @@ def draw_snapshot_grid(figure, cells: list[Cell], time_orbits: float, down=("pat
     figure.colorbar(ScalarMappable(norm, COLORMAP), cax=bar, extend="both").set_label("height z [m]", fontsize=7)
     bar.tick_params(labelsize=6)
     heading = [title] if title else []
-    heading.append(f"every run at t = {time_orbits:.3g} orbits (the latest all finished runs reached; red: stopped "
-                   "early, at its last frame if earlier)")
+    heading.append(f"every run at t = {time_orbits:.3g} orbits (red: stopped early, at its end)")
     figure.text(0.5, 1 - 0.08 / height, _fill(heading, width, 9), ha="center", va="top", fontsize=9)
     figure.text(0.5, 0.06 / height, _fill(_caption(cells, paper_equivalent), width, 6.5), ha="center",
                 va="bottom", fontsize=6.5)
