@@ -1,8 +1,7 @@
 """Surface-density contrast: the rms of Sigma_cell / <Sigma> - 1 over cells of a fraction of the Toomre wavelength.
 
-The mass is binned on the shear-periodic lattice of the patch (coordinates a = x / L_x + 1/2,
-b = (y + s x / L_x) / L_y, as in :mod:`ringlmp.analysis.wakes`), in n_a x n_b cells of side ~lambda_c /
-``cells_per_toomre`` (default 8, so a wake of wavelength ~0.5 lambda_c spans 4 cells). A uniform layer's contrast is
+The mass is binned on the shear-periodic lattice of the patch (wakes.lattice_cell_masses) in n_a x n_b cells of
+side ~lambda_c / ``cells_per_toomre`` (default 8, so a wake of wavelength ~0.5 lambda_c spans 4 cells). A uniform layer's contrast is
 its Poisson noise, sqrt(n_cells sum m^2) / sum m (``poisson_contrast``: 1 / sqrt(particles per cell) for equal
 masses); a wave Sigma = <Sigma> (1 + A cos k.r) adds A W / sqrt(2) in quadrature, W the cells' smoothing of the
 wave (sinc of the cell width over the wavelength per axis). Self-gravity wakes give 0.5-1 on lambda_c / 8.
@@ -12,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import AnalysisBase, quantity
+from .wakes import lattice_cell_masses
 from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.ring import toomre_wavelength
 
@@ -25,13 +25,7 @@ def lattice_cell_counts(lattice: ShearLattice, cell_m: float) -> tuple[int, int]
 
 def surface_density_contrast(positions_hill, mass, lattice: ShearLattice, cells: tuple[int, int]) -> float:
     """rms over the lattice's n_a x n_b cells of (cell mass / mean cell mass - 1); positions [m], mass [kg]."""
-    n_a, n_b = cells
-    a = positions_hill[:, 0] / lattice.length_radial + 0.5
-    b = (positions_hill[:, 1] + lattice.shear_offset * positions_hill[:, 0] / lattice.length_radial) \
-        / lattice.length_azimuthal
-    i = np.mod(np.floor(a * n_a), n_a).astype(np.int64)
-    j = np.mod(np.floor(b * n_b), n_b).astype(np.int64)
-    cell_mass = np.bincount(i * n_b + j, weights=mass, minlength=n_a * n_b)
+    cell_mass = lattice_cell_masses(positions_hill, mass, lattice, cells)
     return float(np.sqrt(np.mean(np.square(cell_mass / cell_mass.mean() - 1.0))))
 
 

@@ -39,14 +39,21 @@ STRUCTURE_STRENGTH = 50.0  # ... and power over Poisson, far above the ~10 of th
 WAKE_PITCH_DEG = (5.0, 60.0)  # trailing pitch of self-gravity wakes (~20-30 deg in the wake regime)
 
 
-def surface_density_spectrum(positions_hill, mass, lattice: ShearLattice, n_grid: int):
-    """(power, k_x, k_y): |FFT|^2 of the mean-subtracted mass per lattice cell, and each mode's wavevector [rad m-1]."""
+def lattice_cell_masses(positions_hill, mass, lattice: ShearLattice, cells: tuple[int, int]) -> np.ndarray:
+    """(n_a, n_b) mass [kg] per cell of the shear lattice's coordinates a = x / L_x + 1/2, b = (y + s x / L_x) / L_y
+    (mod 1): the patch's periodic cells, whatever its shear."""
+    n_a, n_b = cells
     a = positions_hill[:, 0] / lattice.length_radial + 0.5
     b = (positions_hill[:, 1] + lattice.shear_offset * positions_hill[:, 0] / lattice.length_radial) \
         / lattice.length_azimuthal
-    i = np.mod(np.floor(a * n_grid), n_grid).astype(np.int64)
-    j = np.mod(np.floor(b * n_grid), n_grid).astype(np.int64)
-    mass_grid = np.bincount(i * n_grid + j, weights=mass, minlength=n_grid * n_grid).reshape(n_grid, n_grid)
+    i = np.mod(np.floor(a * n_a), n_a).astype(np.int64)
+    j = np.mod(np.floor(b * n_b), n_b).astype(np.int64)
+    return np.bincount(i * n_b + j, weights=mass, minlength=n_a * n_b).reshape(n_a, n_b)
+
+
+def surface_density_spectrum(positions_hill, mass, lattice: ShearLattice, n_grid: int):
+    """(power, k_x, k_y): |FFT|^2 of the mean-subtracted mass per lattice cell, and each mode's wavevector [rad m-1]."""
+    mass_grid = lattice_cell_masses(positions_hill, mass, lattice, (n_grid, n_grid))
     power = np.abs(np.fft.fft2(mass_grid - mass_grid.mean())) ** 2
     modes = np.fft.fftfreq(n_grid, 1.0 / n_grid)
     k_x, k_y = np.broadcast_arrays(*lattice.reciprocal_wavevector(modes[:, None], modes[None, :]))
