@@ -52,20 +52,18 @@ def exit_when_orphaned(parent: int, rank: int, run_dir: Path) -> None:
         time.sleep(PARENT_POLL_S)
     if rank != 0:
         time.sleep(RANK0_FIRST_S)  # rank 0 records why first: the first rank to exit makes hydra kill the others
-    if rank == 0:
-        try:
-            status = read_status(run_dir)
-        except RunFolderError:
-            status = {}
-        reason = (f"the ringlmp process that started this MPI run (pid {parent}) is gone: stopped after step "
-                  f"{status.get('step', 0)}; resume with `ringlmp run --resume {run_dir}`")
-        try:
-            write_json_atomic(run_dir / STATUS_NAME, {**status, "state": "failed", "error": reason,
-                                                       "updated": time.time()})
-        finally:
-            print(f"ringlmp: error: {reason}", file=sys.stderr, flush=True)
-            os._exit(ORPHAN_EXIT_CODE)
-    os._exit(ORPHAN_EXIT_CODE)
+        os._exit(ORPHAN_EXIT_CODE)
+    try:
+        status = read_status(run_dir)
+    except RunFolderError:
+        status = {}
+    reason = (f"the ringlmp process that started this MPI run (pid {parent}) is gone: stopped after step "
+              f"{status.get('step', 0)}; resume with `ringlmp run --resume {run_dir}`")
+    try:
+        write_json_atomic(run_dir / STATUS_NAME, {**status, "state": "failed", "error": reason, "updated": time.time()})
+    finally:
+        print(f"ringlmp: error: {reason}", file=sys.stderr, flush=True)
+        os._exit(ORPHAN_EXIT_CODE)
 
 
 def watch_parent(run_dir: Path) -> None:
