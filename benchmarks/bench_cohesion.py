@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 
 from lammps_two_body import new_lammps  # noqa: E402  (plugin loading shared with the tests)
 from ringlmp.config import from_dict  # noqa: E402
-from ringlmp.deck import contact_commands  # noqa: E402
+from ringlmp.engine.deck import contact_commands  # noqa: E402
 
 
 def lepton_expression(strength: float, beta: float) -> str:

@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "contacts
 import numpy as np  # noqa: E402
 
 from ringlmp.config import from_dict  # noqa: E402
-from ringlmp.deck import contact_commands, fused_contact_commands  # noqa: E402
+from ringlmp.engine.deck import contact_commands, fused_contact_commands  # noqa: E402
 from test_fused_contact import packing_lammps, write_packing  # noqa: E402  (the tests' clumpy state)
 
 

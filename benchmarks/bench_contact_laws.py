@@ -51,9 +51,9 @@ sys.path.insert(0, str(HERE.parent))  # the source checkout
 
 from bench_performance import machine  # noqa: E402
 from ringlmp import deck, load  # noqa: E402
-from ringlmp.initial_state import initial_particles  # noqa: E402
-from ringlmp.plan import make_plan  # noqa: E402
-from ringlmp.plugin_location import PLUGIN_FILENAME as PLUGIN_NAME, plugin_file  # noqa: E402
+from ringlmp.model.initial_state import initial_particles  # noqa: E402
+from ringlmp.model.plan import make_plan  # noqa: E402
+from ringlmp.engine.plugin import PLUGIN_FILENAME as PLUGIN_NAME, plugin_file  # noqa: E402
 
 DEFAULT_STATE = HERE / "states" / "clump7_s1.toml"
 SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output", "Other")
@@ -135,7 +135,7 @@ def repetition(deck_path: Path, plugin: Path, log: Path, warmup: int, steps: int
     """Run the deck with `plugin`, `warmup` steps untimed and `steps` timed; CPU and wall seconds of the timed run,
     its timer sections, the state at its start and the total kinetic and potential energy at its end (J; the
     deck's thermo is not normalised)."""
-    from ringlmp.lammps_runtime import lammps_module
+    from ringlmp.engine.runtime import lammps_module
     lammps = lammps_module()
     # importing lammps put ringlmp's plugin directory (its entry point) on LAMMPS_PLUGIN_PATH, which a new
     # instance autoloads: with a second build loaded beside it, the styles would come from one and the classes'
@@ -263,7 +263,7 @@ def main(argv=None) -> int:
     parser.add_argument("--warmup", type=int, default=300, help="untimed contact steps before them")
     parser.add_argument("--repeat", type=int, default=5, help="rounds (each case once per round)")
     parser.add_argument("--plugin", type=Path, help="the build of ringlmpplugin.so for the cases granular and "
-                        "pkdgrav (default: the checkout's, ringlmp.plugin_location.plugin_file())")
+                        "pkdgrav (default: the checkout's, ringlmp.engine.plugin.plugin_file())")
     parser.add_argument("--old-plugin", type=Path, help="another build of ringlmpplugin.so: its granular law is the "
                         "case granular_old")
     parser.add_argument("--profile", type=Path, help="also profile each case once with perf; reports go here")

@@ -21,8 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_performance import default_physics, machine, side_by_side, timed_deck, without_hill  # noqa: E402
 
 from ringlmp import deck as deck_module  # noqa: E402
-from ringlmp.plan import make_plan  # noqa: E402
-from ringlmp.simulation import Simulation  # noqa: E402
+from ringlmp.model.plan import make_plan  # noqa: E402
+from ringlmp.lifecycle.simulation import Simulation  # noqa: E402
 
 
 def granular_floor_text(config) -> str:

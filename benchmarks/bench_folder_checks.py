@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ringlmp.run_folder import disk_space_problem
+from ringlmp.lifecycle.run_folder import disk_space_problem
 
 
 def per_call(function, repeats: int) -> float:

@@ -5,7 +5,7 @@ Runs the decks `ringlmp render` writes, side by side (bench_performance's machin
   floor      contacts only: granular + cohesion, fix nve/sphere, LAMMPS's own rebuild check, no gravity (verlet)
   nograv     contacts + fix hill (verlet): the production deck without gravity
   verlet     contacts + fix hill + gravity on every contact step ([gravity] respa_inner = 1)
-  respa      contacts + fix hill + gravity every M contact steps (M from ringlmp.gravity)
+  respa      contacts + fix hill + gravity every M contact steps (M from ringlmp.model.gravity)
   respa_2M   the same with 2M: the parts that do not fall by 2 are paid per contact step, whatever M
 Parts, in microseconds per particle per contact step on one core (CPU time):
   contacts          nograv: Pair + Neigh + Comm (contacts_floor: the same for the floor deck)
@@ -35,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import bench_performance as bench  # noqa: E402
 from ringlmp import deck as deck_module  # noqa: E402
 from ringlmp.config import load  # noqa: E402
-from ringlmp.plan import make_plan  # noqa: E402
+from ringlmp.model.plan import make_plan  # noqa: E402
 
 DEFAULT_PRESET = Path(__file__).resolve().parent.parent / "ringlmp" / "presets" / "default.toml"
 SECTIONS = ("Pair", "Neigh", "Comm")

@@ -1,6 +1,6 @@
 """ringlmp performance suite: cost of the default patch physics against the bare-contact floor, N scaling, MPI and rRESPA.
 
-Not a test (never collected by pytest). Every case renders a real ringlmp deck (ringlmp.simulation.Simulation.render)
+Not a test (never collected by pytest). Every case renders a real ringlmp deck (ringlmp.lifecycle.simulation.Simulation.render)
 and runs it with the wheel's own ``lmp`` binary, timed by LAMMPS (``run N post yes``: Pair, Kspace, Neigh, Comm,
 Modify, ...). Cases that are compared are run side by side, interleaved, ``--repeats`` times; the minimum loop time is
 kept (the machine is shared). Costs are microseconds per particle per *contact* step (under rRESPA one LAMMPS step is
@@ -10,7 +10,7 @@ process spent descheduled on a loaded machine).
 Cases
 -----
 full     the default physics: tau_dyn 1.4, R 1 m, rho 1000, paper contacts, bridge cohesion c = 1 Pa, PPPM gravity at
-         accuracy 1e-3, fix hill, rRESPA with M from ringlmp.gravity (the deck ``ringlmp render`` writes)
+         accuracy 1e-3, fix hill, rRESPA with M from ringlmp.model.gravity (the deck ``ringlmp render`` writes)
 nograv   contacts + cohesion + fix hill, verlet, no gravity (same particles and box)
 floor    contacts + cohesion, ``fix nve/sphere`` instead of fix hill, same fix deform box, verlet, no gravity
 respa M  full physics with ``[gravity] respa_inner = M``: cost, and accuracy over a fixed physical time against M = 1
@@ -43,9 +43,9 @@ from ringlmp import deck as deck_module  # noqa: E402
 from ringlmp import gravity  # noqa: E402
 from ringlmp.config import Config, from_dict  # noqa: E402
 from ringlmp.physics.constants import SHEAR_RATE  # noqa: E402
-from ringlmp.lammps_runtime import lmp_executable, mpiexec, subprocess_environment  # noqa: E402
-from ringlmp.simulation import Simulation  # noqa: E402
-from ringlmp.plan import make_plan  # noqa: E402
+from ringlmp.engine.runtime import lmp_executable, mpiexec, subprocess_environment  # noqa: E402
+from ringlmp.lifecycle.simulation import Simulation  # noqa: E402
+from ringlmp.model.plan import make_plan  # noqa: E402
 
 TIMER_SECTIONS = ("Pair", "Bond", "Kspace", "Neigh", "Comm", "Output", "Modify", "Other")
 HERE = Path(__file__).resolve().parent
@@ -341,7 +341,7 @@ def bench_tune(n_target: int, contact_steps: int, repeats: int, workdir: Path, s
 
 
 def with_pppm(text: str, settings) -> str:
-    """A rendered deck with other PPPM settings (ringlmp.gravity.PPPMSettings): coul/long cutoff, g_ewald, mesh, order."""
+    """A rendered deck with other PPPM settings (ringlmp.model.gravity.PPPMSettings): coul/long cutoff, g_ewald, mesh, order."""
     text = re.sub(r"coul/long [0-9.eE+-]+$", deck_module.gravity_pair_substyle(settings), text, flags=re.M)
     return re.sub(r"^kspace_modify gewald.*$", deck_module.gravity_commands(settings)[1], text, flags=re.M)
 

@@ -56,8 +56,8 @@ from ringlmp.io import rebound as ringlmp_rebound  # noqa: E402
 from ringlmp.physics.hill import peculiar_velocities  # noqa: E402
 from ringlmp.physics.lattice import ShearLattice  # noqa: E402
 from ringlmp.physics.overlaps import contact_pairs  # noqa: E402
-from ringlmp.run_folder import LOG_NAME  # noqa: E402
-from ringlmp.simulation import Simulation  # noqa: E402
+from ringlmp.lifecycle.run_folder import LOG_NAME  # noqa: E402
+from ringlmp.lifecycle.simulation import Simulation  # noqa: E402
 
 RESTITUTION = 0.5
 PRESET_SOFTENING = 4.0  # ringlmp/presets/default.toml and the mini campaign preset

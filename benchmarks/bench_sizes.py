@@ -4,7 +4,7 @@ binning by size class (`neighbor multi` + `neigh_modify collection/interval`, wh
 neighbor skin 0.5 R_max (the deck's) or 0.5 R_min.
 
 Every case has about the same N (patch size chosen for it), tau_dyn = 1.4, and starts from its own fresh initial
-state (ringlmp.initial_state, a dense layer 7 R_max thick, dispersion Omega R_max); `--warmup` steps settle it, then `--steps` are timed. The
+state (ringlmp.model.initial_state, a dense layer 7 R_max thick, dispersion Omega R_max); `--warmup` steps settle it, then `--steps` are timed. The
 cases run in turn (identical, 4, 10, identical, ...) `--repeat` times and the best is kept, so load from other
 work on the shared machine hits all alike; reported is process CPU time (time descheduled removed), and LAMMPS's
 own `Neigh` share and neighbor count. The same deck with `bin` and `multi` is also checked to give the same
@@ -26,11 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ringlmp import deck
+from ringlmp.engine import deck
 from ringlmp.config import from_dict
-from ringlmp.initial_state import initial_particles
-from ringlmp.lammps_runtime import CORE_STYLES, new_lammps
-from ringlmp.plan import make_plan
+from ringlmp.model.initial_state import initial_particles
+from ringlmp.engine.runtime import CORE_STYLES, new_lammps
+from ringlmp.model.plan import make_plan
 
 
 def config_for(ratio: float, n_target: int):

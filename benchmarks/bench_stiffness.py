@@ -18,8 +18,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the source checkout
 
 from ringlmp.config import Config, from_dict  # noqa: E402
-from ringlmp.simulation import Simulation  # noqa: E402
-from ringlmp.plan import make_plan  # noqa: E402
+from ringlmp.lifecycle.simulation import Simulation  # noqa: E402
+from ringlmp.model.plan import make_plan  # noqa: E402
 
 TAU_DYN = 1.4
 

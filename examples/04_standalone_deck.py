@@ -8,7 +8,7 @@ By hand, the same steps are:
     ringlmp render my.toml -o deck/
     cd deck && lmp -in in.lmp            # the wheel's lmp autoloads ringlmp's plugin (fix hill, ring/contact)
     ringlmp convert deck/dump.lammpstrj -o deck/trajectory.h5 --config deck/config.toml
-`ringlmp.lammps_runtime.lmp_executable()` and `subprocess_environment()` find that binary and put the wheel's MPI
+`ringlmp.engine.runtime.lmp_executable()` and `subprocess_environment()` find that binary and put the wheel's MPI
 library and the plugin on its paths, as done below; on a cluster, `mpiexec -n 4 lmp -in in.lmp` runs it in parallel.
 """
 import subprocess
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import ringlmp
 from ringlmp.analysis import Trajectory
-from ringlmp.lammps_runtime import lmp_executable, subprocess_environment
+from ringlmp.engine.runtime import lmp_executable, subprocess_environment
 
 from _scale import out_dir, tiny
 

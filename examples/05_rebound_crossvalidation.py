@@ -31,7 +31,7 @@ except ImportError:
 
 import ringlmp
 from ringlmp.analysis import Trajectory
-from ringlmp.initial_state import jittered_lattice
+from ringlmp.model.initial_state import jittered_lattice
 from ringlmp.io import rebound as ringlmp_rebound
 from ringlmp.physics.hill import peculiar_velocities
 

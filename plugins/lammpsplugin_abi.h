@@ -2,7 +2,7 @@
  * to 22 Jul 2025).
  *
  * The PyPI wheels and installed LAMMPS packages ship no lammpsplugin.h, so ringlmp declares the record itself.
- * The layout must match the loader in liblammps.so: ringlmp.lammps_runtime.new_lammps checks every style we
+ * The layout must match the loader in liblammps.so: ringlmp.engine.runtime.new_lammps checks every style we
  * register with has_style after `plugin load`, and tests/plugins/test_site_lammps.py runs the styles in 2 Aug 2023.
  */
 #ifndef RINGLMP_LAMMPSPLUGIN_ABI_H

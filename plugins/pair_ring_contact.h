@@ -45,7 +45,7 @@
    -(R_i - delta/2) n x F_t on i, -(R_j - delta/2) n x F_t on j.
    dt is update->dt: under run_style respa the history springs advance by
    the outer step at every inner call, as in pair granular, so k_t, k_r
-   and k_tw must be given divided by the inner count M (ringlmp.contacts
+   and k_tw must be given divided by the inner count M (ringlmp.model.contacts
    does this for both pair styles).
 
    Units: any consistent set; in units si: k_n, k_t, k_r [N/m], e, x_t,

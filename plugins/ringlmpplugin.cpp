@@ -12,7 +12,7 @@ using namespace LAMMPS_NS;
 
 // The LAMMPS version whose headers the plugin is compiled with: the pip build's wheel, or the site's LAMMPS
 // (CMakeLists.txt defines it for a plain-CMake build). LAMMPS only warns when it differs from its own, so the
-// marker below lets ringlmp refuse a plugin built for another version (ringlmp.plugin_location.built_for).
+// marker below lets ringlmp refuse a plugin built for another version (ringlmp.engine.plugin.built_for).
 #ifndef RINGLMP_LAMMPS_VERSION
 #define RINGLMP_LAMMPS_VERSION "22 Jul 2025"
 #endif

@@ -9,8 +9,8 @@ from ringlmp._version import __version__
 from ringlmp.config import Config, ConfigError
 from ringlmp.config import from_dict as _config_from_dict
 from ringlmp.config import load as _load_config
-from ringlmp.initial_state import check_initial_state
-from ringlmp.plan import make_plan
+from ringlmp.model.initial_state import check_initial_state
+from ringlmp.model.plan import make_plan
 
 
 def load(path) -> Config:
@@ -34,7 +34,7 @@ def _validated(config: Config) -> Config:
 def __getattr__(name):
     # Simulation imports LAMMPS lazily, so `import ringlmp` stays cheap and needs no MPI.
     if name == "Simulation":
-        from ringlmp.simulation import Simulation
+        from ringlmp.lifecycle.simulation import Simulation
         globals()["Simulation"] = Simulation  # resolved once (help() then sees it like any attribute)
         return Simulation
     raise AttributeError(f"module 'ringlmp' has no attribute {name!r}")

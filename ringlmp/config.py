@@ -4,7 +4,7 @@ into frozen objects; :class:`Config` holds the two.
 Every field is checked where it enters: a bad value raises :class:`ConfigError` naming the field, the value and what
 is allowed, before any LAMMPS process starts. Derived quantities (Omega, sigma, lambda_c, N, k_n, dt) are computed
 properties, never stored; what needs the LAMMPS model (PPPM, rRESPA, the step schedule) is the run plan
-(ringlmp.plan), built once from a Config.
+(ringlmp.model.plan), built once from a Config.
 
 A relative path in a config (``patch.initial_state``) is relative to the folder of the config file it was read
 from; :func:`load` resolves it, so the copy of the config a run folder keeps records the absolute path.
@@ -35,7 +35,7 @@ PKDGRAV_PARTS = ("sliding", "tangential_damping", "rolling_limit", "twisting_lim
 KERNEL_RULE_PARTS = ("sliding", "limit_springs", "history_transfer")  # rules of pair ring/contact, not numbers
 CONTACT_KERNELS = ("auto", "fused", "granular")  # the same forces (ring/contact = granular + cohesion/bridge)
 # run.launcher's named launchers (the mpich wheel's mpiexec: ranks on this machine; Slurm's srun: any nodes of the
-# job); any other value is a site's launcher command, to which ringlmp appends -n RANKS (ringlmp.launcher)
+# job); any other value is a site's launcher command, to which ringlmp appends -n RANKS (ringlmp.engine.launcher)
 LAUNCHERS = ("mpiexec", "srun")
 _LAUNCHER_WORD = re.compile(r"^[A-Za-z0-9_./+@:=,%-]+$")
 PACKING_LIMIT_TAU = 10.0  # largest dynamical optical depth accepted (a multi-layer, very dense ring)
@@ -55,7 +55,7 @@ DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent / "presets" / "default.tom
 # Physics fields added after run records existed, with the value that reproduces the physics of the records written
 # before them: a record without the field (a run folder's config.toml, a trajectory's /parameters, a campaign's
 # statepoint.json) has that value (from_record), and the statepoint id omits the field at that value, so the ids of
-# those records stay (ringlmp.statepoint).
+# those records stay (ringlmp.model.statepoint).
 RECORD_DEFAULTS: dict[tuple[str, str], Any] = {
     ("contact", "law"): "granular",
     ("contact", "pkdgrav_parts"): (),

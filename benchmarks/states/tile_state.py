@@ -22,9 +22,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the source check
 
 from ringlmp import load  # noqa: E402
 from ringlmp.physics.constants import G  # noqa: E402
-from ringlmp.initial_state import initial_particles  # noqa: E402
+from ringlmp.model.initial_state import initial_particles  # noqa: E402
 from ringlmp.io.h5md import H5MDWriter  # noqa: E402
-from ringlmp.plan import make_plan  # noqa: E402
+from ringlmp.model.plan import make_plan  # noqa: E402
 
 
 def tile(positions, velocities, spins, edges, omega, tiles):

@@ -1,5 +1,5 @@
 """Parking a campaign between machines: its unfinished runs stopped at their last checkpoint and their resume
-states (ringlmp.parked_run) written where git keeps them, and taken back into the run directories on the next
+states (ringlmp.lifecycle.parked_run) written where git keeps them, and taken back into the run directories on the next
 machine before `ringlmp sweep` goes on. A parked state holds one checkpoint per run (the newest replaces the older),
 so what a session adds to the repository is about one compressed checkpoint per unfinished run.
 
@@ -15,10 +15,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ringlmp import parked_run
+from ringlmp.lifecycle import parked_run
 from ringlmp.campaign import store
 from ringlmp.campaign.spec import Campaign
-from ringlmp.run_folder import RunFolderError
+from ringlmp.lifecycle.run_folder import RunFolderError
 
 PARKED_DIRECTORY = "parked"
 STOP_POLL_SECONDS = 2.0

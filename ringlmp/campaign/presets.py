@@ -21,7 +21,7 @@ from pathlib import Path
 from ringlmp.campaign import cost as cost_model
 from ringlmp.campaign.spec import Campaign, CampaignError
 from ringlmp.config import DEFAULT_CONFIG_PATH, load
-from ringlmp.plan import make_plan
+from ringlmp.model.plan import make_plan
 
 PRESET_DIRECTORY = Path(__file__).resolve().parent / "presets"
 COST_KEY = "cost_per_particle_step_us"
@@ -111,7 +111,7 @@ def cost_per_particle_step() -> tuple[float, str]:
 
 
 def _gravity_us_per_contact_step(config) -> float:
-    """The cost model's gravity part per particle per contact step (ringlmp.gravity: one evaluation per M), us."""
+    """The cost model's gravity part per particle per contact step (ringlmp.model.gravity: one evaluation per M), us."""
     plan = make_plan(config)
     return 0.0 if plan.gravity is None else plan.gravity.estimated_cost / plan.respa_inner
 

@@ -32,7 +32,7 @@ from ringlmp.campaign.report_window import write_window
 from ringlmp.campaign.report_tables import write_report_tables
 from ringlmp.campaign.spec import Campaign, CampaignError
 from ringlmp.physics.cohesion import escape_speed as physics_escape_speed
-from ringlmp.statepoint import physics_dict
+from ringlmp.model.statepoint import physics_dict
 
 PAPER_K_N = 4.2e3  # kg s^-2, the paper's normal spring constant (DESIGN §2)
 SPAN_FRACTION = 0.25  # the clump finder's branch limit, fraction of the smaller patch side

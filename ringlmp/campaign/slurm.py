@@ -31,7 +31,7 @@ import jinja2
 from ringlmp.campaign import store
 from ringlmp.campaign.spec import (DEFAULT_WALLTIME, PLAIN_TOKEN, Campaign, CampaignError, job_layout,
                                    walltime_seconds, walltime_warning)
-from ringlmp.launcher import launch_words
+from ringlmp.engine.launcher import launch_words
 
 ARRAY_TEMPLATE = "array.sh.j2"
 SLURM_DIR = "slurm"
@@ -40,7 +40,7 @@ ACTIVE_SQUEUE_STATES = {"PENDING", "RUNNING", "CONFIGURING", "COMPLETING", "REQU
 
 
 def template_directory() -> Path:
-    """templates/slurm installed inside the package, or beside it in a source checkout (as ringlmp.deck does)."""
+    """templates/slurm installed inside the package, or beside it in a source checkout (as ringlmp.engine.deck does)."""
     package = Path(__file__).resolve().parent.parent
     for candidate in (package / "templates" / "slurm", package.parent / "templates" / "slurm"):
         if (candidate / ARRAY_TEMPLATE).is_file():

@@ -20,7 +20,7 @@ A campaign file (TOML)::
     walltime = "02:00:00"
     nodes = 4                    # per run; run.ranks = nodes x ranks_per_node, started by run.launcher = "srun"
 
-A statepoint is the physics of one run and its id a hash of the whole of it (ringlmp.statepoint), so the same
+A statepoint is the physics of one run and its id a hash of the whole of it (ringlmp.model.statepoint), so the same
 physics always maps to the same run directory whatever order or spelling the campaign file used.
 
 Campaign folders made before this rule (ids that hashed only the non-default fields, `legacy_statepoint_id`) are
@@ -39,8 +39,8 @@ from pathlib import Path
 from typing import Any
 
 from ringlmp.config import Config, ConfigError, from_dict, load, read_toml
-from ringlmp.plan import make_plan
-from ringlmp.statepoint import RUN_CONTROL, physics_dict, statepoint_id
+from ringlmp.model.plan import make_plan
+from ringlmp.model.statepoint import RUN_CONTROL, physics_dict, statepoint_id
 
 SWEEP_MODES = ("product", "zip")
 CAMPAIGN_KEYS = ("campaign", "base", "sweep", "slurm")

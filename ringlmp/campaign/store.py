@@ -6,7 +6,7 @@ Layout::
     CAMPAIGN_DIR/runs/<id>/statepoint.json   id, swept values and full physics of the run
     CAMPAIGN_DIR/runs/<id>/config.toml       the run's config (physics + run control), input of `ringlmp run`
     CAMPAIGN_DIR/runs/<id>/launch.json       written by the executor: pid, host, command, start/end, return code
-    CAMPAIGN_DIR/runs/<id>/status.json, trajectory.h5, ...   written by the run itself (ringlmp.simulation)
+    CAMPAIGN_DIR/runs/<id>/status.json, trajectory.h5, ...   written by the run itself (ringlmp.lifecycle.simulation)
 
 State of a run (the guard conditions of the campaign's one operation, "simulate"):
 
@@ -30,9 +30,9 @@ from pathlib import Path
 
 from ringlmp.campaign.spec import Campaign, Statepoint
 from ringlmp.config import run_end_step
-from ringlmp.run_folder import CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, read_status
-from ringlmp.statepoint import legacy_statepoint_id, same_physics
-from ringlmp.watch import still_stopped
+from ringlmp.lifecycle.run_folder import CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, read_status
+from ringlmp.model.statepoint import legacy_statepoint_id, same_physics
+from ringlmp.lifecycle.guards import still_stopped
 
 STATEPOINT_NAME = "statepoint.json"
 LAUNCH_NAME = "launch.json"

@@ -22,7 +22,7 @@ from pathlib import Path
 from ringlmp.campaign import slurm, store
 from ringlmp.campaign.spec import CampaignError, Statepoint
 from ringlmp.config import load_record
-from ringlmp.run_folder import CONFIG_NAME, RunFolderError, read_status
+from ringlmp.lifecycle.run_folder import CONFIG_NAME, RunFolderError, read_status
 
 
 class WalltimeWarning:

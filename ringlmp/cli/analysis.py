@@ -46,7 +46,7 @@ def _config_values(config_path):
     config's patch.initial_state is not read, nor its Sigma used: the converted file's Sigma and lambda_c are its
     particles' own (a run from a start file has the file's particles, not the config's tau_dyn)."""
     from ringlmp.config import load
-    from ringlmp.plan import make_plan
+    from ringlmp.model.plan import make_plan
 
     config = load(config_path)
     return config.omega_orbit, make_plan(config).schedule.lammps_dt, {"config_toml": Path(config_path).read_text()}

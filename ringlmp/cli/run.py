@@ -53,7 +53,7 @@ def _config(path: str | None, overrides: dict):
 def _expected(config) -> str:
     """", ~X expected on R cores" from this machine's cached cost measurement and the cost model ("" without one)."""
     from ringlmp.campaign.presets import cached_cost_per_particle_step, expected_wall_hours
-    from ringlmp.progress import duration_text
+    from ringlmp.lifecycle.progress import duration_text
     measured = cached_cost_per_particle_step()
     if measured is None:
         return ""
@@ -75,9 +75,9 @@ def _cmd_run(args) -> int:
     from ringlmp.config import ConfigError
     from ringlmp.config import load as load_config
     from ringlmp.config import load_record
-    from ringlmp.initial_state import particle_count
-    from ringlmp.run_folder import CONFIG_NAME
-    from ringlmp.simulation import Simulation
+    from ringlmp.model.initial_state import particle_count
+    from ringlmp.lifecycle.run_folder import CONFIG_NAME
+    from ringlmp.lifecycle.simulation import Simulation
     if args.resume:
         if args.config and args.out is None and not Path(args.config).is_dir():
             raise ConfigError("--resume needs the run directory: ringlmp run --resume DIR (or CONFIG --resume "
@@ -121,9 +121,9 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_render(args) -> int:
-    from ringlmp.plan import make_plan
-    from ringlmp.run_folder import FolderLock, clear_run_files, refuse_overwrite
-    from ringlmp.simulation import render_folder
+    from ringlmp.model.plan import make_plan
+    from ringlmp.lifecycle.run_folder import FolderLock, clear_run_files, refuse_overwrite
+    from ringlmp.lifecycle.simulation import render_folder
     config = _config(args.config, _overrides(args))
     lock = FolderLock(Path(args.out))  # never into a folder a run is writing, --force or not
     lock.acquire()
@@ -141,8 +141,8 @@ def _cmd_render(args) -> int:
 
 def _cmd_info(args) -> int:
     from ringlmp import __version__
-    from ringlmp.lammps_runtime import CORE_STYLES, PLUGIN_STYLES, mpi_library, new_lammps
-    from ringlmp.plugin_location import PLUGIN_VARIABLE, built_for, plugin_file, version_text
+    from ringlmp.engine.runtime import CORE_STYLES, PLUGIN_STYLES, mpi_library, new_lammps
+    from ringlmp.engine.plugin import PLUGIN_VARIABLE, built_for, plugin_file, version_text
     lmp = new_lammps(["-log", "none", "-screen", "none"], required_styles=())
     print(f"ringlmp {__version__}")
     print(f"LAMMPS {lmp.version()} (Python module {lmp.__class__.__module__})")

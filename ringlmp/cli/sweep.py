@@ -42,8 +42,8 @@ def _time_left(campaign, runs) -> dict[str, str]:
     the cost model's expectation for this machine (if its cost is measured and cached)."""
     from ringlmp.campaign.cost import hours_left
     from ringlmp.campaign.presets import cached_cost_per_particle_step, expected_wall_hours
-    from ringlmp.plan import make_plan
-    from ringlmp.progress import duration_text
+    from ringlmp.model.plan import make_plan
+    from ringlmp.lifecycle.progress import duration_text
     measured = cached_cost_per_particle_step()
     notes = {}
     for run in runs:

@@ -24,7 +24,7 @@ from ringlmp.physics.hill import hill_box_edges, image_velocity_shift, lammps_to
 from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
 
-# the per-atom columns the deck's dump writes (ringlmp.deck) and this reader needs, in LAMMPS axes and SI units
+# the per-atom columns the deck's dump writes (ringlmp.engine.deck) and this reader needs, in LAMMPS axes and SI units
 DUMP_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius", "mass")
 
 

@@ -24,7 +24,7 @@ Reading an archive takes spins and times from the side file when it is there and
 REBOUND's t otherwise (an archive REBOUND wrote itself).
 
 Units. REBOUND has none; ringlmp reads and writes SI (m, kg, s, and ringlmp.physics.constants.G). A simulation in
-other units is caught by comparing its OMEGA with the config's (ringlmp.initial_state).
+other units is caught by comparing its OMEGA with the config's (ringlmp.model.initial_state).
 """
 from __future__ import annotations
 

@@ -7,6 +7,8 @@ from scipy.spatial import cKDTree
 
 from ringlmp.physics.lattice import ShearLattice
 
+MAX_OVERLAP_DIAMETERS = 0.25  # a pair pushed a quarter diameter into each other is no longer a contact
+
 
 def contact_pairs(positions_hill: np.ndarray, radii: np.ndarray, lattice: ShearLattice, gap: float = 0.0):
     """Pairs (i, j) of spheres closer than (1 + gap)(R_i + R_j), across the periodic images, and R_i + R_j - d_ij

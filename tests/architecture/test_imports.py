@@ -15,6 +15,11 @@ ALLOWED = {
     "ringlmp.physics": set(),
     "ringlmp.io": {"ringlmp.physics"},
     "ringlmp.analysis": {"ringlmp.physics", "ringlmp.io"},
+    "ringlmp.config": {"ringlmp.physics", "ringlmp.io"},
+    "ringlmp.model": {"ringlmp.physics", "ringlmp.io", "ringlmp.config"},
+    "ringlmp.engine": {"ringlmp.physics", "ringlmp.io", "ringlmp.config", "ringlmp.model", "ringlmp._version"},
+    "ringlmp.lifecycle": {"ringlmp.physics", "ringlmp.io", "ringlmp.config", "ringlmp.model", "ringlmp.engine",
+                          "ringlmp.analysis", "ringlmp._version"},
 }
 
 

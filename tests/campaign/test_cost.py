@@ -102,7 +102,7 @@ def test_logged_cost_counts_every_chunk_and_prices_the_rest_at_the_recent_fastes
 
 def test_estimate_uses_the_structure_and_a_started_runs_own_log(tmp_path, monkeypatch):
     from ringlmp.campaign import cost
-    from ringlmp.plan import make_plan
+    from ringlmp.model.plan import make_plan
     monkeypatch.setattr(presets, "cost_per_particle_step", lambda: (0.05, "test value"))
     path = tmp_path / "transition.toml"
     path.write_text(TRANSITION)
@@ -138,7 +138,7 @@ def test_estimate_uses_the_structure_and_a_started_runs_own_log(tmp_path, monkey
 def test_time_left_is_the_remaining_orbits_at_the_recent_cost_over_the_ranks(tmp_path):
     from ringlmp.campaign import cost
     from ringlmp.campaign.store import RunState
-    from ringlmp.plan import make_plan
+    from ringlmp.model.plan import make_plan
     path = tmp_path / "transition.toml"
     path.write_text(TRANSITION)
     campaign = load_campaign(path, directory=tmp_path / "transition")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import h5py
 
-from ringlmp import parked_run
+from ringlmp.lifecycle import parked_run
 from ringlmp.campaign import load_campaign, states
 from ringlmp.campaign.parking import default_directory, park
 

@@ -19,7 +19,7 @@ from ringlmp.campaign import load_campaign, scheduler_states, states, submit
 from ringlmp.campaign.spec import CampaignError, walltime_seconds
 from ringlmp.campaign.slurm import render_array_script
 from ringlmp.campaign.task import WalltimeWarning, resubmit_after_warning
-from ringlmp.plan import make_plan
+from ringlmp.model.plan import make_plan
 
 SLURM_TABLE = """
 [slurm]
@@ -76,7 +76,7 @@ def test_a_four_node_job_runs_4_x_32_ranks_started_by_srun(tiny_campaign):
     lines = text.splitlines()
     launch = lines[lines.index("# each run's ranks (run.launcher = \"srun\"):") + 1]
     words = shlex.split(launch.removeprefix("# "))
-    assert words == ["srun", "--mpi=pmi2", "--kill-on-bad-exit=1", "-n", "128", "python", "-m", "ringlmp.mpi_worker",
+    assert words == ["srun", "--mpi=pmi2", "--kill-on-bad-exit=1", "-n", "128", "python", "-m", "ringlmp.lifecycle.mpi_worker",
                      "..."]
     assert int(words[4]) == int(options["--nodes"]) * int(options["--ntasks-per-node"])
     assert text.rstrip().splitlines()[-1] == (f"exec {shlex.quote(sys.executable)} -m ringlmp.campaign.task "

@@ -10,7 +10,7 @@ import pytest
 from ringlmp.campaign import from_mapping, load_campaign, statepoint_id
 from ringlmp.campaign.spec import CampaignError, expand
 from ringlmp.config import from_dict
-from ringlmp.statepoint import legacy_statepoint_id
+from ringlmp.model.statepoint import legacy_statepoint_id
 
 BASE = {"patch": {"size_m": [30.0, 30.0], "tau_dyn": 0.5}, "gravity": {"enabled": False},
         "cohesion": {"model": "bridge"}, "run": {"orbits": 0.002}}
@@ -136,7 +136,7 @@ def test_shipped_presets_validate_and_mini_keeps_the_papers_escape_speeds(tmp_pa
     """Both shipped campaigns load (every statepoint validated, decks checked); `mini` softens the springs only within
     the range docs/performance.md validates and keeps each paper cohesion value's escape speed: the c LAMMPS uses is
     c / s while k_n falls by s^2, so F_C / sqrt(k_n) is the unsoftened one."""
-    from ringlmp import contacts
+    from ringlmp.model import contacts
     from ringlmp.campaign.presets import preset_names, preset_path
 
     assert {"mini", "paper"} <= set(preset_names())

@@ -7,7 +7,7 @@ import json
 from ringlmp.analysis.equilibrium import DETECTOR_VERSION
 from ringlmp.campaign import from_mapping
 from ringlmp.campaign.store import directory_state
-from ringlmp.plan import schedule
+from ringlmp.model.plan import schedule
 
 
 def one_run_campaign(tmp_path):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ringlmp import Simulation, from_dict
-from ringlmp.simulation import SimulationError
+from ringlmp.lifecycle.simulation import SimulationError
 
 
 def ringlmp_cli(*args, cwd=None):

@@ -11,8 +11,8 @@ import pytest
 
 from ringlmp import Simulation, from_dict
 from ringlmp.io.h5md import Trajectory
-from ringlmp.lammps_runtime import lmp_executable, subprocess_environment
-from ringlmp.plan import make_plan
+from ringlmp.engine.runtime import lmp_executable, subprocess_environment
+from ringlmp.model.plan import make_plan
 
 
 def test_convert_of_a_respa_deck_gives_the_drivers_times(tmp_path):

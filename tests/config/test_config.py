@@ -8,7 +8,7 @@ import tomllib
 import pytest
 
 from ringlmp.config import ConfigError, from_dict, load
-from ringlmp.plan import schedule
+from ringlmp.model.plan import schedule
 
 G = 6.67430e-11
 
@@ -127,7 +127,7 @@ def test_config_is_frozen():
 
 
 def test_softening_keeps_the_cohesive_escape_speed_and_scales_the_timestep():
-    from ringlmp.contacts import contact_parameters
+    from ringlmp.model.contacts import contact_parameters
     stiff = from_dict({"cohesion": {"model": "bridge", "strength": 2.0}})
     soft = stiff.replace(contact={"softening": 4.0})
     m_eff = 0.5 * stiff.particle_mass
@@ -142,7 +142,7 @@ def test_softening_keeps_the_cohesive_escape_speed_and_scales_the_timestep():
 
 def test_size_m_given_over_a_list_size_lambda_still_builds_a_plan():
     """replace(patch={"size_m": ...}) on a config with size_lambda (a list after to_dict) hashed a list before."""
-    from ringlmp.plan import make_plan
+    from ringlmp.model.plan import make_plan
     config = from_dict({"patch": {"size_lambda": [1.5, 1.5]}}).replace(patch={"size_m": [30.0, 30.0]})
     assert config.patch_size == (30.0, 30.0) and make_plan(config) is not None
 

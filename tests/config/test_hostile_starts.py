@@ -10,7 +10,7 @@ import pytest
 
 from ringlmp import from_dict
 from ringlmp.config import ConfigError
-from ringlmp.initial_state import check_initial_state, initial_particles
+from ringlmp.model.initial_state import check_initial_state, initial_particles
 from ringlmp.physics.hill import hill_box_edges
 
 SIZE = 20.0

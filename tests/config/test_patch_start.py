@@ -13,9 +13,9 @@ import pytest
 from scipy.stats import kstest
 
 from ringlmp.config import RECORD_DEFAULTS, ConfigError, Patch, from_dict, from_record
-from ringlmp.initial_state import jittered_lattice, random_packing
+from ringlmp.model.initial_state import jittered_lattice, random_packing
 from ringlmp.physics.hill import shear_velocity_hill
-from ringlmp.statepoint import physics_dict, same_physics, statepoint_id
+from ringlmp.model.statepoint import physics_dict, same_physics, statepoint_id
 
 NEW_FIELDS = ("velocity_distribution", "velocity_half_width", "initial_spin")
 # ~8000 identical 1 m spheres: N = tau L^2 / (pi R^2)

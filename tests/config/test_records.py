@@ -8,8 +8,8 @@ import pytest
 
 from ringlmp.config import RECORD_DEFAULTS, from_dict, load, load_record
 from ringlmp.io import toml_writer
-from ringlmp.run_folder import CONFIG_NAME, RunFolderError, resumed_config
-from ringlmp.statepoint import same_physics, statepoint_id
+from ringlmp.lifecycle.run_folder import CONFIG_NAME, RunFolderError, resumed_config
+from ringlmp.model.statepoint import same_physics, statepoint_id
 
 SECTIONS = {"gravity": {"enabled": False}, "cohesion": {"model": "bridge", "strength": 2.0},
             "patch": {"size_m": [40.0, 40.0]}}

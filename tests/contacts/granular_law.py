@@ -21,7 +21,7 @@ def law_config(sections: dict, law: str) -> Config:
 def law_commands(config: Config):
     """The contacts of `config`'s law: the granular law's through LAMMPS's pair granular (+ cohesion/bridge), the
     pkdgrav law's through pair ring/contact pkdgrav."""
-    from ringlmp.contacts.granular import granular_commands
-    from ringlmp.contacts.pkdgrav import contact_commands
+    from ringlmp.model.contacts.granular import granular_commands
+    from ringlmp.model.contacts.pkdgrav import contact_commands
 
     return granular_commands(config) if config.contact.law == "granular" else contact_commands(config)

@@ -1,4 +1,4 @@
-"""Two (or a few) spheres in a small periodic LAMMPS box, set up with ringlmp.contacts' commands.
+"""Two (or a few) spheres in a small periodic LAMMPS box, set up with ringlmp.model.contacts' commands.
 
 units si, atom_style sphere, plain fix nve/sphere: no Hill terms, no gravity. Used by the contact tests.
 """
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ringlmp.contacts import ContactCommands
+from ringlmp.model.contacts import ContactCommands
 
 SCRATCH_PLUGIN = Path(os.environ.get("RINGLMP_BRIDGE_PLUGIN", "/tmp/contacts_build/bridgeplugin.so"))
 
@@ -23,7 +23,7 @@ def _num(value: float) -> str:
 
 def new_lammps():
     """A quiet LAMMPS instance with pair cohesion/bridge available (installed plugin, else the scratch build)."""
-    from ringlmp import lammps_runtime
+    from ringlmp.engine import runtime as lammps_runtime
 
     lammps = lammps_runtime.lammps_module()
     lmp = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])

@@ -34,7 +34,7 @@ def write_data(path, count=400, side=12.0):
 
 
 def run_deck(tmp_path, ranks, newton, plugin):
-    from ringlmp import lammps_runtime
+    from ringlmp.engine import runtime as lammps_runtime
 
     data = tmp_path / "spheres.data"
     if not data.exists():
@@ -55,10 +55,10 @@ def run_deck(tmp_path, ranks, newton, plugin):
 def test_ranks_and_newton_agree(tmp_path):
     plugin = SCRATCH_PLUGIN
     try:
-        from ringlmp.lammps_runtime import new_lammps
+        from ringlmp.engine.runtime import new_lammps
         probe = new_lammps(["-log", "none", "-screen", "none"], required_styles=(("pair", "cohesion/bridge"),))
         probe.close()
-        from ringlmp.plugin_location import plugin_file
+        from ringlmp.engine.plugin import plugin_file
         plugin = plugin_file()
     except Exception:  # noqa: BLE001 - installed plugin lacks the style: use the scratch build
         if not SCRATCH_PLUGIN.is_file():

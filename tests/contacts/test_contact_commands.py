@@ -1,4 +1,4 @@
-"""ringlmp.contacts: parameters and LAMMPS command strings derived from a Config, and input validation."""
+"""ringlmp.model.contacts: parameters and LAMMPS command strings derived from a Config, and input validation."""
 
 import math
 
@@ -6,8 +6,8 @@ import pytest
 
 from granular_law import granular_config
 from ringlmp.config import ConfigError
-from ringlmp.contacts.granular import contact_parameters, jkr_parameters
-from ringlmp.contacts.granular import granular_commands as contact_commands
+from ringlmp.model.contacts.granular import contact_parameters, jkr_parameters
+from ringlmp.model.contacts.granular import granular_commands as contact_commands
 
 
 def test_defaults_reproduce_papers_spring_and_timestep():

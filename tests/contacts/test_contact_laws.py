@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from lammps_two_body import Body, run_bodies
-from ringlmp import contacts, from_dict
+from ringlmp import from_dict
+from ringlmp.model import contacts
 from ringlmp.config import CONTACT_LAWS, PKDGRAV_PARTS, ConfigError
-from ringlmp.contacts import granular
-from ringlmp.statepoint import statepoint_id
+from ringlmp.model.contacts import granular
+from ringlmp.model.statepoint import statepoint_id
 
 BASE = {"gravity": {"enabled": False}, "cohesion": {"model": "bridge", "strength": 7.0}}
 

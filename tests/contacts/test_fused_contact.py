@@ -21,8 +21,8 @@ from lammps_two_body import Body, new_lammps, oblique_start, run_bodies
 from granular_law import granular_config
 from ringlmp import Simulation
 from ringlmp.config import ConfigError
-from ringlmp.contacts.granular import fused_commands as fused_contact_commands
-from ringlmp.contacts.granular import granular_commands as contact_commands
+from ringlmp.model.contacts.granular import fused_commands as fused_contact_commands
+from ringlmp.model.contacts.granular import granular_commands as contact_commands
 
 IMPLEMENTATIONS = {"granular": contact_commands, "fused": fused_contact_commands}
 
@@ -223,7 +223,7 @@ def read_dump(path: Path) -> list[dict]:
 
 
 def run_lmp(directory: Path, deck: str, ranks: int) -> list[dict]:
-    from ringlmp.lammps_runtime import lmp_executable, mpiexec, subprocess_environment
+    from ringlmp.engine.runtime import lmp_executable, mpiexec, subprocess_environment
 
     (directory / "in.lmp").write_text(deck)
     command = [str(mpiexec()), "-n", str(ranks)] if ranks > 1 else []

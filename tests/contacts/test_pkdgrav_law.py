@@ -23,7 +23,7 @@ import pytest
 import pkdgrav_reference as reference
 from lammps_two_body import Body, run_bodies
 from ringlmp import Simulation, from_dict
-from ringlmp.contacts import pkdgrav
+from ringlmp.model.contacts import pkdgrav
 
 DENSITY = 1000.0  # kg m^-3, the paper's particles of the tests (m = 4189 kg for R = 1 m)
 STRENGTH = 7.0  # Pa, the paper's highest cohesion

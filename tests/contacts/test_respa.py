@@ -5,7 +5,7 @@ import pytest
 
 from lammps_two_body import Body, run_bodies
 from granular_law import granular_config
-from ringlmp.contacts.granular import granular_commands as contact_commands
+from ringlmp.model.contacts.granular import granular_commands as contact_commands
 
 INNER = 4
 

@@ -6,7 +6,7 @@ import pytest
 import two_body_reference as reference
 from lammps_two_body import Body, run_bodies
 from granular_law import granular_config
-from ringlmp.contacts.granular import granular_commands as contact_commands
+from ringlmp.model.contacts.granular import granular_commands as contact_commands
 
 PRESS = 10.0  # N, external force pressing the pair together
 

@@ -12,7 +12,7 @@ import pytest
 import two_body_reference as reference
 from lammps_two_body import Body, run_bodies
 from granular_law import granular_config
-from ringlmp.contacts.granular import fused_commands as fused_contact_commands
+from ringlmp.model.contacts.granular import fused_commands as fused_contact_commands
 
 DENSITY = 1000.0
 

@@ -33,12 +33,12 @@ def test_site_builds_strictly_with_every_page_and_the_api_reference(tmp_path):
     assert sorted(path.stem for path in api.glob("*.html")) == sorted(api_reference.public_modules())
     # the reference is generated from the docstrings: a module's and a method's docstring are on their module's page
     assert "REBOUND shearing-sheet interchange" in (api / "ringlmp.io.rebound.html").read_text()
-    assert "is the one increment" in (api / "ringlmp.simulation.html").read_text()  # Simulation.run
+    assert "is the one increment" in (api / "ringlmp.lifecycle.simulation.html").read_text()  # Simulation.run
 
 
 def test_every_public_module_has_a_page_and_private_ones_none():
     modules = api_reference.public_modules()
-    assert {"ringlmp", "ringlmp.simulation", "ringlmp.analysis", "ringlmp.analysis.movie", "ringlmp.io.rebound",
+    assert {"ringlmp", "ringlmp.lifecycle.simulation", "ringlmp.analysis", "ringlmp.analysis.movie", "ringlmp.io.rebound",
             "ringlmp.cli"} <= set(modules)
     assert not any(part.startswith("_") for name in modules for part in name.split("."))
     assert modules.index("ringlmp.analysis") < modules.index("ringlmp.analysis.movie")

@@ -45,7 +45,7 @@ def docstring_references():
 
 
 def test_the_checker_catches_a_broken_name():
-    assert resolves("ringlmp.physics.hill.peculiar_velocities") and resolves("ringlmp.plan")
+    assert resolves("ringlmp.physics.hill.peculiar_velocities") and resolves("ringlmp.model.plan")
     assert not resolves("ringlmp.physics.hill.no_such_function") and not resolves("ringlmp.no_such_module")
 
 

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ringlmp import deck, gravity
+from ringlmp.engine import deck
+from ringlmp.model import gravity
 from ringlmp.config import Config
-from ringlmp.lammps_runtime import new_lammps
+from ringlmp.engine.runtime import new_lammps
 
 
 def patch_config(side: float, tau_dyn: float = 1.4, accuracy: float = 1e-3, height_factor: float = 1.3,

@@ -9,7 +9,7 @@ import pytest
 
 from gravity_patch import lammps_gravity, patch_config, random_layer
 from gravity_reference import G_NEWTON, sheet_forces, two_body_force
-from ringlmp import gravity
+from ringlmp.model import gravity
 
 ACCURACY = 1e-3
 

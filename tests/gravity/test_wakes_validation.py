@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the source check
 from ringlmp import Simulation, from_dict  # noqa: E402
 from ringlmp.analysis import Trajectory  # noqa: E402
 from ringlmp.analysis.wakes import WakeSpectrum, surface_density_spectrum  # noqa: E402
-from ringlmp.plan import make_plan  # noqa: E402
+from ringlmp.model.plan import make_plan  # noqa: E402
 
 
 def wake_contrast(frame, mass, n_grid: int = 64) -> float:
@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     parser.add_argument("--softening", type=float, default=4.0)
     parser.add_argument("--ranks", type=int, default=2)
     parser.add_argument("--respa", type=lambda v: v if v == "auto" else int(v), default="auto",
-                        help="contact steps per gravity step (default: ringlmp.gravity's choice)")
+                        help="contact steps per gravity step (default: ringlmp.model.gravity's choice)")
     parser.add_argument("--size", type=float, default=2.0, help="patch side in Toomre wavelengths")
     parser.add_argument("--figures", help="copy the snapshot here as wakes_snapshot.png (e.g. docs/figures)")
     args = parser.parse_args(argv)

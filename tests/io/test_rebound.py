@@ -12,7 +12,7 @@ rebound = pytest.importorskip("rebound")
 from ringlmp import from_dict  # noqa: E402
 from ringlmp.cli import main  # noqa: E402
 from ringlmp.config import ConfigError  # noqa: E402
-from ringlmp.initial_state import initial_particles  # noqa: E402
+from ringlmp.model.initial_state import initial_particles  # noqa: E402
 from ringlmp.io import rebound as rb  # noqa: E402
 from ringlmp.io.h5md import H5MDWriter, Trajectory  # noqa: E402
 from ringlmp.physics.constants import G  # noqa: E402

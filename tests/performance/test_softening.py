@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from ringlmp import contacts
+from ringlmp.model import contacts
 from ringlmp.config import from_dict
 from ringlmp.physics.cohesion import bridge_force
 

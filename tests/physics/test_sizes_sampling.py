@@ -9,7 +9,7 @@ from scipy.integrate import quad
 from scipy.stats import kstest
 
 from ringlmp import from_dict
-from ringlmp.initial_state import _tau_tolerance, initial_particles
+from ringlmp.model.initial_state import _tau_tolerance, initial_particles
 from ringlmp.physics.sizes import radius_quantile
 
 

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ringlmp.lammps_runtime import lmp_executable, subprocess_environment
-from ringlmp.plugin_location import built_for, version_text, wheel_lammps_version
+from ringlmp.engine.runtime import lmp_executable, subprocess_environment
+from ringlmp.engine.plugin import built_for, version_text, wheel_lammps_version
 
 ROOT = Path(__file__).resolve().parents[2]
 SITE_VARIABLES = ("RINGLMP_SITE_LAMMPS_PLUGIN", "RINGLMP_SITE_LMP", "RINGLMP_SITE_MPIEXEC")
@@ -177,8 +177,8 @@ def test_the_wheel_refuses_a_plugin_built_for_the_site_lammps(site):
     # (importing lammps put the pip-built plugin's folder on this process's LAMMPS_PLUGIN_PATH: not the child's)
     env = {key: value for key, value in os.environ.items() if key != "LAMMPS_PLUGIN_PATH"}
     env["RINGLMP_PLUGIN"] = str(site["RINGLMP_SITE_LAMMPS_PLUGIN"])
-    probe = ("from ringlmp.lammps_runtime import LammpsUnavailable, new_lammps\n"
-             "from ringlmp.plugin_location import plugin_directory\n"
+    probe = ("from ringlmp.engine.runtime import LammpsUnavailable, new_lammps\n"
+             "from ringlmp.engine.plugin import plugin_directory\n"
              "assert plugin_directory() == ''  # not autoloaded by the wheel\n"
              "try:\n    new_lammps(['-log', 'none', '-screen', 'none'])\n"
              "except LammpsUnavailable as error:\n    print(error)\n")

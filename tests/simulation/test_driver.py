@@ -18,8 +18,8 @@ import pytest
 
 from ringlmp import Simulation, from_dict
 from ringlmp.io.dump import convert_dump
-from ringlmp.lammps_runtime import lmp_executable, subprocess_environment
-from ringlmp.plan import make_plan
+from ringlmp.engine.runtime import lmp_executable, subprocess_environment
+from ringlmp.model.plan import make_plan
 
 
 def small_patch(**run):

@@ -80,7 +80,7 @@ def faulted_cycle(command, out: Path, kind: str, rng: random.Random) -> bool:
 
 def lock_released(out: Path) -> bool:
     """Wait up to LOCK_WAIT_S for the run folder's lock to be free, as a user resuming it would: the MPI ranks of
-    a killed driver end within a second (ringlmp.mpi_worker's watch of its parent)."""
+    a killed driver end within a second (ringlmp.lifecycle.mpi_worker's watch of its parent)."""
     deadline = time.time() + LOCK_WAIT_S
     while True:
         try:

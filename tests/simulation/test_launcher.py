@@ -9,10 +9,10 @@ import pytest
 
 from ringlmp import Simulation, from_dict
 from ringlmp.config import ConfigError
-from ringlmp.launcher import SRUN, LauncherNotFound, launch_command, ranks_on_this_node
-from ringlmp.lammps_runtime import mpiexec
-from ringlmp.run_folder import resumed_config
-from ringlmp.simulation import SimulationError
+from ringlmp.engine.launcher import SRUN, LauncherNotFound, launch_command, ranks_on_this_node
+from ringlmp.engine.runtime import mpiexec
+from ringlmp.lifecycle.run_folder import resumed_config
+from ringlmp.lifecycle.simulation import SimulationError
 
 
 def run_config(**run):

@@ -7,9 +7,10 @@ import itertools
 
 import numpy as np
 
-from ringlmp import deck, load
+from ringlmp import load
+from ringlmp.engine import deck
 from ringlmp.config import DEFAULT_CONFIG_PATH, from_dict
-from ringlmp.plan import make_plan
+from ringlmp.model.plan import make_plan
 
 
 def fcc_neighbours(radius: float, reach: float) -> int:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 
-from ringlmp.progress import Progress
+from ringlmp.lifecycle.progress import Progress
 
 
 def test_a_resumed_bar_shows_the_rate_of_this_session_and_never_passes_its_total(capsys, recwarn):

@@ -14,8 +14,8 @@ import pytest
 from ringlmp import Simulation, from_dict
 from ringlmp.io.dump import convert_dump
 from ringlmp.physics.hill import hill_box_edges
-from ringlmp.lammps_runtime import lmp_executable, mpiexec, subprocess_environment
-from ringlmp.plan import make_plan
+from ringlmp.engine.runtime import lmp_executable, mpiexec, subprocess_environment
+from ringlmp.model.plan import make_plan
 
 LAMMPS_CHECK = "neigh_modify    delay 0 every 1 check yes"
 

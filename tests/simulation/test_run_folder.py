@@ -14,8 +14,8 @@ import pytest
 
 from ringlmp import Simulation, from_dict
 from ringlmp.io.h5md import Trajectory
-from ringlmp.run_folder import RunFolderError
-from ringlmp.simulation import SimulationError
+from ringlmp.lifecycle.run_folder import RunFolderError
+from ringlmp.lifecycle.simulation import SimulationError
 
 
 def patch(**run):
@@ -266,7 +266,7 @@ def test_sigterm_stops_the_run_as_killed_and_it_resumes(tmp_path):
 
 def test_request_stop_ends_the_run_after_its_chunk_with_everything_written(tmp_path):
     import threading
-    from ringlmp.simulation import Stopped
+    from ringlmp.lifecycle.simulation import Stopped
     config = patch(orbits=0.2, output_interval=50, checkpoint_interval=100)
     with Simulation(config, tmp_path / "s", progress=False) as sim:
         timer = threading.Timer(3.0, sim.request_stop, args=("asked to stop",))

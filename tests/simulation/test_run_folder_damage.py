@@ -19,8 +19,8 @@ import pytest
 
 from ringlmp import Simulation, from_dict
 from ringlmp.io import h5md
-from ringlmp.run_folder import RunFolderError
-from ringlmp.simulation import SimulationError
+from ringlmp.lifecycle.run_folder import RunFolderError
+from ringlmp.lifecycle.simulation import SimulationError
 
 
 def patch(**run):
@@ -107,7 +107,7 @@ def test_edited_physics_is_refused_even_with_the_trajectory_gone(tmp_path):
 
 
 def test_a_nearly_full_disk_stops_the_run_cleanly_and_it_resumes_once_space_is_free(tmp_path, monkeypatch):
-    from ringlmp import run_folder
+    from ringlmp.lifecycle import run_folder
     real = shutil.disk_usage
     calls = {"n": 0}
 
@@ -228,7 +228,7 @@ def _processes_running(*words):
 
 
 def _mpiexec_of(run):
-    return [pid for pid in _processes_running("mpiexec", "ringlmp.mpi_worker", str(run))]
+    return [pid for pid in _processes_running("mpiexec", "ringlmp.lifecycle.mpi_worker", str(run))]
 
 
 def _holds(pid, path):
@@ -240,7 +240,7 @@ def _holds(pid, path):
 
 
 def _workers_of(run):
-    return [pid for pid in _processes_running("-m ringlmp.mpi_worker", str(run)) if pid not in _mpiexec_of(run)]
+    return [pid for pid in _processes_running("-m ringlmp.lifecycle.mpi_worker", str(run)) if pid not in _mpiexec_of(run)]
 
 
 def test_the_workers_of_a_killed_multi_rank_run_stop_and_hold_the_folder_lock_till_then(tmp_path):

@@ -30,7 +30,7 @@ if _FAULT:
 
         h5md._append = _append_then_die
     elif _where == "checkpoint":
-        from ringlmp.simulation import Simulation
+        from ringlmp.lifecycle.simulation import Simulation
 
         _keep = Simulation._keep_checkpoint
 

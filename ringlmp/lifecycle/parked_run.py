@@ -16,7 +16,7 @@ import os
 import shutil
 from pathlib import Path
 
-from ringlmp.run_folder import (CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, checkpoint_step,
+from ringlmp.lifecycle.run_folder import (CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, checkpoint_step,
                                 newest_checkpoint, read_status, write_json_atomic)
 
 PARKED_SUFFIX = ".xz"

@@ -11,11 +11,12 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
-from ringlmp import contacts, gravity
+from ringlmp.model import contacts
+from ringlmp.model import gravity
 from ringlmp.config import Config, ConfigError, run_end_step
-from ringlmp.contacts.granular import ContactParameters
-from ringlmp.contacts.pkdgrav import PkdgravParameters
-from ringlmp.gravity import PPPMSettings
+from ringlmp.model.contacts.granular import ContactParameters
+from ringlmp.model.contacts.pkdgrav import PkdgravParameters
+from ringlmp.model.gravity import PPPMSettings
 
 
 GRAVITY_VIRIAL_SAMPLES_PER_ORBIT = 500  # samples of the gravitational virial per orbit (viscosity measurement)

@@ -12,8 +12,8 @@ from __future__ import annotations
 from types import ModuleType
 
 from ringlmp.config import Config
-from ringlmp.contacts import granular, pkdgrav
-from ringlmp.contacts.commands import ContactCommands
+from ringlmp.model.contacts import granular, pkdgrav
+from ringlmp.model.contacts.commands import ContactCommands
 
 LAWS: dict[str, ModuleType] = {"pkdgrav": pkdgrav, "granular": granular}
 

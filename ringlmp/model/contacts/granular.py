@@ -14,8 +14,8 @@ import math
 from dataclasses import dataclass
 
 from ringlmp.config import Config, ConfigError
-from ringlmp.contacts.commands import ContactCommands, check_respa_inner, coefficient
-from ringlmp.contacts.dashpot import restitution_damping
+from ringlmp.model.contacts.commands import ContactCommands, check_respa_inner, coefficient
+from ringlmp.model.contacts.dashpot import restitution_damping
 from ringlmp.physics.cohesion import binding_energy, bridge_force
 
 # the pkdgrav parts that are rules of the ring/contact kernel (config.KERNEL_RULE_PARTS; the others change numbers

@@ -19,8 +19,8 @@ _MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct",
 
 
 def plugin_file() -> Path:
-    """Path of ringlmpplugin.so: $RINGLMP_PLUGIN if set, else next to this module, else among the files of the
-    installed distribution."""
+    """Path of ringlmpplugin.so: $RINGLMP_PLUGIN if set, else at the top of the ringlmp package, else among the
+    files of the installed distribution."""
     chosen = os.environ.get(PLUGIN_VARIABLE)
     if chosen:
         path = Path(chosen).expanduser().resolve()
@@ -28,7 +28,7 @@ def plugin_file() -> Path:
             raise FileNotFoundError(f"{PLUGIN_VARIABLE}={chosen} names no file: set it to the ringlmpplugin.so "
                                     "built for your LAMMPS, or unset it for the one pip built")
         return path
-    beside = Path(__file__).resolve().parent / PLUGIN_FILENAME
+    beside = Path(__file__).resolve().parent.parent / PLUGIN_FILENAME
     if beside.is_file():
         return beside
     try:

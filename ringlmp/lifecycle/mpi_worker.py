@@ -1,8 +1,8 @@
 """Entry point of each MPI rank of a multi-rank run:
-`mpiexec -n N python -m ringlmp.mpi_worker DIR PLAN STEP [--checkpoint NAME] [--intact-through STEP]`.
+`mpiexec -n N python -m ringlmp.lifecycle.mpi_worker DIR PLAN STEP [--checkpoint NAME] [--intact-through STEP]`.
 
 Every rank receives the parent's run plan (a pickle the parent wrote; nothing is re-read from the folder's config)
-and where to start (the parent decides it once: ringlmp.simulation.ResumePoint), and drives the same deck through
+and where to start (the parent decides it once: ringlmp.lifecycle.simulation.ResumePoint), and drives the same deck through
 its own LAMMPS instance (LAMMPS splits the patch by domain decomposition); rank 0 alone writes the trajectory,
 status and progress. The parent owns the folder's lock; a rank on the parent's host exits within seconds of the
 parent's death (an orphan must not write the folder, and one waiting in a collective for a dead rank would wait
@@ -20,9 +20,9 @@ import threading
 import time
 from pathlib import Path
 
-from ringlmp.lammps_runtime import mpi_finalize
-from ringlmp.run_folder import STATUS_NAME, RunFolderError, read_status, write_json_atomic
-from ringlmp.simulation import PARENT_ENV, PARENT_HOST_ENV, ResumePoint, Simulation, SimulationError
+from ringlmp.engine.runtime import mpi_finalize
+from ringlmp.lifecycle.run_folder import STATUS_NAME, RunFolderError, read_status, write_json_atomic
+from ringlmp.lifecycle.simulation import PARENT_ENV, PARENT_HOST_ENV, ResumePoint, Simulation, SimulationError
 
 PARENT_POLL_S = 0.5  # s between two looks at the parent
 RANK0_FIRST_S = 2.0  # s the other ranks wait after seeing the parent gone, for rank 0 to write status.json
@@ -77,9 +77,9 @@ def watch_parent(run_dir: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ringlmp.mpi_worker")
+    parser = argparse.ArgumentParser(prog="python -m ringlmp.lifecycle.mpi_worker")
     parser.add_argument("run_dir")
-    parser.add_argument("plan", help="pickled ringlmp.plan.RunPlan written by the parent")
+    parser.add_argument("plan", help="pickled ringlmp.model.plan.RunPlan written by the parent")
     parser.add_argument("step", type=int, help="advance to this LAMMPS step")
     parser.add_argument("--checkpoint", help="start from this checkpoint of the run folder (default: step 0)")
     parser.add_argument("--intact-through", type=int,

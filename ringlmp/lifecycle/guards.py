@@ -15,10 +15,9 @@ import numpy as np
 
 from ringlmp.config import Config
 from ringlmp.physics.lattice import ShearLattice
-from ringlmp.physics.overlaps import contact_pairs
+from ringlmp.physics.overlaps import MAX_OVERLAP_DIAMETERS, contact_pairs
 from ringlmp.physics.ring import kinetic_energy_per_mass
 
-MAX_OVERLAP_DIAMETERS = 0.25  # a pair pushed a quarter diameter into each other is no longer a contact
 RUNAWAY_FACTOR = 1.0e4  # kinetic energy per mass above this times the reference energy is a runaway
 EQUILIBRIUM_MIN_FRAMES = 10  # frames before an equilibrium start is trusted (MSER's two shortest tails)
 
@@ -35,7 +34,7 @@ def reference_energy(state, config: Config) -> float:
 
 
 def check_frame(state, config: Config, reference: float) -> None:
-    """BlowUp with a one-line reason if the frame (ringlmp.simulation.State) is not physical; reference: the
+    """BlowUp with a one-line reason if the frame (ringlmp.lifecycle.simulation.State) is not physical; reference: the
     run's reference energy per mass, J kg^-1."""
     for name in ("positions", "velocities", "spins"):
         if not np.all(np.isfinite(getattr(state, name))):

@@ -16,7 +16,7 @@ from ringlmp.physics.lattice import ShearLattice
 from ringlmp.physics.overlaps import contact_pairs
 from ringlmp.physics.ring import particles_surface_density, sphere_mass
 from ringlmp.physics.sizes import stratified_radii
-from ringlmp.watch import MAX_OVERLAP_DIAMETERS
+from ringlmp.physics.overlaps import MAX_OVERLAP_DIAMETERS
 
 _CLEARANCE = 1.02  # lattice spacing is at least this many particle diameters
 
@@ -186,7 +186,7 @@ def from_h5md(config: Config, path: str | Path) -> ParticleState:
 
 
 def _check_overlaps(path: Path, positions: np.ndarray, radii: np.ndarray, edges: np.ndarray) -> None:
-    """ConfigError naming the worst pair if two start particles overlap by more than watch.MAX_OVERLAP_DIAMETERS
+    """ConfigError naming the worst pair if two start particles overlap by more than MAX_OVERLAP_DIAMETERS
     of the smaller diameter (a start a run would stop at as a blow-up)."""
     pairs, overlap = contact_pairs(positions, radii, ShearLattice.from_edges(edges))
     if not len(overlap):

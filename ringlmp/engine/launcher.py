@@ -24,7 +24,7 @@ def launch_words(launcher: str, ranks: int) -> list[str]:
     """The words that start `ranks` ranks of one MPI job with run.launcher `launcher` (the worker command follows),
     as a job script shows them: a site's program is not looked up (its module may be loaded only in the job)."""
     if launcher == "mpiexec":
-        from ringlmp.lammps_runtime import mpiexec
+        from ringlmp.engine.runtime import mpiexec
         return [str(mpiexec()), "-n", str(ranks)]
     return (list(SRUN) if launcher == "srun" else launcher.split()) + ["-n", str(ranks)]
 

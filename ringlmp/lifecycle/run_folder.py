@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ringlmp.config import Config, ConfigError, from_record, load_record
 from ringlmp.io.h5md import recorded_config_toml
-from ringlmp.statepoint import statepoint_id
+from ringlmp.model.statepoint import statepoint_id
 
 CONFIG_NAME = "config.toml"
 TRAJECTORY_NAME = "trajectory.h5"

@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ringlmp.config import Config, ConfigError
-from ringlmp.contacts.commands import ContactCommands, check_respa_inner, coefficient
-from ringlmp.contacts.dashpot import restitution_damping
+from ringlmp.model.contacts.commands import ContactCommands, check_respa_inner, coefficient
+from ringlmp.model.contacts.dashpot import restitution_damping
 from ringlmp.physics.cohesion import binding_energy
 
 TANGENTIAL_STIFFNESS_RATIO = 2.0 / 7.0  # k_t / k_n (paper Sect. 2.3)

@@ -1,5 +1,5 @@
 """All LAMMPS text of a run: the input deck (templates/ring_patch.lmp.j2, jinja2) and the data file of the initial
-particles, from a run plan (ringlmp.plan). The model modules (contacts, gravity) hold numbers only; here they become
+particles, from a run plan (ringlmp.model.plan). The model modules (contacts, gravity) hold numbers only; here they become
 pair styles, pair_coeff lines, kspace and fix keywords.
 """
 
@@ -14,14 +14,14 @@ import numpy as np
 
 from ringlmp._version import __version__
 from ringlmp.config import Config
-from ringlmp.contacts import ContactCommands, contact_commands
-from ringlmp.gravity import NEIGHBOR_SKIN_RADII, PPPMSettings, charge_per_mass
-from ringlmp.initial_state import ParticleState
+from ringlmp.model.contacts import ContactCommands, contact_commands
+from ringlmp.model.gravity import NEIGHBOR_SKIN_RADII, PPPMSettings, charge_per_mass
+from ringlmp.model.initial_state import ParticleState
 from ringlmp.io.dump import DUMP_COLUMNS
 from ringlmp.physics.constants import SHEAR_RATE
 from ringlmp.physics.hill import hill_to_lammps
 from ringlmp.physics.ring import sphere_volume
-from ringlmp.plan import RunPlan
+from ringlmp.model.plan import RunPlan
 
 DECK_NAME = "in.lmp"
 DATA_NAME = "initial.data"
@@ -40,7 +40,7 @@ def checkpoint_name(lammps_step: int, partial: bool = False) -> str:
 
 def template_directory() -> Path:
     """templates/ installed inside the package, or beside it in a source checkout."""
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parent.parent  # the ringlmp package
     for candidate in (here / "templates", here.parent / "templates"):
         if (candidate / TEMPLATE_NAME).is_file():
             return candidate
@@ -58,7 +58,7 @@ def _fmt(value: float) -> str:
     return repr(float(value))
 
 
-# ---- self-gravity (Coulomb with a flipped sign, ringlmp.gravity) --------------------------------------------------
+# ---- self-gravity (Coulomb with a flipped sign, ringlmp.model.gravity) --------------------------------------------------
 def gravity_pair_substyle(settings: PPPMSettings) -> str:
     """The pair sub-style of gravity's real-space part: ``coul/long rc``."""
     return f"coul/long {settings.cutoff:.6g}"

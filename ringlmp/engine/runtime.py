@@ -12,7 +12,7 @@ import importlib.metadata
 import os
 from pathlib import Path
 
-from ringlmp.plugin_location import PLUGIN_VARIABLE, built_for, plugin_file, version_text, wheel_lammps_version
+from ringlmp.engine.plugin import PLUGIN_VARIABLE, built_for, plugin_file, version_text, wheel_lammps_version
 
 PLUGIN_STYLES = (("fix", "hill"), ("pair", "cohesion/bridge"), ("pair", "ring/contact"))
 CORE_STYLES = (("pair", "granular"), ("fix", "deform"))

@@ -5,7 +5,7 @@ every output and checkpoint step. Chunks after the first use `run N start S stop
 not re-initialised between them and fix deform sees one continuous run: the trajectory is bitwise that of
 `lmp -in in.lmp`. Checkpoints are LAMMPS restart files; status.json names the last good one, so a killed run
 resumes from it with no lost or duplicated frames. Every frame is checked for a blow-up before its checkpoint is
-kept. The folder's rules (one writer, no silent overwrite, resume checks) live in ringlmp.run_folder.
+kept. The folder's rules (one writer, no silent overwrite, resume checks) live in ringlmp.lifecycle.run_folder.
 """
 
 from __future__ import annotations
@@ -22,29 +22,29 @@ from pathlib import Path
 
 import numpy as np
 
-from ringlmp import deck
+from ringlmp.engine import deck
 from ringlmp._version import __version__
 from ringlmp.config import Config, ConfigError, run_end_step
-from ringlmp.contacts import contact_commands
-from ringlmp.initial_state import initial_particles
-from ringlmp.memory import memory_problem
+from ringlmp.model.contacts import contact_commands
+from ringlmp.model.initial_state import initial_particles
+from ringlmp.engine.memory import memory_problem
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError
-from ringlmp.launcher import launch_command, ranks_on_this_node
+from ringlmp.engine.launcher import launch_command, ranks_on_this_node
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import (hill_box_edges, lammps_to_hill, lammps_to_hill_images, lattice_steps,
                                   nearest_image_counts, wrap_into_patch)
 from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
-from ringlmp.parked_run import expand as expand_parked_checkpoint
-from ringlmp.plan import RunPlan, make_plan
-from ringlmp.progress import Progress
-from ringlmp.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,
+from ringlmp.lifecycle.parked_run import expand as expand_parked_checkpoint
+from ringlmp.model.plan import RunPlan, make_plan
+from ringlmp.lifecycle.progress import Progress
+from ringlmp.lifecycle.run_folder import (CONFIG_NAME, LOG_NAME, SNAPSHOT_NAME, STATUS_NAME, TRAJECTORY_NAME, FolderLock,
                                 RunFolderError, checkpoint_step, clear_run_files, kept_checkpoints, newest_checkpoint,
                                 read_status,
                                 refuse_overwrite, resumed_config, write_json_atomic,
                                 write_json_in_place, disk_space_problem)
-from ringlmp.statepoint import statepoint_id
-from ringlmp.watch import BlowUp, EquilibriumStop, check_frame, reference_energy, stale_stop, still_stopped
+from ringlmp.model.statepoint import statepoint_id
+from ringlmp.lifecycle.guards import BlowUp, EquilibriumStop, check_frame, reference_energy, stale_stop, still_stopped
 
 WORKER_ENV = "RINGLMP_MPI_WORKER"
 PLAN_NAME = ".plan.pickle"
@@ -67,7 +67,7 @@ class ResumePoint:
     intact_through: int | None
 
     def worker_arguments(self) -> list[str]:
-        """The point as ringlmp.mpi_worker's options."""
+        """The point as ringlmp.lifecycle.mpi_worker's options."""
         return ([f"--checkpoint={self.checkpoint}"] if self.checkpoint else []) + \
             ([f"--intact-through={self.intact_through}"] if self.intact_through is not None else [])
 
@@ -211,7 +211,7 @@ class Simulation:
 
     # ---- LAMMPS ------------------------------------------------------------------------------------------------
     def _required_styles(self):
-        from ringlmp.lammps_runtime import CORE_STYLES
+        from ringlmp.engine.runtime import CORE_STYLES
         styles = list(CORE_STYLES) + [("fix", "hill")]
         contact = contact_commands(self.config, self.plan.respa_inner, self.plan.contact)
         styles += [("pair", style) for style in contact.styles]
@@ -220,7 +220,7 @@ class Simulation:
         return tuple(styles)
 
     def _start_lammps(self, restart_file: str | None) -> None:
-        from ringlmp.lammps_runtime import new_lammps
+        from ringlmp.engine.runtime import new_lammps
         self.lmp = new_lammps(["-log", "none", "-screen", "none"], required_styles=self._required_styles())
         self.rank = self.lmp.extract_setting("world_rank")
         world = self.lmp.extract_setting("world_size")
@@ -448,7 +448,7 @@ class Simulation:
         """Remove leftover .partial checkpoints. Without a status.json naming the checkpoint (it was lost), the newest
         checkpoint may be one a crash or a full disk cut short: rename each that LAMMPS cannot read, newest first, to <name>.unreadable until one reads,
         so the run (every rank alike) resumes from the newest good one and nothing is deleted."""
-        from ringlmp.lammps_runtime import restart_problem
+        from ringlmp.engine.runtime import restart_problem
         for partial in self.out_dir.glob(deck.checkpoint_name("*", partial=True)):
             partial.unlink()  # a write a kill cut short (or finished but never named): never resumed from
         if read_status(self.out_dir).get("checkpoint"):
@@ -694,7 +694,7 @@ class Simulation:
         start = self._resume_point() if self.resume else FRESH_START
         env = dict(os.environ, **{WORKER_ENV: "1", PARENT_ENV: str(os.getpid()), PARENT_HOST_ENV: socket.gethostname()})
         command = launch_command(self.config.run.launcher, self.config.run.ranks) + [
-            sys.executable, "-m", "ringlmp.mpi_worker", str(self.out_dir), str(plan_file), str(target_step),
+            sys.executable, "-m", "ringlmp.lifecycle.mpi_worker", str(self.out_dir), str(plan_file), str(target_step),
             *start.worker_arguments()]
         if not self.show_progress:
             command.append("--quiet")
