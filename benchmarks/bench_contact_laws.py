@@ -85,8 +85,8 @@ def write_cases(state: Path, directory: Path, plugin: Path, old_plugin: Path | N
     cases = {"granular": (decks["granular"], plugin), "pkdgrav": (decks["pkdgrav"], plugin)}
     if old_plugin is not None:
         cases["granular_old"] = (decks["granular"], old_plugin)
-    described = {"state": str(state), "n_particles": config.n_particles, "cohesion_pa": config.cohesion.strength,
-                 "softening": config.contact.softening, "contact_dt_s": plans["granular"].schedule.contact_dt,
+    described = {"state": str(state), "n_particles": config.physics.n_particles, "cohesion_pa": config.physics.cohesion.strength,
+                 "softening": config.physics.contact.softening, "contact_dt_s": plans["granular"].schedule.contact_dt,
                  "pair_styles": {law: next(line for line in path.read_text().splitlines()
                                            if line.startswith("pair_style")) for law, path in decks.items()}}
     return cases, described

@@ -36,14 +36,14 @@ def granular_floor_text(config) -> str:
 
 def bench(n_target: int, contact_steps: int, repeats: int, workdir: Path) -> dict:
     config = default_physics(n_target)
-    directory = workdir / f"n{config.n_particles}"
+    directory = workdir / f"n{config.physics.n_particles}"
     full = Simulation(config, directory, progress=False).render().read_text()
     novisc = deck_module.render_deck(make_plan(config.replace(run={"viscosity": False})), standalone=True)
     m = make_plan(config).respa_inner
     outer = max(2, contact_steps // m)
     cases = {"full": (timed_deck(full, outer), m, 1), "full_novisc": (timed_deck(novisc, outer), m, 1),
              "granular_floor": (timed_deck(granular_floor_text(config), outer * m), 1, 1)}
-    return {"n_particles": config.n_particles, "respa_inner": m, "cases": side_by_side(directory, cases, repeats)}
+    return {"n_particles": config.physics.n_particles, "respa_inner": m, "cases": side_by_side(directory, cases, repeats)}
 
 
 def main() -> None:

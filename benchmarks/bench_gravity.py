@@ -92,7 +92,7 @@ def bench_side(side: float, contact_steps: int, repeats: int, workdir: Path) -> 
              "respa": (bench.timed_deck(texts["full"], outer), m, 1),
              "respa_2M": (bench.timed_deck(deck_with_inner(2 * m), max(2, outer // 2)), 2 * m, 1)}
     measured = bench.side_by_side(directory, cases, repeats)
-    return {"side_m": side, "n_particles": config.n_particles, "respa_inner": m, "cases": measured,
+    return {"side_m": side, "n_particles": config.physics.n_particles, "respa_inner": m, "cases": measured,
             "parts_us": parts(measured)}
 
 

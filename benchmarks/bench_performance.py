@@ -177,7 +177,7 @@ def side_by_side(directory: Path, cases: dict[str, tuple[str, int, int]], repeat
 def bench_size(n_target: int, contact_steps: int, repeats: int, workdir: Path, ranks=(1,), extra=()) -> dict:
     """full / nograv / floor at one N, side by side (1 rank; with 2 in `ranks` also full and floor on 2 ranks)."""
     config = default_physics(n_target)
-    directory = workdir / f"n{config.n_particles}"
+    directory = workdir / f"n{config.physics.n_particles}"
     texts = render_cases(config, directory)
     m = make_plan(config).respa_inner
     outer = max(2, contact_steps // m)
@@ -191,7 +191,7 @@ def bench_size(n_target: int, contact_steps: int, repeats: int, workdir: Path, r
     measured = side_by_side(directory, cases, repeats)
     steps_per_orbit = config.contact_steps_per_orbit  # contact steps
     plan = make_plan(config)
-    return {"n_particles": config.n_particles, "patch_side_m": config.patch_size[0], "respa_inner": m,
+    return {"n_particles": config.physics.n_particles, "patch_side_m": config.physics.patch_size[0], "respa_inner": m,
             "timestep_s": config.contact_timestep, "contact_steps_per_orbit": steps_per_orbit,
             "pppm": {"mesh": plan.gravity.mesh, "order": plan.gravity.order, "cutoff_m": plan.gravity.cutoff,
                      "g_ewald": plan.gravity.g_ewald, "estimated_us": plan.gravity.estimated_cost},
@@ -199,7 +199,7 @@ def bench_size(n_target: int, contact_steps: int, repeats: int, workdir: Path, r
             "skin_m": deck_module.neighbor_skin(config),
             "full_over_floor_cpu": measured["full"]["us_cpu"] / measured["floor"]["us_cpu"],
             "full_over_floor_wall": measured["full"]["us_wall"] / measured["floor"]["us_wall"],
-            "core_seconds_per_orbit": measured["full"]["us_cpu"] * 1e-6 * config.n_particles * steps_per_orbit}
+            "core_seconds_per_orbit": measured["full"]["us_cpu"] * 1e-6 * config.physics.n_particles * steps_per_orbit}
 
 
 def _read_dump(path: Path) -> dict[str, np.ndarray]:
@@ -250,9 +250,9 @@ def bench_respa(n_target: int, inner_values: tuple[int, ...], physical_steps: in
                 workdir: Path) -> dict:
     """Cost and accuracy of rRESPA inner-step counts M over `physical_steps` contact steps from one initial state."""
     config = default_physics(n_target)
-    directory = workdir / f"respa_n{config.n_particles}"
+    directory = workdir / f"respa_n{config.physics.n_particles}"
     Simulation(config, directory, progress=False).render()
-    omega = config.omega_orbit
+    omega = config.physics.omega_orbit
     dump_columns = "id x y z vx vy vz omegax omegay omegaz radius mass"
     cases = {}
     for m in inner_values:
@@ -277,9 +277,9 @@ def bench_respa(n_target: int, inner_values: tuple[int, ...], physical_steps: in
     splitting = splitting_error(config, directory, inner_values)
     for m in inner_values:
         rows[f"M{m}"]["gravity_splitting_error"] = splitting.get(m)
-    return {"n_particles": config.n_particles, "contact_steps": physical_steps, "physical_time_s":
+    return {"n_particles": config.physics.n_particles, "contact_steps": physical_steps, "physical_time_s":
             physical_steps * config.contact_timestep, "initial": start, "auto_inner": gravity.respa_inner_steps(config),
-            "gravity_accuracy": config.gravity.accuracy, "cases": rows}
+            "gravity_accuracy": config.physics.gravity.accuracy, "cases": rows}
 
 
 def splitting_error(config: Config, directory: Path, inner_values: tuple[int, ...]) -> dict[int, float]:
@@ -327,17 +327,17 @@ def bench_tune(n_target: int, contact_steps: int, repeats: int, workdir: Path, s
     config = default_physics(n_target)
     m = make_plan(config).respa_inner
     outer = max(2, contact_steps // m)
-    directory = workdir / f"tune_n{config.n_particles}"
+    directory = workdir / f"tune_n{config.physics.n_particles}"
     base = render_cases(config, directory)["full"]
     variants = {f"skin_{skin:g}R": re.sub(r"^neighbor\s+\S+\s+bin",
-                                          f"neighbor        {skin * config.particles.radius!r} bin", base, flags=re.M)
+                                          f"neighbor        {skin * config.physics.particles.radius!r} bin", base, flags=re.M)
                 for skin in skins}
     cases = {name: (timed_deck(text, outer), m, 1) for name, text in variants.items()}
     measured = side_by_side(directory, cases, repeats)
-    baseline = f"skin_{deck_module.neighbor_skin(config) / config.particles.radius:g}R"
+    baseline = f"skin_{deck_module.neighbor_skin(config) / config.physics.particles.radius:g}R"
     for name, value in measured.items():
         results[name] = {**value, "relative_to_baseline": value["us_cpu"] / measured[baseline]["us_cpu"]}
-    return {"n_particles": config.n_particles, "respa_inner": m, "baseline": baseline, "cases": results}
+    return {"n_particles": config.physics.n_particles, "respa_inner": m, "baseline": baseline, "cases": results}
 
 
 def with_pppm(text: str, settings) -> str:
@@ -355,7 +355,7 @@ def bench_pppm_cutoffs(n_target: int, contact_steps: int, repeats: int, workdir:
     config = default_physics(n_target)
     m = make_plan(config).respa_inner
     outer = max(2, contact_steps // m)
-    directory = workdir / f"pppm_n{config.n_particles}"
+    directory = workdir / f"pppm_n{config.physics.n_particles}"
     base = render_cases(config, directory)["full"]
     cases, chosen = {}, {}
     for cutoff in cutoffs:
@@ -366,7 +366,7 @@ def bench_pppm_cutoffs(n_target: int, contact_steps: int, repeats: int, workdir:
                         "model_us_per_evaluation": settings.estimated_cost}
         cases[name] = (timed_deck(with_pppm(base, settings), outer), m, 1)
     measured = side_by_side(directory, cases, repeats)
-    return {"n_particles": config.n_particles, "respa_inner": m,
+    return {"n_particles": config.physics.n_particles, "respa_inner": m,
             "cases": {name: {**measured[name], **chosen[name]} for name in cases}}
 
 

@@ -94,7 +94,7 @@ def settled_state(state_dir: Path, orbits: float) -> Path:
         return trajectory
     config = patch_config(PRESET_SOFTENING, viscosity=False, orbits=orbits)
     started = time.process_time()
-    print(f"settling {config.n_particles} particles for {orbits:g} orbits at softening {PRESET_SOFTENING:g} "
+    print(f"settling {config.physics.n_particles} particles for {orbits:g} orbits at softening {PRESET_SOFTENING:g} "
           f"in {state_dir} ...", flush=True)
     with Simulation(config, state_dir, force=True, progress=False) as sim:
         sim.run()
@@ -137,7 +137,7 @@ class RinglmpCase:
 
     def layer(self) -> dict:
         state = self.sim.state()
-        return layer(state.positions, state.velocities, self.config.omega_orbit, self.config.reference_radius)
+        return layer(state.positions, state.velocities, self.config.physics.omega_orbit, self.config.physics.reference_radius)
 
     def close(self) -> None:
         self.sim.close()

@@ -48,14 +48,14 @@ def run_case(config, neighbor: str, skin_radii: float, warmup: int, steps: int, 
     plan = make_plan(config)
     deck.write_data_file(workdir / deck.DATA_NAME, plan, initial_particles(config))
     text = deck.render_deck(plan, standalone=False, directory=workdir)
-    skin = skin_radii * (config.particles.smallest_radius if neighbor.endswith("rmin") else config.reference_radius)
+    skin = skin_radii * (config.physics.particles.smallest_radius if neighbor.endswith("rmin") else config.physics.reference_radius)
     lines = []
     for line in text.splitlines():
         if line.startswith("neighbor ") or line.startswith("neigh_modify    collection"):
             continue
         lines.append(line)
         if line.startswith("read_data"):
-            if neighbor.startswith("multi") and config.particles.polydisperse:
+            if neighbor.startswith("multi") and config.physics.particles.polydisperse:
                 bounds = deck.size_collections(config)
                 lines.append(f"neighbor {skin!r} multi")
                 lines.append(f"neigh_modify collection/interval {len(bounds)} " + " ".join(map(repr, bounds)))
@@ -68,15 +68,15 @@ def run_case(config, neighbor: str, skin_radii: float, warmup: int, steps: int, 
     start = time.process_time()
     lmp.command(f"run {steps} pre no post yes")
     cpu = time.process_time() - start
-    x = np.array(lmp.numpy.extract_atom("x")[: config.n_particles])
-    ids = np.array(lmp.numpy.extract_atom("id")[: config.n_particles])
+    x = np.array(lmp.numpy.extract_atom("x")[: config.physics.n_particles])
+    ids = np.array(lmp.numpy.extract_atom("id")[: config.physics.n_particles])
     lmp.close()
     log = (workdir / "log.lammps").read_text()
     neigh = re.findall(r"^Neigh\s*\|[^|]*\|[^|]*\|[^|]*\|\s*([0-9.eE+-]+)", log, re.M)
     neighbors = re.findall(r"Total # of neighbors = (\d+)", log)
-    return {"cpu_us_per_particle_step": 1e6 * cpu / (config.n_particles * steps),
+    return {"cpu_us_per_particle_step": 1e6 * cpu / (config.physics.n_particles * steps),
             "neigh_percent": float(neigh[-1]) if neigh else math.nan,
-            "neighbors_per_particle": int(neighbors[-1]) / config.n_particles if neighbors else math.nan,
+            "neighbors_per_particle": int(neighbors[-1]) / config.physics.n_particles if neighbors else math.nan,
             "positions": x[np.argsort(ids)]}
 
 
@@ -109,7 +109,7 @@ def main():
     for ratio, neighbor in cases:
         config, result = configs[ratio], best[(ratio, neighbor)]
         cost = result["cpu_us_per_particle_step"]
-        row = dict(ratio=ratio, n=config.n_particles, neighbor=neighbor, cpu_us=cost, ratio_to_identical=cost / reference,
+        row = dict(ratio=ratio, n=config.physics.n_particles, neighbor=neighbor, cpu_us=cost, ratio_to_identical=cost / reference,
                    neigh_percent=result["neigh_percent"], neighbors_per_particle=result["neighbors_per_particle"],
                    steps_per_orbit=config.contact_steps_per_orbit,
                    orbit_cost_ratio=cost * config.contact_steps_per_orbit / base_orbit)

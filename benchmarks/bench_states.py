@@ -97,7 +97,7 @@ def state_name(state: Path) -> str:
 
 
 def state_label(state: Path, config) -> str:
-    return f"{state_name(state)} (c {config.cohesion.strength:g} Pa, s {config.contact.softening:g})"
+    return f"{state_name(state)} (c {config.physics.cohesion.strength:g} Pa, s {config.physics.contact.softening:g})"
 
 
 def bench_state(state: Path, case_names: list[str], ranks: list[int], contact_steps: int, repeats: int,
@@ -113,7 +113,7 @@ def bench_state(state: Path, case_names: list[str], ranks: list[int], contact_st
     config = load(state / "config.toml")
     plan = make_plan(config)
     lammps_steps = max(2, round(contact_steps / plan.respa_inner))
-    if config.cohesion.strength == 0.0:
+    if config.physics.cohesion.strength == 0.0:
         case_names = [name for name in case_names if name != "granular_nocoh"]
     cases, texts = {}, {}
     for name in case_names:
@@ -133,11 +133,11 @@ def bench_state(state: Path, case_names: list[str], ranks: list[int], contact_st
             profiles[name] = profile_case(directory, texts[name], f"{state_name(state)}_{name}", 1, profile_dir)
     steps_per_orbit = config.contact_steps_per_orbit
     for case in measured.values():
-        case["core_seconds_per_orbit"] = case["us_cpu"] * 1e-6 * config.n_particles * steps_per_orbit
+        case["core_seconds_per_orbit"] = case["us_cpu"] * 1e-6 * config.physics.n_particles * steps_per_orbit
     return {"state": str(state), "label": state_label(state, config), "checkpoint": checkpoint.name,
             "orbits": plan.schedule.orbits(checkpoint_step(checkpoint)),
-            "n_particles": config.n_particles, "cohesion_pa": config.cohesion.strength,
-            "softening": config.contact.softening, "respa_inner": plan.respa_inner,
+            "n_particles": config.physics.n_particles, "cohesion_pa": config.physics.cohesion.strength,
+            "softening": config.physics.contact.softening, "respa_inner": plan.respa_inner,
             "contact_steps_per_orbit": steps_per_orbit, "contacts_per_particle": contacts,
             "lammps_steps": lammps_steps, "cases": measured, "profiles": profiles}
 

@@ -96,9 +96,9 @@ def stiffness_study(workdir: Path, orbits: float = 2.0, windows=((0.3, 1.0), (1.
         run_dir = workdir / f"s{softening:g}"
         started = time.time()
         Simulation(config, run_dir, progress=False).run()
-        study[f"s{softening:g}"] = {"softening": softening, "k_n": config.k_n, "timestep_s": config.contact_timestep,
-                                    "cohesion_strength_pa": config.cohesion_strength,
+        study[f"s{softening:g}"] = {"softening": softening, "k_n": config.physics.k_n, "timestep_s": config.contact_timestep,
+                                    "cohesion_strength_pa": config.physics.cohesion_strength,
                                     "respa_inner": make_plan(config).respa_inner,
-                                    "n_particles": config.n_particles, "wall_s": time.time() - started,
+                                    "n_particles": config.physics.n_particles, "wall_s": time.time() - started,
                                     "windows": [stiffness_statistics(run_dir, w) for w in windows]}
     return study

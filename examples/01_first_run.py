@@ -21,8 +21,8 @@ if tiny():
     config = config.replace(patch={"size_m": [30.0, 30.0]}, gravity={"enabled": False},
                             run={"orbits": 0.005, "output_interval": "0.001 orbits",
                                  "checkpoint_interval": "0.005 orbits"})
-print(f"{config.n_particles} particles, patch {config.patch_size[0]:.0f} m x {config.patch_size[1]:.0f} m, "
-      f"lambda_c = {config.toomre_wavelength:.1f} m, {config.run.orbits:g} orbits")
+print(f"{config.physics.n_particles} particles, patch {config.physics.patch_size[0]:.0f} m x {config.physics.patch_size[1]:.0f} m, "
+      f"lambda_c = {config.physics.toomre_wavelength:.1f} m, {config.run.orbits:g} orbits")
 
 run_dir = Path(out_dir("example-first-run"))
 # force=True replaces an earlier run of this example; the context manager closes LAMMPS and frees the folder.

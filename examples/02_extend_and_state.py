@@ -33,8 +33,8 @@ def describe(state, omega):
 
 with ringlmp.Simulation(config, out_dir("example-extend"), force=True, progress=False) as sim:
     sim.run()  # to run.orbits
-    describe(sim.state(), config.omega_orbit)
+    describe(sim.state(), config.physics.omega_orbit)
     for _ in range(3):
         sim.run(more_orbits=step)  # step more orbits each time, no restart of LAMMPS
-        describe(sim.state(), config.omega_orbit)
+        describe(sim.state(), config.physics.omega_orbit)
     print(f"{sim.orbits_done:.3f} orbits done; trajectory: {sim.trajectory_path}")

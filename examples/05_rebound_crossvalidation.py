@@ -49,7 +49,7 @@ config = ringlmp.from_dict({
     "gravity": {"enabled": False},
     "run": {"orbits": ORBITS, "output_interval": f"{ORBITS / 5:g} orbits", "checkpoint_interval": f"{ORBITS:g} orbits"},
 })
-omega = config.omega_orbit
+omega = config.physics.omega_orbit
 start = jittered_lattice(config)
 print(f"{start.n_particles} particles on {size:g} m x {size:g} m, eps = {RESTITUTION}, {ORBITS:g} orbits")
 

@@ -616,8 +616,9 @@ def run_end_step(orbits: float, output_interval: float | int, steps_per_orbit: f
 class Config:
     """A validated, immutable run: its physics (a statepoint) and its run control.
 
-    The physics' sections (config.particles, ...) and derived quantities (config.omega_orbit, ...) read through;
-    the contact timestep is the one derived number that needs both (run.timestep overrides the automatic one).
+    The physics' sections and derived quantities are config.physics.<name> (config.physics.patch,
+    config.physics.omega_orbit, ...); the contact timestep is the one derived number that needs both (run.timestep
+    overrides the automatic one).
     """
 
     physics: Physics = field(default_factory=Physics)
@@ -647,12 +648,6 @@ class Config:
                                   f"at k_n = {self.physics.k_n:.4g} kg s^-2, so the allowed range is (0, "
                                   f"{duration / MIN_STEPS_PER_CONTACT:.4g}] s ({MIN_STEPS_PER_CONTACT:g} steps per "
                                   f"contact; \"auto\" gives {STEPS_PER_CONTACT:g})")
-
-    def __getattr__(self, name: str):
-        # only reached for names Config lacks: the physics' sections and derived quantities
-        if name.startswith("__") or name == "physics":
-            raise AttributeError(name)
-        return getattr(self.physics, name)
 
     @property
     def contact_timestep(self) -> float:

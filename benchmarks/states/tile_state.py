@@ -48,17 +48,17 @@ def main() -> None:
     args = parser.parse_args()
     config = load(args.config)
     state = initial_particles(config)  # the source frame, read and checked against its config
-    edges = np.array([[config.patch_size[0], state.image_offset, 0.0], [0.0, config.patch_size[1], 0.0],
+    edges = np.array([[config.physics.patch_size[0], state.image_offset, 0.0], [0.0, config.physics.patch_size[1], 0.0],
                       [0.0, 0.0, make_plan(config).box_height]])
     positions, velocities, spins, tiled_edges = tile(state.positions, state.velocities, state.spins, edges,
-                                                     config.omega_orbit, args.tiles)
+                                                     config.physics.omega_orbit, args.tiles)
     copies = args.tiles[0] * args.tiles[1]
     args.out_dir.mkdir(parents=True, exist_ok=True)
     out_state = (args.out_dir / f"tiled_{args.tiles[0]}x{args.tiles[1]}.h5").resolve()
     with H5MDWriter(out_state, np.tile(state.radii, copies), np.tile(state.masses, copies),
-                    {"omega_orbit": config.omega_orbit, "G": G}) as writer:
+                    {"omega_orbit": config.physics.omega_orbit, "G": G}) as writer:
         writer.append(0, 0.0, positions, velocities, spins, tiled_edges)
-    size = config.patch.size_lambda
+    size = config.physics.patch.size_lambda
     tiled = config.replace(patch={"size_lambda": [size[0] * args.tiles[0], size[1] * args.tiles[1]],
                                   "initial_state": str(out_state)})
     (args.out_dir / "config.toml").write_text(tiled.to_toml())

@@ -59,25 +59,25 @@ class LoggedCost:
 
 def regime(config) -> str:
     """"dilute", "wakes" or "clumps": the structure the statepoint's physics forms in its first orbits."""
-    if config.cohesion.model != "none" and escape_ratio(config) >= CLUMP_ESCAPE_RATIO:
+    if config.physics.cohesion.model != "none" and escape_ratio(config) >= CLUMP_ESCAPE_RATIO:
         return "clumps"
     return "wakes" if _wake_strength(config) > 0.0 else "dilute"
 
 
 def escape_ratio(config) -> float:
     """v_esc / (Omega R) of two equal particles with the cohesion LAMMPS uses (0 without cohesion)."""
-    if config.cohesion.model == "none":
+    if config.physics.cohesion.model == "none":
         return 0.0
-    return escape_speed(config.cohesion_force, config.k_n, config.reduced_mass) / (
-        config.omega_orbit * config.reference_radius)
+    return escape_speed(config.physics.cohesion_force, config.physics.k_n, config.physics.reduced_mass) / (
+        config.physics.omega_orbit * config.physics.reference_radius)
 
 
 def _wake_strength(config) -> float:
     """0 (no self-gravity wakes) to 1 (the paper's strong wakes), linear in r_h between WAKE_HILL_RATIOS."""
-    if not config.gravity.enabled or config.patch.tau_dyn < WAKE_TAU_DYN:
+    if not config.physics.gravity.enabled or config.physics.patch.tau_dyn < WAKE_TAU_DYN:
         return 0.0
     low, high = WAKE_HILL_RATIOS
-    return min(max((min(config.hill_radius_ratios) - low) / (high - low), 0.0), 1.0)
+    return min(max((min(config.physics.hill_radius_ratios) - low) / (high - low), 0.0), 1.0)
 
 
 def structure_factor(config) -> float:
@@ -133,7 +133,7 @@ def hours_left(run, plan) -> float | None:
     if logged is None:
         return None
     remaining = max(run.orbits_total - run.orbits_done, 0.0) * schedule.lammps_steps_per_orbit * plan.respa_inner
-    return plan.config.n_particles * remaining * logged.recent_us / 3.6e9 / plan.config.run.ranks
+    return plan.config.physics.n_particles * remaining * logged.recent_us / 3.6e9 / plan.config.run.ranks
 
 
 __all__ = ["LoggedCost", "STRUCTURE_FACTORS", "escape_ratio", "hours_left", "logged_cost", "regime", "run_core_hours",

@@ -91,7 +91,7 @@ def expected_wall_hours(config, measured_us: float) -> float:
     is `measured_us` (cached_cost_per_particle_step): carried to its PPPM and M (run_cost_us), times its structure
     factor, over its ranks (2 ranks measured at 2.0x one on a 30k clumped state)."""
     us = run_cost_us(config, measured_us, measurement_config()) * cost_model.structure_factor(config)
-    return config.n_particles * config.n_contact_steps * us / 3.6e9 / config.run.ranks
+    return config.physics.n_particles * config.n_contact_steps * us / 3.6e9 / config.run.ranks
 
 
 def cost_per_particle_step() -> tuple[float, str]:
@@ -131,7 +131,7 @@ def estimate_cost(campaign: Campaign, cost_us: float | None = None) -> dict:
     multiplied by the structure factor of the run's regime (ringlmp.campaign.cost: self-gravity wakes and cohesive
     clumps cost several times the dilute layer); a run that has logged LAMMPS chunks is counted from its log
     instead (core-hours spent, plus its remaining contact steps at its cost over the last half orbit)."""
-    steps = [sp.config.n_particles * sp.config.n_contact_steps for sp in campaign.statepoints]
+    steps = [sp.config.physics.n_particles * sp.config.n_contact_steps for sp in campaign.statepoints]
     particle_steps = float(sum(steps))
     if cost_us is not None:
         per_run = [n * cost_us / 3.6e9 for n in steps]
@@ -148,11 +148,11 @@ def estimate_cost(campaign: Campaign, cost_us: float | None = None) -> dict:
         model_us = dilute_us * cost_model.structure_factor(config)
         logged = cost_model.logged_cost(campaign.run_directory(sp), plan.respa_inner,
                                         plan.schedule.lammps_steps_per_orbit)
-        total, spent = cost_model.run_core_hours(config.n_particles, config.n_contact_steps, model_us, logged)
+        total, spent = cost_model.run_core_hours(config.physics.n_particles, config.n_contact_steps, model_us, logged)
         runs.append({"id": sp.id, "regime": cost_model.regime(config), "dilute_us": dilute_us, "model_us": model_us,
                      "logged_us": None if logged is None else logged.recent_us, "core_hours": total,
                      "core_hours_spent": spent,
-                     "dilute_core_hours": config.n_particles * config.n_contact_steps * dilute_us / 3.6e9})
+                     "dilute_core_hours": config.physics.n_particles * config.n_contact_steps * dilute_us / 3.6e9})
     core_hours = sum(run["core_hours"] for run in runs)
     return {"particle_steps": particle_steps, "cost_per_particle_step_us": core_hours * 3.6e9 / particle_steps,
             "cost_source": source, "core_hours": core_hours, "max_run_core_hours": max(r["core_hours"] for r in runs),

@@ -40,12 +40,12 @@ SPAN_FRACTION = 0.25  # the clump finder's branch limit, fraction of the smaller
 
 def escape_speed(config) -> float:
     """v_esc = F_C / sqrt(k_n m_eff) of two equal particles with the cohesion LAMMPS uses (DESIGN §2), m s^-1."""
-    return physics_escape_speed(config.cohesion_force, config.k_n, config.reduced_mass)
+    return physics_escape_speed(config.physics.cohesion_force, config.physics.k_n, config.physics.reduced_mass)
 
 
 def paper_equivalent_cohesion(config) -> float:
     """The cohesion c giving the same v_esc at the paper's k_n (= c for runs at the paper's k_n), Pa."""
-    return config.cohesion_strength * math.sqrt(PAPER_K_N / config.k_n)
+    return config.physics.cohesion_strength * math.sqrt(PAPER_K_N / config.physics.k_n)
 
 
 def diagnostic_columns(analysis: dict) -> dict:
@@ -62,24 +62,24 @@ def diagnostic_columns(analysis: dict) -> dict:
 def row_for(run: store.RunState, analysis: dict) -> dict:
     """One CSV row: statepoint columns, then equilibrium-averaged results (SI units in the column names)."""
     config = run.statepoint.config
-    lx, ly = config.patch_size
+    lx, ly = config.physics.patch_size
     row = {"id": run.statepoint.id, "index": run.statepoint.index, "state": run.state}
     row.update({key: value for key, value in run.statepoint.values.items()})
     row.update({
-        "cohesion.strength": config.cohesion.strength, "patch.tau_dyn": config.patch.tau_dyn,
-        "particles.density": config.particles.density, "contact.restitution_n": config.contact.restitution_n,
-        "contact.restitution_t": config.contact.restitution_t, "contact.softening": config.contact.softening,
-        "k_n_kg_s2": config.k_n, "cohesion_paper_equivalent_pa": paper_equivalent_cohesion(config),
-        "v_esc_over_omega_r": escape_speed(config) / (config.omega_orbit * config.reference_radius),
-        "n_particles": config.n_particles, "patch_radial_m": lx, "patch_azimuthal_m": ly,
-        "toomre_wavelength_m": config.toomre_wavelength, "orbits_done": run.orbits_done,
+        "cohesion.strength": config.physics.cohesion.strength, "patch.tau_dyn": config.physics.patch.tau_dyn,
+        "particles.density": config.physics.particles.density, "contact.restitution_n": config.physics.contact.restitution_n,
+        "contact.restitution_t": config.physics.contact.restitution_t, "contact.softening": config.physics.contact.softening,
+        "k_n_kg_s2": config.physics.k_n, "cohesion_paper_equivalent_pa": paper_equivalent_cohesion(config),
+        "v_esc_over_omega_r": escape_speed(config) / (config.physics.omega_orbit * config.physics.reference_radius),
+        "n_particles": config.physics.n_particles, "patch_radial_m": lx, "patch_azimuthal_m": ly,
+        "toomre_wavelength_m": config.physics.toomre_wavelength, "orbits_done": run.orbits_done,
         "orbits_asked": run.orbits_total,
         "equilibrated": analysis.get("equilibrium", {}).get("equilibrated"),
         "equilibrium_time_s": analysis.get("equilibrium", {}).get("time", {}).get("value")})
     if row["equilibrium_time_s"] is not None:
-        row["equilibrium_orbits"] = row["equilibrium_time_s"] * config.omega_orbit / (2 * math.pi)
-    if config.particles.polydisperse:  # the size fields (identical-particle reports keep their columns)
-        row.update({f"particles.{name}": getattr(config.particles, name)
+        row["equilibrium_orbits"] = row["equilibrium_time_s"] * config.physics.omega_orbit / (2 * math.pi)
+    if config.physics.particles.polydisperse:  # the size fields (identical-particle reports keep their columns)
+        row.update({f"particles.{name}": getattr(config.physics.particles, name)
                     for name in ("radius_min", "radius_max", "size_index")})
     row.update(diagnostic_columns(analysis))
     semi_major = row.get("clump_semi_major_axis_m")
@@ -209,7 +209,7 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
                                                        colors=style["colors"]))
         evolutions = [RunEvolution(style["labels"][row["id"]], {"id": row["id"], **{key: row[key] for key in keys}},
                                    run_evolution(run.directory / "trajectory.h5"),
-                                   run.statepoint.config.omega_orbit * run.statepoint.config.reference_radius)
+                                   run.statepoint.config.physics.omega_orbit * run.statepoint.config.physics.reference_radius)
                       for row, (run, _) in zip(rows, done)]
         figures.append(write_evolution(evolutions, out_dir, times_orbits, colors=style["colors"])["figure"])
         if window is not None:

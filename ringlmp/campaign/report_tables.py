@@ -29,9 +29,9 @@ def _with_error(value, error, digits: int = 3) -> str:
 
 def run_table(row: dict, config) -> list[str]:
     """Markdown lines of one run's table: row is its summary.csv row (report.row_for), config its Config."""
-    omega_r = config.omega_orbit * config.reference_radius
-    lambda_c = config.toomre_wavelength
-    lx, ly = config.patch_size
+    omega_r = config.physics.omega_orbit * config.physics.reference_radius
+    lambda_c = config.physics.toomre_wavelength
+    lx, ly = config.physics.patch_size
     sigma = [row.get(f"sigma_{axis}_m_s") for axis in "xyz"]
     sigma_text = ", ".join(_number(None if s in (None, "") else float(s) / omega_r) for s in sigma)
     wavelength = row.get("wake_wavelength_m")
@@ -50,9 +50,9 @@ def run_table(row: dict, config) -> list[str]:
     equilibrium = (f"from {_number(row.get('equilibrium_orbits'))} orbits" if row.get("equilibrated")
                    else "not detected (averages over the second half)")
     lines = [
-        f"### {row['id']}: c = {_number(config.cohesion.strength)} Pa, τ_dyn {_number(config.patch.tau_dyn)}, "
-        f"ρ {_number(config.particles.density, 4)} kg m⁻³, ε {_number(config.contact.restitution_n)}, "
-        f"softening {_number(config.contact.softening)}",
+        f"### {row['id']}: c = {_number(config.physics.cohesion.strength)} Pa, τ_dyn {_number(config.physics.patch.tau_dyn)}, "
+        f"ρ {_number(config.physics.particles.density, 4)} kg m⁻³, ε {_number(config.physics.contact.restitution_n)}, "
+        f"softening {_number(config.physics.contact.softening)}",
         "",
         "| quantity | value |",
         "|---|---|",
@@ -60,8 +60,8 @@ def run_table(row: dict, config) -> list[str]:
         f"| equilibrium (MSER on the kinetic energy) | {equilibrium} |",
         f"| patch | {lx:.0f} m × {ly:.0f} m ({lx / lambda_c:.2g} × {ly / lambda_c:.2g} λ_c, "
         f"λ_c = {lambda_c:.0f} m), "
-        f"{config.n_particles} particles |",
-        f"| k_n, v_esc | {_number(config.k_n)} kg s⁻², {_number(row.get('v_esc_over_omega_r'))} ΩR |",
+        f"{config.physics.n_particles} particles |",
+        f"| k_n, v_esc | {_number(config.physics.k_n)} kg s⁻², {_number(row.get('v_esc_over_omega_r'))} ΩR |",
         f"| structure (strongest wave: relative amplitude, power / Poisson) | {row.get('structure') or '—'} "
         f"(A = {_number(row.get('wake_amplitude'), 2)}, {_number(row.get('wake_strength'), 2)}; "
         f"trailing wakes in {_percent(row.get('wake_frames_share'))} of the frames) |",
@@ -145,7 +145,7 @@ def write_report_tables(rows_and_configs, path: Path, title: str) -> Path:
     """report.md: the overview of every run, then a table per run; rows_and_configs: (summary.csv row, Config)
     pairs."""
     lines = [f"# {title}", "", UNITS_NOTE, "", "## All runs", "", OVERVIEW_NOTE, ""]
-    lines += overview_table([(row["id"], row, config.omega_orbit * config.reference_radius)
+    lines += overview_table([(row["id"], row, config.physics.omega_orbit * config.physics.reference_radius)
                              for row, config in rows_and_configs]) + ["", "## Each run", ""]
     for row, config in rows_and_configs:
         lines.extend(run_table(row, config))

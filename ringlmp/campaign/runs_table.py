@@ -40,7 +40,7 @@ class RunRecord:
 
 def start_name(config: Config) -> str:
     """The start of a fresh run, in words: "gaussian 2 OmegaR" or "uniform 1 OmegaR", "10 R", the spin frame."""
-    patch = config.patch
+    patch = config.physics.patch
     width = patch.velocity_half_width if patch.velocity_distribution == "uniform" else patch.velocity_dispersion
     return f"{patch.velocity_distribution} {width:g} OmegaR, {patch.initial_thickness:g} R, spin {patch.initial_spin}"
 
@@ -50,7 +50,7 @@ def _per_frame(rows: list[dict], config: Config) -> dict[str, np.ndarray]:
     def column(name):
         return np.array([row.get(name, math.nan) for row in rows], dtype=float)
 
-    omega_r = config.omega_orbit * config.reference_radius
+    omega_r = config.physics.omega_orbit * config.physics.reference_radius
     energy = column("kinetic_energy_j_kg")
     return {"largest_body_share": column("largest_body_share"),
             "bodies_per_lambda2": column("large_bodies_per_lambda_c2"), "tau_phys": column("tau_phys"),
@@ -63,12 +63,12 @@ def row_of(record: RunRecord) -> dict:
     """The table's row of one run."""
     config = record.config
     rows = sorted(read_evolution(record.evolution, record.run_id), key=lambda row: row["orbits"])
-    lx, ly = config.patch_size
-    row = {"run_id": record.run_id, "contact_law": config.contact.law, "softening": config.contact.softening,
-           "cohesion_pa": config.cohesion.strength, "patch_lambda_x": lx / config.toomre_wavelength,
-           "patch_lambda_y": ly / config.toomre_wavelength, "n_particles": config.n_particles,
-           "start": start_name(config), "gravity": "on" if config.gravity.enabled else "off",
-           "restitution_n": config.contact.restitution_n, "orbits": rows[-1]["orbits"] if rows else math.nan,
+    lx, ly = config.physics.patch_size
+    row = {"run_id": record.run_id, "contact_law": config.physics.contact.law, "softening": config.physics.contact.softening,
+           "cohesion_pa": config.physics.cohesion.strength, "patch_lambda_x": lx / config.physics.toomre_wavelength,
+           "patch_lambda_y": ly / config.physics.toomre_wavelength, "n_particles": config.physics.n_particles,
+           "start": start_name(config), "gravity": "on" if config.physics.gravity.enabled else "off",
+           "restitution_n": config.physics.contact.restitution_n, "orbits": rows[-1]["orbits"] if rows else math.nan,
            "equilibrium_orbit": "" if record.equilibrium_orbit is None else record.equilibrium_orbit}
     try:
         orbits = np.array([r["orbits"] for r in rows])

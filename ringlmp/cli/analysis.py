@@ -49,7 +49,7 @@ def _config_values(config_path):
     from ringlmp.model.plan import make_plan
 
     config = load(config_path)
-    return config.omega_orbit, make_plan(config).schedule.lammps_dt, {"config_toml": Path(config_path).read_text()}
+    return config.physics.omega_orbit, make_plan(config).schedule.lammps_dt, {"config_toml": Path(config_path).read_text()}
 
 
 def run_analyze(args) -> int:

@@ -100,9 +100,9 @@ def _cmd_run(args) -> int:
         out = Path(args.out or DEFAULT_OUT)
         simulation = Simulation(config, out, force=args.force)
         steps = simulation.plan.schedule
-        start = f" from {config.patch.initial_state}" if config.patch.initial_state else ""
-        print(f"ringlmp: {particle_count(config)} particles{start}, patch {config.patch_size[0]:.1f} m x "
-              f"{config.patch_size[1]:.1f} m, contact dt = {steps.contact_dt:.4g} s, {config.n_contact_steps} "
+        start = f" from {config.physics.patch.initial_state}" if config.physics.patch.initial_state else ""
+        print(f"ringlmp: {particle_count(config)} particles{start}, patch {config.physics.patch_size[0]:.1f} m x "
+              f"{config.physics.patch_size[1]:.1f} m, contact dt = {steps.contact_dt:.4g} s, {config.n_contact_steps} "
               f"contact steps ({config.run.orbits:g} orbits){_expected(config)} -> {out.resolve()}", file=sys.stderr)
     # SIGTERM (a scheduler, kill): a flag the run checks after each chunk. Raising from the handler could land in
     # a finaliser or a library callback, where Python drops the exception and the run went on to the end.

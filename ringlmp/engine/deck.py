@@ -92,7 +92,7 @@ def stress_fix_command(plan: RunPlan, contact: ContactCommands) -> str:
     """``fix stress all ring/stress Omega N contact ... [gravity coul/long [gravity_every K]] [contact_every J]
     [respa M]``: interval means of the momentum-flux tensor parts over each output interval of N LAMMPS steps (the
     contact parts on every J-th contact step with the fused kernel)."""
-    command = (f"fix             {STRESS_FIX_ID} all ring/stress {_fmt(plan.config.omega_orbit)} "
+    command = (f"fix             {STRESS_FIX_ID} all ring/stress {_fmt(plan.config.physics.omega_orbit)} "
                f"{plan.schedule.output_every} contact {' '.join(contact.styles)}")
     if plan.gravity is not None:
         command += " gravity coul/long"
@@ -120,14 +120,14 @@ def neighbor_skin(config: Config) -> float:
     fix hill (reneighbor flow) rebuilds the lists only when particles have moved off the shear flow, or the flow
     has sheared pairs, by about a skin; the skin therefore need not grow with the patch or with the rRESPA outer
     step (docs/performance.md)."""
-    return NEIGHBOR_SKIN_RADII * config.reference_radius
+    return NEIGHBOR_SKIN_RADII * config.physics.reference_radius
 
 
 def size_collections(config: Config) -> tuple[float, ...]:
     """Upper particle-diameter bounds (m) of the neighbor collections of a size distribution: factor-2 classes
     of radius from R_min up, the last ending just above 2 R_max (LAMMPS puts an atom in the first collection
     whose bound is at least its diameter)."""
-    particles = config.particles
+    particles = config.physics.particles
     n_classes = max(1, math.ceil(math.log2(particles.radius_max / particles.radius_min) - 1e-9))
     ratio = (particles.radius_max / particles.radius_min) ** (1.0 / n_classes)
     bounds = [2.0 * particles.radius_min * ratio ** (k + 1) for k in range(n_classes)]
@@ -141,7 +141,7 @@ def neighbor_commands(config: Config, gravity: bool) -> tuple[str, ...]:
     distribution without gravity, so a small particle's stencil spans small neighbours' distances only
     (benchmarks/bench_sizes.py, benchmarks/RESULTS.md)."""
     skin = _fmt(neighbor_skin(config))
-    if not config.particles.polydisperse or gravity:
+    if not config.physics.particles.polydisperse or gravity:
         return (f"neighbor        {skin} bin",)
     bounds = size_collections(config)
     return (f"neighbor        {skin} multi",
@@ -158,7 +158,7 @@ def neighbor_list_bounds(plan: RunPlan) -> tuple[int, int]:
     spheres can be, never below LAMMPS's default; page = 10 x one. A dense clump at paper stiffness overflowed the
     default 2000 (the c = 0.32 Pa science run at 3.5 orbits)."""
     config = plan.config
-    r_min, r_max = config.particles.smallest_radius, config.particles.largest_radius
+    r_min, r_max = config.physics.particles.smallest_radius, config.physics.particles.largest_radius
     reach = max(plan.gravity.cutoff if plan.gravity is not None else 0.0, 3.0 * r_max) + neighbor_skin(config)
     packed = DENSEST_PACKING * ((reach + r_max) / r_min) ** 3
     one = max(LAMMPS_NEIGH_ONE, int(math.ceil(packed / 100.0)) * 100)
@@ -178,7 +178,7 @@ def balance_every(steps, ranks: int) -> int:
 
 def tilt_rate(config: Config) -> float:
     """d(xy)/dt of the LAMMPS box, m/s: the shear velocity SHEAR_RATE Omega L_x of the radial image."""
-    return SHEAR_RATE * config.omega_orbit * config.patch_size[0]
+    return SHEAR_RATE * config.physics.omega_orbit * config.physics.patch_size[0]
 
 
 def _path(directory: Path | None, name: str) -> str:
@@ -211,9 +211,9 @@ def render_deck(plan: RunPlan, *, standalone: bool, restart_file: str | None = N
     else:
         run_style = "run_style       verlet"
     values = dict(
-        version=__version__, omega_orbit=_fmt(config.omega_orbit), lammps_dt=_fmt(steps.lammps_dt),
+        version=__version__, omega_orbit=_fmt(config.physics.omega_orbit), lammps_dt=_fmt(steps.lammps_dt),
         contact_dt=_fmt(steps.contact_dt), respa_inner=plan.respa_inner,
-        steps_per_orbit=f"{steps.lammps_steps_per_orbit:.6g}", n_particles=config.n_particles,
+        steps_per_orbit=f"{steps.lammps_steps_per_orbit:.6g}", n_particles=config.physics.n_particles,
         restart_file=_path(directory, restart_file) if restart_file else "", data_file=_path(directory, DATA_NAME),
         neighbor_commands=neighbor_commands(config, plan.gravity is not None), neigh_bounds=neighbor_list_bounds(plan), pair_style=pair_style, pair_coeffs=tuple(pair_coeffs),
         gravity_commands=kspace, run_style=run_style, tilt_rate=_fmt(tilt_rate(config)),
@@ -231,7 +231,7 @@ def write_data_file(path: Path, plan: RunPlan, particles: ParticleState) -> None
 
     The box is centred on the patch: X (orbital) in [-L_y/2, L_y/2], Y (radial inward) in [-L_x/2, L_x/2]."""
     config = plan.config
-    length_x, length_y = config.patch_size
+    length_x, length_y = config.physics.patch_size
     height = plan.box_height
     positions = hill_to_lammps(particles.positions)
     velocities = hill_to_lammps(particles.velocities)

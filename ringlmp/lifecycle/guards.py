@@ -29,8 +29,8 @@ class BlowUp(RuntimeError):
 def reference_energy(state, config: Config) -> float:
     """The energy per mass (J kg^-1) a runaway is measured against: max(first frame's, (design speed)^2 / 2)."""
     translational, rotational = kinetic_energy_per_mass(state.positions, state.velocities, state.spins,
-                                                        state.masses, state.radii, config.omega_orbit)
-    return max(translational + rotational, 0.5 * config.collision_speed_scale**2)
+                                                        state.masses, state.radii, config.physics.omega_orbit)
+    return max(translational + rotational, 0.5 * config.physics.collision_speed_scale**2)
 
 
 def check_frame(state, config: Config, reference: float) -> None:
@@ -40,7 +40,7 @@ def check_frame(state, config: Config, reference: float) -> None:
         if not np.all(np.isfinite(getattr(state, name))):
             raise BlowUp(f"non-finite {name}")
     translational, rotational = kinetic_energy_per_mass(state.positions, state.velocities, state.spins,
-                                                        state.masses, state.radii, config.omega_orbit)
+                                                        state.masses, state.radii, config.physics.omega_orbit)
     limit = RUNAWAY_FACTOR * reference
     if translational + rotational > limit:
         raise BlowUp(f"kinetic energy per mass {translational + rotational:.3g} J/kg exceeds {limit:.3g} J/kg "

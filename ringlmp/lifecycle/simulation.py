@@ -137,7 +137,7 @@ class Simulation:
             self._given_start = start or FRESH_START
             return
         if not resume and config is not None:  # before the lock would make the folder
-            problem = memory_problem(config.n_particles, ranks_on_this_node(config.run.launcher, config.run.ranks))
+            problem = memory_problem(config.physics.n_particles, ranks_on_this_node(config.run.launcher, config.run.ranks))
             if problem is not None:
                 raise ConfigError(f"patch: {problem}; make the patch smaller (patch.size_lambda, patch.size_m) or "
                                   "run on a machine with more memory")
@@ -201,13 +201,13 @@ class Simulation:
     def _parameters(self, masses: np.ndarray) -> dict:
         """/parameters of the trajectory; N, Sigma and lambda_c from the particles' masses [kg] (a start read from
         a file need not hold the config's N)."""
-        cfg, steps = self.config, self.plan.schedule
-        sigma = particles_surface_density(masses, cfg.patch_size[0] * cfg.patch_size[1])
-        return {"omega_orbit": cfg.omega_orbit, "surface_density": sigma,
-                "toomre_wavelength": toomre_wavelength(sigma, cfg.omega_orbit, G),
-                "patch_size": np.array([*cfg.patch_size, self.plan.box_height]), "n_particles": len(masses),
-                "timestep": steps.lammps_dt, "contact_timestep": steps.contact_dt, "G": G, "k_n": cfg.k_n,
-                "respa_inner": self.plan.respa_inner, **cfg.size_parameters()}  # size fields only if polydisperse
+        physics, steps = self.config.physics, self.plan.schedule
+        sigma = particles_surface_density(masses, physics.patch_size[0] * physics.patch_size[1])
+        return {"omega_orbit": physics.omega_orbit, "surface_density": sigma,
+                "toomre_wavelength": toomre_wavelength(sigma, physics.omega_orbit, G),
+                "patch_size": np.array([*physics.patch_size, self.plan.box_height]), "n_particles": len(masses),
+                "timestep": steps.lammps_dt, "contact_timestep": steps.contact_dt, "G": G, "k_n": physics.k_n,
+                "respa_inner": self.plan.respa_inner, **physics.size_parameters()}  # size fields only if polydisperse
 
     # ---- LAMMPS ------------------------------------------------------------------------------------------------
     def _required_styles(self):
@@ -215,7 +215,7 @@ class Simulation:
         styles = list(CORE_STYLES) + [("fix", "hill")]
         contact = contact_commands(self.config, self.plan.respa_inner, self.plan.contact)
         styles += [("pair", style) for style in contact.styles]
-        if self.config.gravity.enabled:
+        if self.config.physics.gravity.enabled:
             styles += [("pair", "coul/long"), ("kspace", "pppm")]
         return tuple(styles)
 
@@ -260,7 +260,7 @@ class Simulation:
         edges = hill_box_edges(lengths[0], lengths[1], lengths[2], xy)
         positions_lammps_hill = lammps_to_hill(self._gather("x", 3))
         positions, velocities = wrap_into_patch(positions_lammps_hill, lammps_to_hill(self._gather("v", 3)), edges,
-                                                self.config.omega_orbit)
+                                                self.config.physics.omega_orbit)
         step = int(self.lmp.extract_global("ntimestep"))
         return State(positions=positions, velocities=velocities, spins=lammps_to_hill(self._gather("omega", 3)),
                      radii=self._gather("radius", 1), masses=self._gather("rmass", 1),
@@ -419,7 +419,7 @@ class Simulation:
         margin = self.config.run.stop_after_equilibrium
         if margin is False or self._past_stop:
             return None
-        return EquilibriumStop(margin, self.config.omega_orbit, *history)
+        return EquilibriumStop(margin, self.config.physics.omega_orbit, *history)
 
     def _kept_energy_history(self, step: int):
         """(times [s], energies [J kg^-1]) of the frames up to `step` the resumed trajectory kept (or was rebuilt
@@ -541,7 +541,7 @@ class Simulation:
         """Check the frame for a blow-up (every rank, same data: they agree), then append it (rank 0)."""
         check_frame(state, self.config, self._status["reference_energy"])
         observables = h5md.frame_observables(state.positions, state.velocities, state.spins, state.masses,
-                                             state.radii, self.config.omega_orbit)
+                                             state.radii, self.config.physics.omega_orbit)
         if self._equilibrium is not None:  # every rank: the same frames, the same decision
             self._equilibrium_stop = self._equilibrium.add(state.time, observables["kinetic_energy_per_mass"])
         if self.rank != 0 or (self._intact_through is not None and state.step <= self._intact_through):
@@ -557,8 +557,8 @@ class Simulation:
         if not self.config.run.viscosity:
             return {}
         vector = [self.lmp.extract_fix(deck.STRESS_FIX_ID, 0, 1, index) for index in range(deck.STRESS_VECTOR_LENGTH)]
-        area = float(np.prod(self.config.patch_size))
-        return h5md.interval_observables(deck.stress_means(vector), area, self.config.omega_orbit,
+        area = float(np.prod(self.config.physics.patch_size))
+        return h5md.interval_observables(deck.stress_means(vector), area, self.config.physics.omega_orbit,
                                          particles_surface_density(state.masses, area))
 
     def _advance(self, target_step: int) -> None:
@@ -633,7 +633,7 @@ class Simulation:
         hydra end the other ranks, and the parent reports status.json's error."""
         if self.rank != 0:
             return
-        n = self.config.n_particles
+        n = self.config.physics.n_particles
         checkpoint = self.out_dir / self._status.get("checkpoint", "-")
         checkpoint_bytes = checkpoint.stat().st_size if checkpoint.is_file() else RESTART_BYTES_PER_PARTICLE * n
         problem = disk_space_problem(self.out_dir, FRAME_BYTES_PER_PARTICLE * n + FRAME_BYTES_FIXED,

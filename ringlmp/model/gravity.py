@@ -91,7 +91,7 @@ COST_PER_GHOST_STEP = 0.017
 
 def reference_force(config: Config) -> float:
     """F_ref = 2 pi G sigma m, the force scale against which `[gravity] accuracy` is measured, N."""
-    return 2.0 * math.pi * G * config.surface_density * config.particle_mass
+    return 2.0 * math.pi * G * config.physics.surface_density * config.physics.particle_mass
 
 
 def particle_charge(mass: float) -> float:
@@ -113,14 +113,14 @@ def image_error(box_height: float, side_max: float, amplitude: float = IMAGE_MOD
 
 def required_box_height(config: Config) -> float:
     """Smallest L_z (m) whose z-image error is IMAGE_SHARE of `[gravity] accuracy`: L/(2 pi) ln(1 + 2A/eps_img)."""
-    side_max = max(config.patch_size)
-    eps = IMAGE_SHARE * config.gravity.accuracy
+    side_max = max(config.physics.patch_size)
+    eps = IMAGE_SHARE * config.physics.gravity.accuracy
     return side_max / (2.0 * math.pi) * math.log1p(2.0 * IMAGE_MODE_AMPLITUDE / eps)
 
 
 def required_height_factor(config: Config) -> float:
     """`patch.height_factor` that gives required_box_height (L_z over the largest in-plane side)."""
-    return required_box_height(config) / max(config.patch_size)
+    return required_box_height(config) / max(config.physics.patch_size)
 
 
 def real_space_error(g_ewald: float, cutoff: float, number_per_area: float) -> float:
@@ -210,16 +210,16 @@ def box_height(config: Config) -> float:
     With self-gravity the box is tall (height_factor x the larger in-plane side; "auto": the least height whose
     z-images stay below the force tolerance, required_box_height); without it, 10 initial layer thicknesses hold
     the layer with room to spare (a tall empty box costs neighbor bins)."""
-    if config.gravity.enabled:
-        if config.patch.height_factor == "auto":
+    if config.physics.gravity.enabled:
+        if config.physics.patch.height_factor == "auto":
             return required_box_height(config)
-        return config.patch.height_factor * max(config.patch_size)
-    return 10.0 * config.patch.initial_thickness * config.reference_radius
+        return config.physics.patch.height_factor * max(config.physics.patch_size)
+    return 10.0 * config.physics.patch.initial_thickness * config.physics.reference_radius
 
 
 def box_lammps(config: Config, box_height_: float | None = None) -> tuple[float, float, float]:
     """(L_X, L_Y, L_Z) of the LAMMPS box, m: X = y_hill (orbital side), Y = -x_hill (radial side)."""
-    radial, azimuthal = config.patch_size
+    radial, azimuthal = config.physics.patch_size
     return (azimuthal, radial, box_height(config) if box_height_ is None else box_height_)
 
 
@@ -300,16 +300,16 @@ def settings_for(config: Config, g_ewald: float, mesh: tuple[int, int, int], cut
     if order not in ORDERS:
         raise ConfigError(f"PPPM order = {order!r}: allowed are {', '.join(map(str, ORDERS))}")
     box = box_lammps(config, box_height)
-    number_per_area = config.n_particles / (box[0] * box[1])
-    radius = config.reference_radius
+    number_per_area = config.physics.n_particles / (box[0] * box[1])
+    radius = config.physics.reference_radius
     return PPPMSettings(
         g_ewald=g_ewald, mesh=tuple(int(n) for n in mesh), cutoff=cutoff, order=order,
-        charge=particle_charge(config.particle_mass), reference_force=reference_force(config),
-        box_height=box[2], accuracy=config.gravity.accuracy,
+        charge=particle_charge(config.physics.particle_mass), reference_force=reference_force(config),
+        box_height=box[2], accuracy=config.physics.gravity.accuracy,
         error_real=real_space_error(g_ewald, cutoff, number_per_area),
         error_kspace=kspace_error(mesh, box, g_ewald, order, number_per_area, radius),
         error_images=image_error(box[2], max(box[0], box[1])),
-        estimated_cost=estimated_cost(cutoff, order, mesh, config.n_particles, number_per_area, radius, box,
+        estimated_cost=estimated_cost(cutoff, order, mesh, config.physics.n_particles, number_per_area, radius, box,
                                       respa_inner_steps(config)))
 
 
@@ -321,7 +321,7 @@ def choose_pppm(config: Config, box_height: float | None = None, cutoffs=None, o
     or no mesh below MAX_FFT_POINTS meets it.
     """
     box = box_lammps(config, box_height)
-    accuracy = config.gravity.accuracy
+    accuracy = config.physics.gravity.accuracy
     side_max = max(box[0], box[1])
     eps_img = image_error(box[2], side_max)
     if eps_img >= 0.9 * accuracy:
@@ -329,8 +329,8 @@ def choose_pppm(config: Config, box_height: float | None = None, cutoffs=None, o
                           f"gravity error {eps_img:.2g}, above 0.9 x gravity.accuracy = {0.9 * accuracy:.2g}; "
                           f"use height_factor >= {required_height_factor(config):.3g}")
     budget = math.sqrt(accuracy**2 - eps_img**2)
-    number_per_area = config.n_particles / (box[0] * box[1])
-    radius = config.reference_radius
+    number_per_area = config.physics.n_particles / (box[0] * box[1])
+    radius = config.physics.reference_radius
     inner_steps = respa_inner_steps(config)
     longest_cutoff = 0.5 * min(box)
     best = None
@@ -364,7 +364,7 @@ def choose_pppm(config: Config, box_height: float | None = None, cutoffs=None, o
                             _next_factorable(math.ceil(box[2] / h_z)))
                     if mesh[0] * mesh[1] * mesh[2] > MAX_FFT_POINTS:
                         continue
-                    cost = estimated_cost(cutoff, order, mesh, config.n_particles, number_per_area, radius, box,
+                    cost = estimated_cost(cutoff, order, mesh, config.physics.n_particles, number_per_area, radius, box,
                                           inner_steps)
                     if best is None or cost < best[0]:
                         best = (cost, g_ewald, mesh, cutoff, order)
@@ -394,14 +394,14 @@ def respa_inner_steps(config: Config) -> int:
     the paper's stiffness: M = 167 (outer step 12.4 s = 1/2600 orbit). The measured effect of M on the physics is in
     docs/gravity.md and benchmarks/RESULTS.md (rRESPA sweep).
     """
-    if not config.gravity.enabled:
+    if not config.physics.gravity.enabled:
         return 1
-    if config.gravity.respa_inner != "auto":
-        return int(config.gravity.respa_inner)
+    if config.physics.gravity.respa_inner != "auto":
+        return int(config.physics.gravity.respa_inner)
     dt = config.contact_timestep
-    sheet_acceleration = 2.0 * math.pi * G * config.surface_density
-    by_kick = KICK_VELOCITY_FRACTION * config.omega_orbit * config.reference_radius / sheet_acceleration
-    slow_time = min(1.0 / config.omega_orbit, 1.0 / math.sqrt(G * config.particles.density))
+    sheet_acceleration = 2.0 * math.pi * G * config.physics.surface_density
+    by_kick = KICK_VELOCITY_FRACTION * config.physics.omega_orbit * config.physics.reference_radius / sheet_acceleration
+    slow_time = min(1.0 / config.physics.omega_orbit, 1.0 / math.sqrt(G * config.physics.particles.density))
     by_slow_force = SLOW_TIME_FRACTION * slow_time
     return max(1, min(MAX_INNER_STEPS, int(math.floor(min(by_kick, by_slow_force) / dt + 1e-9))))
 
@@ -420,7 +420,7 @@ def _cached_choice(physics, contact_timestep: float, height: float) -> PPPMSetti
 def plan_pppm(config: Config, height: float) -> PPPMSettings:
     """choose_pppm for a config with gravity, cached on its physics and contact timestep (the run control does not
     change it), for a box of height `height` m."""
-    if not config.gravity.enabled:
+    if not config.physics.gravity.enabled:
         raise ConfigError("gravity.enabled = false: no gravity plan to make")
     # keyed without cohesion, which PPPM does not depend on: a cohesion sweep (the paper's 9 values) costs one choice
     physics = dataclasses.replace(config.physics, cohesion=type(config.physics.cohesion)())

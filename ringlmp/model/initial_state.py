@@ -39,13 +39,13 @@ class ParticleState:
 
 
 def jittered_lattice(config: Config) -> ParticleState:
-    """N = config.n_particles non-overlapping spheres at tau_dyn: random sites of a cubic lattice filling the patch
+    """N = config.physics.n_particles non-overlapping spheres at tau_dyn: random sites of a cubic lattice filling the patch
     in a layer `patch.initial_thickness` radii thick, each jittered inside its cell; Keplerian shear plus the
     patch's peculiar velocities (_peculiar_velocities) and spins (_initial_spins)."""
-    radius = config.particles.radius
-    length_x, length_y = config.patch_size
-    thickness = config.patch.initial_thickness * radius
-    n_wanted = config.n_particles
+    radius = config.physics.particles.radius
+    length_x, length_y = config.physics.patch_size
+    thickness = config.physics.patch.initial_thickness * radius
+    n_wanted = config.physics.n_particles
     min_spacing = 2.0 * radius * _CLEARANCE
     layers = max(1, int(thickness // min_spacing))  # as many layers as fit: spread the particles vertically
     per_layer = -(-n_wanted // layers)
@@ -55,27 +55,27 @@ def jittered_lattice(config: Config) -> ParticleState:
     counts = (int(length_x // spacing), int(length_y // spacing), layers)
     cell = np.array([length_x / max(counts[0], 1), length_y / max(counts[1], 1), thickness / layers])
     if counts[0] * counts[1] * layers < n_wanted or cell.min() < min_spacing:
-        raise ConfigError(f"patch.initial_thickness = {config.patch.initial_thickness:g}: {n_wanted} particles at "
-                          f"tau_dyn = {config.patch.tau_dyn:g} do not fit without overlap in a layer that thick; "
+        raise ConfigError(f"patch.initial_thickness = {config.physics.patch.initial_thickness:g}: {n_wanted} particles at "
+                          f"tau_dyn = {config.physics.patch.tau_dyn:g} do not fit without overlap in a layer that thick; "
                           "raise it")
-    rng = np.random.default_rng(config.patch.seed)
+    rng = np.random.default_rng(config.physics.patch.seed)
     sites = rng.choice(counts[0] * counts[1] * counts[2], size=n_wanted, replace=False)
     index = np.stack(np.unravel_index(sites, counts), axis=1)
     origin = np.array([-0.5 * length_x, -0.5 * length_y, -0.5 * thickness])
     centres = origin + (index + 0.5) * cell
     play = 0.5 * (cell - 2.0 * radius * _CLEARANCE)
     positions = centres + rng.uniform(-1.0, 1.0, size=(n_wanted, 3)) * play
-    velocities = shear_velocity_hill(positions, config.omega_orbit) + _peculiar_velocities(config, rng, n_wanted)
+    velocities = shear_velocity_hill(positions, config.physics.omega_orbit) + _peculiar_velocities(config, rng, n_wanted)
     return ParticleState(positions=positions, velocities=velocities, spins=_initial_spins(config, n_wanted),
-                         radii=np.full(n_wanted, radius), masses=np.full(n_wanted, config.particle_mass))
+                         radii=np.full(n_wanted, radius), masses=np.full(n_wanted, config.physics.particle_mass))
 
 
 def _peculiar_velocities(config: Config, rng: np.random.Generator, n: int) -> np.ndarray:
     """A fresh start's velocities about the Keplerian shear, (n, 3) m/s, independent per Hill axis: Gaussian of
     sigma `patch.velocity_dispersion` * Omega R_ref, or ("uniform", pkdgrav patchic's default) uniform in
-    +-`patch.velocity_half_width` * Omega R_ref; R_ref = config.reference_radius (R, or R_max)."""
-    patch = config.patch
-    omega_r = config.omega_orbit * config.reference_radius
+    +-`patch.velocity_half_width` * Omega R_ref; R_ref = config.physics.reference_radius (R, or R_max)."""
+    patch = config.physics.patch
+    omega_r = config.physics.omega_orbit * config.physics.reference_radius
     if patch.velocity_distribution == "uniform":
         half_width = patch.velocity_half_width * omega_r
         return rng.uniform(-half_width, half_width, size=(n, 3))
@@ -86,16 +86,16 @@ def _initial_spins(config: Config, n: int) -> np.ndarray:
     """A fresh start's spins in the Hill frame, (n, 3) rad/s: zero ("hill"), or zero in the inertial frame
     ("inertial"), which the Hill frame, turning at +Omega z-hat, sees as -Omega z-hat."""
     spins = np.zeros((n, 3))
-    if config.patch.initial_spin == "inertial":
-        spins[:, 2] = -config.omega_orbit
+    if config.physics.patch.initial_spin == "inertial":
+        spins[:, 2] = -config.physics.omega_orbit
     return spins
 
 
 def _tau_tolerance(config: Config) -> float:
     """Largest relative difference between the drawn set's sum(pi R^2) / A and tau_dyn: N rounds to an integer
     (0.5 / N) and stratified sampling puts the sum of R^2 within R_max^2 - R_min^2 of N <R^2>."""
-    particles = config.particles
-    n = config.n_particles
+    particles = config.physics.particles
+    n = config.physics.n_particles
     spread = (particles.largest_radius**2 - particles.smallest_radius**2) / particles.radius_moment(2)
     return (0.5 + spread) / n
 
@@ -107,15 +107,15 @@ def random_packing(config: Config) -> ParticleState:
     spins as jittered_lattice's, with the velocity widths in units of Omega R_max.
 
     The drawn optical depth sum(pi R_i^2) / (L_x L_y) is within _tau_tolerance of tau_dyn (checked)."""
-    particles = config.particles
-    length_x, length_y = config.patch_size
-    thickness = config.patch.initial_thickness * config.reference_radius
-    n_wanted = config.n_particles
-    rng = np.random.default_rng(config.patch.seed)
+    particles = config.physics.particles
+    length_x, length_y = config.physics.patch_size
+    thickness = config.physics.patch.initial_thickness * config.physics.reference_radius
+    n_wanted = config.physics.n_particles
+    rng = np.random.default_rng(config.physics.patch.seed)
     radii = np.sort(stratified_radii(n_wanted, particles.radius_min, particles.radius_max, particles.size_index,
                                      rng))[::-1]
     tau_drawn = np.sum(np.pi * radii**2) / (length_x * length_y)
-    if abs(tau_drawn / config.patch.tau_dyn - 1.0) > _tau_tolerance(config) * (1 + 1e-9):
+    if abs(tau_drawn / config.physics.patch.tau_dyn - 1.0) > _tau_tolerance(config) * (1 + 1e-9):
         raise AssertionError(f"drawn tau_dyn {tau_drawn} outside the stratified-sampling bound")  # cannot happen
     cell = 2.0 * particles.radius_max * _CLEARANCE
     counts = np.maximum(1, np.floor(np.array([length_x, length_y, thickness]) / cell).astype(int))
@@ -146,11 +146,11 @@ def random_packing(config: Config) -> ParticleState:
             cells.setdefault(key, []).append(i)
             break
         else:
-            raise ConfigError(f"patch.initial_thickness = {config.patch.initial_thickness:g}: particle {i} of "
+            raise ConfigError(f"patch.initial_thickness = {config.physics.patch.initial_thickness:g}: particle {i} of "
                               f"{n_wanted} (radius {radius:.3g} m) found no free place; raise it")
     order = rng.permutation(n_wanted)  # no ordering by size in the particle ids
     positions, radii = positions[order], radii[order]
-    velocities = shear_velocity_hill(positions, config.omega_orbit) + _peculiar_velocities(config, rng, n_wanted)
+    velocities = shear_velocity_hill(positions, config.physics.omega_orbit) + _peculiar_velocities(config, rng, n_wanted)
     masses = np.asarray(sphere_mass(radii, particles.density), dtype=float)
     return ParticleState(positions=positions, velocities=velocities, spins=_initial_spins(config, n_wanted),
                          radii=radii, masses=masses)
@@ -165,12 +165,12 @@ def from_h5md(config: Config, path: str | Path) -> ParticleState:
     if not path.is_file():
         raise ConfigError(f"patch.initial_state = {path}: no such file")
     try:
-        trajectory = Trajectory(path, omega_orbit=config.omega_orbit)
+        trajectory = Trajectory(path, omega_orbit=config.physics.omega_orbit)
         frame = trajectory[len(trajectory) - 1]
     except TrajectoryError as err:
         raise ConfigError(f"patch.initial_state = {err}") from None
     radii = trajectory.radius
-    masses = trajectory.mass if trajectory.has_mass else sphere_mass(radii, config.particles.density)
+    masses = trajectory.mass if trajectory.has_mass else sphere_mass(radii, config.physics.particles.density)
     if not (np.all(np.isfinite(masses)) and np.all(masses > 0)):
         raise ConfigError(f"patch.initial_state = {path}: '/particles/ring/mass' has non-finite or non-positive "
                           "values (allowed: > 0 kg)")
@@ -179,7 +179,7 @@ def from_h5md(config: Config, path: str | Path) -> ParticleState:
     _check_surface_density(config, path, masses)
     # particles outside the patch (a tiled or hand-made start) move in by lattice vectors with the shear flow of
     # their image, as the shearing sheet's periodicity requires (read_data alone would wrap them without it)
-    positions, velocities = wrap_into_patch(frame.positions_hill, frame.velocities_hill, edges, config.omega_orbit)
+    positions, velocities = wrap_into_patch(frame.positions_hill, frame.velocities_hill, edges, config.physics.omega_orbit)
     _check_overlaps(path, positions, radii, edges)
     return ParticleState(positions=positions, velocities=velocities, spins=frame.angular_velocities_hill,
                          radii=radii, masses=masses, image_offset=float(edges[0, 1]))
@@ -201,7 +201,7 @@ def _check_overlaps(path: Path, positions: np.ndarray, radii: np.ndarray, edges:
 
 
 def _check_patch(config: Config, path: Path, edges: np.ndarray) -> None:
-    length_x, length_y = config.patch_size
+    length_x, length_y = config.physics.patch_size
     if not (math.isclose(edges[0, 0], length_x, rel_tol=1e-6) and math.isclose(edges[1, 1], length_y, rel_tol=1e-6)):
         raise ConfigError(f"patch.initial_state = {path}: its patch is {edges[0, 0]:g} m x {edges[1, 1]:g} m but "
                           f"the config's is {length_x:g} m x {length_y:g} m; set patch.size_m to match")
@@ -214,22 +214,22 @@ def _check_surface_density(config: Config, path: Path, masses: np.ndarray) -> No
     """With gravity, the config's Sigma = tau_dyn (4/3) rho <R^3>/<R^2> sets PPPM's force scale and accuracy and
     rRESPA's step: a start file whose particles' Sigma = sum(m) / (L_x L_y) differs by more than SIGMA_TOLERANCE
     would run with gravity tuned for another patch. ConfigError naming patch.tau_dyn and the value to set."""
-    if not config.gravity.enabled:
+    if not config.physics.gravity.enabled:
         return
-    length_x, length_y = config.patch_size
+    length_x, length_y = config.physics.patch_size
     sigma_file = particles_surface_density(masses, length_x * length_y)
-    ratio = sigma_file / config.surface_density
+    ratio = sigma_file / config.physics.surface_density
     if abs(ratio - 1.0) > SIGMA_TOLERANCE:
         raise ConfigError(f"patch.initial_state = {path}: its particles' surface density is {sigma_file:.4g} kg m^-2 "
-                          f"but the config's patch.tau_dyn = {config.patch.tau_dyn:g} makes {config.surface_density:.4g} "
-                          f"(gravity is set from it); set patch.tau_dyn = {config.patch.tau_dyn * ratio:.4g} (allowed: "
+                          f"but the config's patch.tau_dyn = {config.physics.patch.tau_dyn:g} makes {config.physics.surface_density:.4g} "
+                          f"(gravity is set from it); set patch.tau_dyn = {config.physics.patch.tau_dyn * ratio:.4g} (allowed: "
                           f"within {SIGMA_TOLERANCE:.0%} of the file's)")
 
 
 def particle_count(config: Config) -> int:
-    """N of a fresh run of `config`: its start file's particles if it has one, else config.n_particles."""
-    if config.patch.initial_state is None:
-        return config.n_particles
+    """N of a fresh run of `config`: its start file's particles if it has one, else config.physics.n_particles."""
+    if config.physics.patch.initial_state is None:
+        return config.physics.n_particles
     return len(initial_particles(config).radii)
 
 
@@ -244,9 +244,9 @@ def from_rebound(config: Config, path: str | Path) -> ParticleState:
         frame = rebound.read(path)
     except rebound.ReboundError as err:
         raise ConfigError(f"patch.initial_state = {err}") from None
-    if not math.isclose(frame.omega_orbit, config.omega_orbit, rel_tol=1e-6):
+    if not math.isclose(frame.omega_orbit, config.physics.omega_orbit, rel_tol=1e-6):
         raise ConfigError(f"patch.initial_state = {path}: its OMEGA = {frame.omega_orbit:.6g} s-1 but the config's "
-                          f"Omega is {config.omega_orbit:.6g} s-1 (planet.gm, planet.orbit_radius; REBOUND file in "
+                          f"Omega is {config.physics.omega_orbit:.6g} s-1 (planet.gm, planet.orbit_radius; REBOUND file in "
                           "SI units?)")
     _check_patch(config, path, frame.box_edges)
     _check_surface_density(config, path, frame.masses)
@@ -257,17 +257,17 @@ def from_rebound(config: Config, path: str | Path) -> ParticleState:
 def check_initial_state(config: Config) -> None:
     """Raise ConfigError if patch.initial_state is set and its file is missing, unreadable or of another patch
     (or, for REBOUND, another Omega): what a fresh run would find only when it starts. A resume does not read it."""
-    if config.patch.initial_state is not None:
+    if config.physics.patch.initial_state is not None:
         initial_particles(config)
 
 
 def initial_particles(config: Config) -> ParticleState:
     """The starting particles of a fresh run of `config`."""
-    if config.patch.initial_state is not None:
+    if config.physics.patch.initial_state is not None:
         from ringlmp.io.rebound import is_rebound_file
-        if is_rebound_file(config.patch.initial_state):
-            return from_rebound(config, config.patch.initial_state)
-        return from_h5md(config, config.patch.initial_state)
-    if config.particles.polydisperse:
+        if is_rebound_file(config.physics.patch.initial_state):
+            return from_rebound(config, config.physics.patch.initial_state)
+        return from_h5md(config, config.physics.patch.initial_state)
+    if config.physics.particles.polydisperse:
         return random_packing(config)
     return jittered_lattice(config)

@@ -75,7 +75,7 @@ class StepSchedule:
 def schedule(config: Config, respa_inner: int) -> StepSchedule:
     """The LAMMPS-step schedule of `config` with `respa_inner` contact steps per LAMMPS step."""
     contact_dt = config.contact_timestep
-    steps_per_orbit = config.orbital_period / (contact_dt * respa_inner)
+    steps_per_orbit = config.physics.orbital_period / (contact_dt * respa_inner)
 
     def steps(value) -> int:
         if isinstance(value, float):  # orbits
@@ -115,15 +115,15 @@ class RunPlan:
     @property
     def box_lammps(self) -> tuple[float, float, float]:
         """(L_X, L_Y, L_Z) of the LAMMPS box, m (X = y_hill, Y = -x_hill)."""
-        radial, azimuthal = self.config.patch_size
+        radial, azimuthal = self.config.physics.patch_size
         return (azimuthal, radial, self.box_height)
 
 
 def respa_inner(config: Config) -> int:
     """M: gravity's rRESPA inner count, or `[gravity] respa_inner` without gravity (1 by default)."""
-    if config.gravity.enabled:
+    if config.physics.gravity.enabled:
         return gravity.respa_inner_steps(config)
-    return 1 if config.gravity.respa_inner == "auto" else int(config.gravity.respa_inner)
+    return 1 if config.physics.gravity.respa_inner == "auto" else int(config.physics.gravity.respa_inner)
 
 
 @functools.lru_cache(maxsize=512)
@@ -133,6 +133,6 @@ def make_plan(config: Config) -> RunPlan:
         raise ConfigError(f"make_plan needs a ringlmp Config, got {type(config).__name__}")
     inner = respa_inner(config)
     height = gravity.box_height(config)
-    settings = gravity.plan_pppm(config, height) if config.gravity.enabled else None
+    settings = gravity.plan_pppm(config, height) if config.physics.gravity.enabled else None
     return RunPlan(config=config, box_height=height, contact=contacts.contact_parameters(config, inner),
                    gravity=settings, schedule=schedule(config, inner))

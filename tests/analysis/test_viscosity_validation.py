@@ -43,16 +43,16 @@ def measure(tau: float, out_dir: Path) -> dict:
     if not (out_dir / "status.json").is_file() or json.loads((out_dir / "status.json").read_text())["state"] != "done":
         Simulation(config, out_dir, progress=False, force=True).run().close()
     trajectory = Trajectory(trajectory_path)
-    orbits = trajectory.times * config.omega_orbit / (2 * np.pi)
+    orbits = trajectory.times * config.physics.omega_orbit / (2 * np.pi)
     equilibrated = trajectory.select(np.flatnonzero(orbits >= SKIP_ORBITS))
     summary = Viscosity(equilibrated).run().summary()["in_units_r2_omega"]
     c_x = float(np.sqrt(np.nanmean(equilibrated.observable("velocity_dispersion")[:, 0] ** 2)))
-    unit = config.particles.radius**2 * config.omega_orbit
+    unit = config.physics.particles.radius**2 * config.physics.omega_orbit
     parts = ("translational", "collisional", "gravitational", "total")
-    return {"tau": tau, "n": config.n_particles, **{part: summary[part]["value"] for part in parts},
+    return {"tau": tau, "n": config.physics.n_particles, **{part: summary[part]["value"] for part in parts},
             **{f"{part}_error": summary[part]["error"] for part in parts},
-            "c_x_omega_r": c_x / (config.omega_orbit * config.particles.radius),
-            "kinetic_theory_translational": c_x**2 / (2 * config.omega_orbit) * 0.46 * tau / (1 + tau**2) / unit,
+            "c_x_omega_r": c_x / (config.physics.omega_orbit * config.physics.particles.radius),
+            "kinetic_theory_translational": c_x**2 / (2 * config.physics.omega_orbit) * 0.46 * tau / (1 + tau**2) / unit,
             "dense_estimate_collisional": tau}
 
 

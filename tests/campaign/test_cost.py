@@ -25,7 +25,7 @@ def test_measured_cost_is_per_contact_step_and_independent_of_the_working_direct
     assert cached == value and "cached" in cached_source
     campaign = load_campaign(preset_path("paper"), directory=tmp_path / "paper")
     estimate = estimate_cost(campaign, cost_us=value)
-    expected = sum(sp.config.n_particles * sp.config.n_contact_steps for sp in campaign.statepoints) * value / 3.6e9
+    expected = sum(sp.config.physics.n_particles * sp.config.n_contact_steps for sp in campaign.statepoints) * value / 3.6e9
     assert estimate["core_hours"] == pytest.approx(expected, rel=1e-12)
     assert os.getcwd() == str(tmp_path)
 
@@ -120,15 +120,15 @@ def test_estimate_uses_the_structure_and_a_started_runs_own_log(tmp_path, monkey
     chunks = round(plan.schedule.lammps_steps_per_orbit / 130)
     directory = campaign.run_directory(statepoint)
     directory.mkdir(parents=True)
-    (directory / "log.lammps").write_text(_loop_lines([100.0] * chunks, 130, statepoint.config.n_particles))
+    (directory / "log.lammps").write_text(_loop_lines([100.0] * chunks, 130, statepoint.config.physics.n_particles))
     started = estimate_cost(campaign)
     run = started["runs"][0]
-    rate = 1e6 * 100.0 / (130 * plan.respa_inner * statepoint.config.n_particles)
+    rate = 1e6 * 100.0 / (130 * plan.respa_inner * statepoint.config.physics.n_particles)
     assert run["logged_us"] == pytest.approx(rate)
     assert run["core_hours_spent"] == pytest.approx(100.0 * chunks / 3600)
     done_steps = chunks * 130 * plan.respa_inner
     assert run["core_hours"] == pytest.approx(
-        run["core_hours_spent"] + statepoint.config.n_particles * (statepoint.config.n_contact_steps - done_steps)
+        run["core_hours_spent"] + statepoint.config.physics.n_particles * (statepoint.config.n_contact_steps - done_steps)
         * rate / 3.6e9)
     assert started["runs_from_log"] == 1 and started["runs"][1] == fresh["runs"][1]
     line = presets.describe_estimate(campaign, started)
@@ -146,7 +146,7 @@ def test_time_left_is_the_remaining_orbits_at_the_recent_cost_over_the_ranks(tmp
     plan = make_plan(sp.config)
     directory = campaign.run_directory(sp)
     directory.mkdir(parents=True)
-    atoms = sp.config.n_particles
+    atoms = sp.config.physics.n_particles
     (directory / "log.lammps").write_text(_loop_lines([50.0, 20.0, 20.0], 100, atoms))
     run = RunState(sp, directory, "killed", 1.5, 5.0)
     per_contact_step = 20.0 / (100 * plan.respa_inner)  # s, the fastest recent chunk
@@ -175,7 +175,7 @@ def test_a_pending_runs_expected_wall_time_is_the_cached_cost_times_its_structur
     monkeypatch.setattr(presets, "CACHE_PATH", cache)
     assert presets.cached_cost_per_particle_step() == 0.05
     us = presets.run_cost_us(config, 0.05, presets.measurement_config()) * cost.STRUCTURE_FACTORS[cost.regime(config)]
-    expected = config.n_particles * config.n_contact_steps * us / 3.6e9 / config.run.ranks
+    expected = config.physics.n_particles * config.n_contact_steps * us / 3.6e9 / config.run.ranks
     assert presets.expected_wall_hours(config, 0.05) == pytest.approx(expected, rel=1e-12)
     two = config.replace(run={"ranks": 2})
     assert presets.expected_wall_hours(two, 0.05) == pytest.approx(expected / 2, rel=1e-12)

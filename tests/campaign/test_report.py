@@ -63,35 +63,35 @@ def test_report_summary_and_figures(tiny_campaign, figure_has_content, monkeypat
         assert float(row["kinetic_energy_total_j_kg"]) == pytest.approx(
             analysis["kinetic_energy_per_mass"]["total"]["value"])
         assert float(row["wake_pitch_angle_deg"]) == pytest.approx(analysis["wakes"]["pitch_angle_deg"]["value"])
-        side = min(sp.config.patch_size)
+        side = min(sp.config.physics.patch_size)
         spans = analysis["clump"]["reached_branch_limit_fraction"] > 0 or \
             analysis["clump"]["semi_major_axis"]["value"] >= 0.95 * 0.25 * side
         assert row["spans_patch"] == str(spans)
         assert float(row["v_esc_over_omega_r"]) == pytest.approx(
-            escape_speed(sp.config) / (sp.config.omega_orbit * sp.config.particles.radius))
+            escape_speed(sp.config) / (sp.config.physics.omega_orbit * sp.config.physics.particles.radius))
     tables = result["tables"].read_text()
     for row, sp in zip(rows, campaign.statepoints):  # a table per run, in the units ring papers quote
         section = tables.split(f"### {sp.id}:")[1].split("###")[0]
-        omega_r = sp.config.omega_orbit * sp.config.particles.radius
+        omega_r = sp.config.physics.omega_orbit * sp.config.physics.particles.radius
         sigma = ", ".join(f"{float(row[f'sigma_{axis}_m_s']) / omega_r:.3g}" for axis in "xyz")
         assert f"| σ_x, σ_y, σ_z | {sigma} ΩR" in section
         assert f"| τ_phys (photometric) | {float(row['tau_phys']):.3g} ± {float(row['tau_phys_err']):.2g} |" in section
-        assert f"{sp.config.n_particles} particles" in section
+        assert f"{sp.config.physics.n_particles} particles" in section
     overview = tables.split("## All runs")[1].split("## Each run")[0]
     for row, sp in zip(rows, campaign.statepoints):  # and a line each in the overview of all runs
         (line,) = [text for text in overview.splitlines() if text.startswith(f"| {sp.id} |")]
         cells = [cell.strip() for cell in line.strip("|").split("|")]
         assert len(cells) == OVERVIEW_HEADER.count("|") - 1
-        omega_r = sp.config.omega_orbit * sp.config.particles.radius
-        lx, ly = (side / sp.config.toomre_wavelength for side in sp.config.patch_size)
-        assert cells[1:5] == [f"{sp.config.cohesion.strength:g}", "1", f"{lx:.2g} × {ly:.2g}",
+        omega_r = sp.config.physics.omega_orbit * sp.config.physics.particles.radius
+        lx, ly = (side / sp.config.physics.toomre_wavelength for side in sp.config.physics.patch_size)
+        assert cells[1:5] == [f"{sp.config.physics.cohesion.strength:g}", "1", f"{lx:.2g} × {ly:.2g}",
                               f"{sp.config.run.orbits:g}"]
-        equilibrium = float(row["equilibrium_time_s"]) * sp.config.omega_orbit / (2 * math.pi) \
+        equilibrium = float(row["equilibrium_time_s"]) * sp.config.physics.omega_orbit / (2 * math.pi) \
             if row["equilibrated"] == "True" else None
         assert cells[5] == ("none" if equilibrium is None else f"{equilibrium:.2g}")
         assert cells[9] == f"{float(row['tau_phys']):.2g} ± {float(row['tau_phys_err']):.2g}"
         assert cells[10] == ", ".join(f"{float(row[f'sigma_{axis}_m_s']) / omega_r:.3g}" for axis in "xyz")
-        wavelength = float(row["wake_wavelength_m"]) / sp.config.toomre_wavelength
+        wavelength = float(row["wake_wavelength_m"]) / sp.config.physics.toomre_wavelength
         assert cells[13] == f"{wavelength:.2g}, {float(row['wake_pitch_angle_deg']):.2g}°"
         assert cells[7].endswith("⚑") == (row["spans_patch"] == "True")
     names = sorted(path.name for path in result["figures"])
@@ -120,7 +120,7 @@ def test_escape_speed_matches_design_note():
     from ringlmp.config import from_dict
     config = from_dict({"cohesion": {"model": "bridge", "strength": 2.0}, "gravity": {"enabled": False},
                         "patch": {"size_m": [30.0, 30.0]}})
-    ratio = escape_speed(config) / (config.omega_orbit * config.particles.radius)
+    ratio = escape_speed(config) / (config.physics.omega_orbit * config.physics.particles.radius)
     assert 0.5 < ratio < 2.0
 
 

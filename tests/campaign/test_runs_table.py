@@ -45,12 +45,12 @@ def test_the_final_orbit_frames_give_the_means_and_their_spread(tmp_path):
     assert row["energy_per_mass_sd"] == pytest.approx(np.std(1e-6 * (1 + nearest), ddof=1), rel=1e-12)
     assert row["largest_body_share"] == pytest.approx(np.mean(nearest / 10), rel=1e-12)
     assert row["body_rotation_share"] == pytest.approx(0.25, rel=1e-12)
-    assert row["sigma_z_omega_r"] == pytest.approx(2e-4 / (config.omega_orbit * config.reference_radius))
+    assert row["sigma_z_omega_r"] == pytest.approx(2e-4 / (config.physics.omega_orbit * config.physics.reference_radius))
     wakes = [np.argmin(np.abs(orbits - t)) % 2 for t in final]
     assert row["wake_frames_share"] == pytest.approx(np.mean(wakes))
     assert row["equilibrium_orbit"] == 2.0 and row["orbits"] == pytest.approx(3.0)
     assert row["contact_law"] == "pkdgrav" and row["start"] == "gaussian 2 OmegaR, 10 R, spin hill"
-    assert row["gravity"] == "off" and row["restitution_n"] == config.contact.restitution_n
+    assert row["gravity"] == "off" and row["restitution_n"] == config.physics.contact.restitution_n
 
 
 def test_rows_without_a_quantity_or_a_final_orbit_leave_it_empty(tmp_path):

@@ -34,7 +34,7 @@ def test_product_and_zip_expansion():
 
 def test_statepoints_carry_swept_values_and_share_run_control():
     result = campaign({"cohesion.strength": [0.05, 0.5]})
-    assert [sp.config.cohesion.strength for sp in result.statepoints] == [0.05, 0.5]
+    assert [sp.config.physics.cohesion.strength for sp in result.statepoints] == [0.05, 0.5]
     assert all(sp.config.run.orbits == 0.002 for sp in result.statepoints)
     assert result.sweep_keys == ("cohesion.strength",)
     assert len({sp.id for sp in result.statepoints}) == 2
@@ -91,7 +91,7 @@ def test_base_from_file_relative_to_campaign(tmp_path):
     (tmp_path / "c.toml").write_text('base = "base.toml"\n[sweep]\n"cohesion.strength" = [0.1, 0.2]\n')
     result = load_campaign(tmp_path / "c.toml")
     assert result.name == "c" and result.directory == tmp_path / "c"
-    assert [sp.config.cohesion.strength for sp in result.statepoints] == [0.1, 0.2]
+    assert [sp.config.physics.cohesion.strength for sp in result.statepoints] == [0.1, 0.2]
 
 
 @pytest.mark.parametrize("sweep, extra, message", [
@@ -146,10 +146,10 @@ def test_shipped_presets_validate_and_mini_keeps_the_papers_escape_speeds(tmp_pa
     mini = load_campaign(preset_path("mini"), directory=tmp_path / "mini-again")
     for point in mini.statepoints:
         config = point.config
-        assert 1.0 <= config.contact.softening <= 4.0
+        assert 1.0 <= config.physics.contact.softening <= 4.0
         stiff = config.replace(contact={"softening": 1.0})
         soft, unsoftened = contacts.contact_parameters(config), contacts.contact_parameters(stiff)
-        assert soft.k_n == pytest.approx(unsoftened.k_n / config.contact.softening**2, rel=1e-12)
+        assert soft.k_n == pytest.approx(unsoftened.k_n / config.physics.contact.softening**2, rel=1e-12)
         assert soft.cohesion_force > 0.0
         assert soft.cohesion_force / math.sqrt(soft.k_n) == pytest.approx(
             unsoftened.cohesion_force / math.sqrt(unsoftened.k_n), rel=1e-12)

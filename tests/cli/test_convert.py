@@ -39,7 +39,7 @@ def test_convert_of_a_respa_deck_gives_the_drivers_times(tmp_path):
         for name in ("surface_density", "toomre_wavelength"):  # the particles' own, as the driver records them
             assert converted_file["parameters"].attrs[name] == pytest.approx(mine["parameters"].attrs[name], rel=1e-12)
         assert converted_file["parameters"].attrs["surface_density"] == pytest.approx(np.sum(mass) / 900.0, rel=1e-12)
-    orbits = theirs.times[-1] * config.omega_orbit / (2 * np.pi)
+    orbits = theirs.times[-1] * config.physics.omega_orbit / (2 * np.pi)
     assert abs(orbits - 0.004) <= 0.5 / make_plan(config).schedule.lammps_steps_per_orbit  # whole LAMMPS steps
 
 

@@ -16,17 +16,17 @@ G = 6.67430e-11
 def test_derived_quantities_follow_the_paper():
     config = from_dict({})
     omega = math.sqrt(3.793e16 / 1.0e8**3)
-    assert config.omega_orbit == pytest.approx(omega, rel=1e-15)
+    assert config.physics.omega_orbit == pytest.approx(omega, rel=1e-15)
     mass = 4.0 / 3.0 * math.pi * 1000.0
     sigma = 1.4 * 4.0 / 3.0 * 1000.0
-    assert config.surface_density == pytest.approx(sigma)
-    assert config.toomre_wavelength == pytest.approx(4 * math.pi**2 * G * sigma / omega**2)
-    assert config.k_n == pytest.approx(4.2e3, rel=0.01)  # paper Sect. 2.3
+    assert config.physics.surface_density == pytest.approx(sigma)
+    assert config.physics.toomre_wavelength == pytest.approx(4 * math.pi**2 * G * sigma / omega**2)
+    assert config.physics.k_n == pytest.approx(4.2e3, rel=0.01)  # paper Sect. 2.3
     assert config.contact_timestep == pytest.approx(0.074, rel=0.002)
-    assert config.contact_timestep == pytest.approx(math.pi * math.sqrt(0.5 * mass / config.k_n) / 30.0)
-    lx, ly = config.patch_size
-    assert lx == pytest.approx(4 * config.toomre_wavelength)
-    assert config.n_particles == round(1.4 * lx * ly / math.pi)
+    assert config.contact_timestep == pytest.approx(math.pi * math.sqrt(0.5 * mass / config.physics.k_n) / 30.0)
+    lx, ly = config.physics.patch_size
+    assert lx == pytest.approx(4 * config.physics.toomre_wavelength)
+    assert config.physics.n_particles == round(1.4 * lx * ly / math.pi)
 
 
 def test_toml_round_trip_is_exact(tmp_path):
@@ -45,10 +45,10 @@ def test_respa_schedule_counts_outer_steps():
     config = from_dict({"run": {"orbits": 2.0, "output_interval": "0.1 orbits"}})
     plan = schedule(config, respa_inner=8)
     assert plan.lammps_dt == pytest.approx(8 * config.contact_timestep)
-    assert plan.output_every == round(0.1 * config.orbital_period / plan.lammps_dt)
+    assert plan.output_every == round(0.1 * config.physics.orbital_period / plan.lammps_dt)
     # 2 orbits are 20 output intervals: the run ends on the 20th, within 10 steps of 2 orbits' nearest step
     assert plan.n_lammps_steps == 20 * plan.output_every
-    assert abs(plan.n_lammps_steps - 2.0 * config.orbital_period / plan.lammps_dt) <= 10
+    assert abs(plan.n_lammps_steps - 2.0 * config.physics.orbital_period / plan.lammps_dt) <= 10
 
 
 BAD_CONFIGS = [
@@ -123,7 +123,7 @@ def test_unreadable_and_invalid_toml_are_reported(tmp_path):
 def test_config_is_frozen():
     config = from_dict({})
     with pytest.raises(AttributeError):
-        config.patch.tau_dyn = 2.0  # type: ignore[misc]
+        config.physics.patch.tau_dyn = 2.0  # type: ignore[misc]
 
 
 def test_softening_keeps_the_cohesive_escape_speed_and_scales_the_timestep():
@@ -144,7 +144,7 @@ def test_size_m_given_over_a_list_size_lambda_still_builds_a_plan():
     """replace(patch={"size_m": ...}) on a config with size_lambda (a list after to_dict) hashed a list before."""
     from ringlmp.model.plan import make_plan
     config = from_dict({"patch": {"size_lambda": [1.5, 1.5]}}).replace(patch={"size_m": [30.0, 30.0]})
-    assert config.patch_size == (30.0, 30.0) and make_plan(config) is not None
+    assert config.physics.patch_size == (30.0, 30.0) and make_plan(config) is not None
 
 
 def test_a_spring_too_soft_for_shear_driven_impacts_is_refused_even_in_a_cold_layer():

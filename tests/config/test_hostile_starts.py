@@ -79,7 +79,7 @@ def test_particles_outside_the_patch_move_in_with_the_shear_of_their_image(state
     shifted[0, 0] += SIZE  # one radial period outward: its image has the flow of x + L_x
     shifted[1, 1] -= 2 * SIZE  # two azimuthal periods
     moved_velocities = velocities.copy()
-    moved_velocities[0, 1] -= 1.5 * config.omega_orbit * SIZE  # the shear flow at its outer position
+    moved_velocities[0, 1] -= 1.5 * config.physics.omega_orbit * SIZE  # the shear flow at its outer position
     moved = state_file(shifted, moved_velocities, hill_box_edges(SIZE, SIZE, 40.0, 0.0), name="outside.h5")
     state = initial_particles(config_for(moved))
     np.testing.assert_allclose(state.positions, positions, atol=1e-12)  # back at the lattice site it left

@@ -36,7 +36,7 @@ def _digest(state) -> str:
 
 
 def _peculiar(config, state) -> np.ndarray:
-    return state.velocities - shear_velocity_hill(state.positions, config.omega_orbit)
+    return state.velocities - shear_velocity_hill(state.positions, config.physics.omega_orbit)
 
 
 @pytest.mark.parametrize("half_width", [Patch.velocity_half_width, 1.0])
@@ -45,7 +45,7 @@ def test_uniform_start_is_uniform_within_the_half_width(half_width):
     state = jittered_lattice(config)
     n = state.n_particles
     assert 7500 < n < 8500
-    w = half_width * config.omega_orbit * config.particles.radius
+    w = half_width * config.physics.omega_orbit * config.physics.particles.radius
     v_peculiar = _peculiar(config, state)
     assert np.abs(v_peculiar).max() <= w
     assert np.abs(v_peculiar).max(axis=0) == pytest.approx(w, rel=1e-2)  # the draw fills the interval
@@ -58,10 +58,10 @@ def test_uniform_start_is_uniform_within_the_half_width(half_width):
 
 def test_default_start_equals_the_gaussian_start_before_the_fields():
     config = from_dict({})
-    assert (config.patch.velocity_distribution, config.patch.initial_spin) == ("gaussian", "hill")
+    assert (config.physics.patch.velocity_distribution, config.physics.patch.initial_spin) == ("gaussian", "hill")
     state = jittered_lattice(config)
     assert _digest(state) == DEFAULT_LATTICE_DIGEST
-    sigma = config.patch.velocity_dispersion * config.omega_orbit * config.particles.radius
+    sigma = config.physics.patch.velocity_dispersion * config.physics.omega_orbit * config.physics.particles.radius
     assert _peculiar(config, state).std(axis=0) == pytest.approx(np.full(3, sigma), rel=0.01)
     assert _digest(random_packing(from_dict(POLYDISPERSE))) == POLYDISPERSE_DIGEST
 
@@ -71,7 +71,7 @@ def test_spins_are_zero_in_the_chosen_frame(initial_spin):
     config = from_dict({"patch": {"size_m": [60.0, 60.0], "tau_dyn": 0.5, "initial_spin": initial_spin}})
     spins = jittered_lattice(config).spins
     # the Hill frame turns at +Omega z-hat: a spin zero in the inertial frame is -Omega z-hat in it
-    expected = np.zeros(3) if initial_spin == "hill" else np.array([0.0, 0.0, -config.omega_orbit])
+    expected = np.zeros(3) if initial_spin == "hill" else np.array([0.0, 0.0, -config.physics.omega_orbit])
     np.testing.assert_array_equal(spins, np.broadcast_to(expected, spins.shape))
 
 
@@ -79,11 +79,11 @@ def test_size_distribution_start_honours_the_fields():
     config = from_dict({**POLYDISPERSE, "patch": {**POLYDISPERSE["patch"], "velocity_distribution": "uniform",
                                                   "velocity_half_width": 3.0, "initial_spin": "inertial"}})
     state = random_packing(config)
-    w = 3.0 * config.omega_orbit * config.particles.radius_max  # widths count in Omega R_max
+    w = 3.0 * config.physics.omega_orbit * config.physics.particles.radius_max  # widths count in Omega R_max
     v_peculiar = _peculiar(config, state)
     assert np.abs(v_peculiar).max() <= w
     assert np.abs(v_peculiar).max() > 0.95 * w
-    np.testing.assert_array_equal(state.spins[:, 2], -config.omega_orbit)
+    np.testing.assert_array_equal(state.spins[:, 2], -config.physics.omega_orbit)
     np.testing.assert_array_equal(state.spins[:, :2], 0.0)
 
 

@@ -89,7 +89,7 @@ def test_a_campaign_resolves_initial_state_against_the_file_that_names_it(tmp_pa
         for cwd in (tmp_path, elsewhere):
             monkeypatch.chdir(cwd)
             campaign = load_campaign(campaign_file)
-            assert {sp.config.patch.initial_state for sp in campaign.statepoints} == {str(project / "init.h5")}
+            assert {sp.config.physics.patch.initial_state for sp in campaign.statepoints} == {str(project / "init.h5")}
             ids.append([sp.id for sp in campaign.statepoints])
         assert ids[0] == ids[1]  # the working directory does not change the physics, so not the ids
 

@@ -68,27 +68,27 @@ def test_moments_and_derived_numbers_match_numerical_integrals(q):
                         "patch": {"size_m": [80.0, 80.0], "tau_dyn": 1.2}})
     norm = quad(lambda r: r**-q, 0.5, 2.0)[0]
     moment = {k: quad(lambda r: r ** (k - q), 0.5, 2.0)[0] / norm for k in (2, 3)}
-    assert config.particles.radius_moment(2) == pytest.approx(moment[2], rel=1e-10)
-    assert config.particles.radius_moment(3) == pytest.approx(moment[3], rel=1e-10)
-    assert config.n_particles == round(1.2 * 80.0**2 / (math.pi * moment[2]))
+    assert config.physics.particles.radius_moment(2) == pytest.approx(moment[2], rel=1e-10)
+    assert config.physics.particles.radius_moment(3) == pytest.approx(moment[3], rel=1e-10)
+    assert config.physics.n_particles == round(1.2 * 80.0**2 / (math.pi * moment[2]))
     sigma = 1.2 * 4.0 / 3.0 * 1000.0 * moment[3] / moment[2]  # N <m> / A with N = tau A / (pi <R^2>)
-    assert config.surface_density == pytest.approx(sigma, rel=1e-12)
-    assert config.toomre_wavelength == pytest.approx(4 * math.pi**2 * G * sigma / config.omega_orbit**2, rel=1e-12)
+    assert config.physics.surface_density == pytest.approx(sigma, rel=1e-12)
+    assert config.physics.toomre_wavelength == pytest.approx(4 * math.pi**2 * G * sigma / config.physics.omega_orbit**2, rel=1e-12)
     # k_n: Eq. 7 with the largest mass and x_max in R_max; the heaviest pair overlaps x_max R_max / sqrt(2) at v_max
     m_max = 4 / 3 * math.pi * 2.0**3 * 1000.0
-    assert config.k_n == pytest.approx(m_max * (0.01 / (0.01 * 2.0)) ** 2, rel=1e-12)
+    assert config.physics.k_n == pytest.approx(m_max * (0.01 / (0.01 * 2.0)) ** 2, rel=1e-12)
     m_min = 4 / 3 * math.pi * 0.5**3 * 1000.0
-    assert config.contact_duration == pytest.approx(math.pi * math.sqrt(m_min / 2 / config.k_n), rel=1e-12)
-    assert config.contact_timestep == pytest.approx(config.contact_duration / 30, rel=1e-12)
+    assert config.physics.contact_duration == pytest.approx(math.pi * math.sqrt(m_min / 2 / config.physics.k_n), rel=1e-12)
+    assert config.contact_timestep == pytest.approx(config.physics.contact_duration / 30, rel=1e-12)
 
 
 def test_hill_radius_ratios():
     config = from_dict({"particles": SIZES, "gravity": {"enabled": False}, "patch": {"size_m": [80.0, 80.0]}})
-    planet_mass = config.planet.gm / G
+    planet_mass = config.physics.planet.gm / G
     mass = lambda r: 4 / 3 * math.pi * r**3 * 1000.0  # noqa: E731
     hill = lambda ri, rj: ((mass(ri) + mass(rj)) / (3 * planet_mass)) ** (1 / 3) * 1e8 / (ri + rj)  # noqa: E731
-    assert config.hill_radius_ratios == pytest.approx((hill(0.5, 0.5), hill(2.0, 2.0)), rel=1e-12)
-    assert config.mixed_hill_radius_ratio == pytest.approx(hill(0.5, 2.0), rel=1e-12)
+    assert config.physics.hill_radius_ratios == pytest.approx((hill(0.5, 0.5), hill(2.0, 2.0)), rel=1e-12)
+    assert config.physics.mixed_hill_radius_ratio == pytest.approx(hill(0.5, 2.0), rel=1e-12)
 
 
 def test_a_distribution_round_trips_and_can_be_swept():
@@ -99,5 +99,5 @@ def test_a_distribution_round_trips_and_can_be_swept():
     campaign = from_mapping({"base": {"particles": {"radius": 1.0}, "gravity": {"enabled": False},
                                       "patch": {"size_m": [80.0, 80.0]}},
                              "sweep": {"particles.radius_min": [0.5, 1.0], "particles.radius_max": [2.0]}})
-    assert [sp.config.particles.radius_min for sp in campaign.statepoints] == [0.5, 1.0]
+    assert [sp.config.physics.particles.radius_min for sp in campaign.statepoints] == [0.5, 1.0]
     assert len({sp.id for sp in campaign.statepoints}) == 2

@@ -24,4 +24,4 @@ def law_commands(config: Config):
     from ringlmp.model.contacts.granular import granular_commands
     from ringlmp.model.contacts.pkdgrav import contact_commands
 
-    return granular_commands(config) if config.contact.law == "granular" else contact_commands(config)
+    return granular_commands(config) if config.physics.contact.law == "granular" else contact_commands(config)

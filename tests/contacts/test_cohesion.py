@@ -22,9 +22,9 @@ def make_config(restitution, model="bridge", strength=STRENGTH, law="granular"):
 
 
 def reference_pair(config):
-    c = config.contact
-    return reference.Pair.paper(config.particle_mass, config.particles.radius, config.k_n, c.restitution_n,
-                                c.restitution_t, c.mu_s, c.mu_r, c.mu_t, c.beta, strength=config.cohesion.strength)
+    c = config.physics.contact
+    return reference.Pair.paper(config.physics.particle_mass, config.physics.particles.radius, config.physics.k_n, c.restitution_n,
+                                c.restitution_t, c.mu_s, c.mu_r, c.mu_t, c.beta, strength=config.physics.cohesion.strength)
 
 
 def stays_bound(commands, bodies, timestep, steps, reach=0.0, **kwargs):
@@ -69,9 +69,9 @@ def test_undamped_escape_speed_is_binding_energy(law):
     config = make_config(1.0, law=law)
     commands = law_commands(config)
     f_c = commands.parameters.cohesion_force
-    m_eff = 0.5 * config.particle_mass
-    v_escape = f_c / math.sqrt(config.k_n * m_eff)
-    overlap_eq = f_c / config.k_n
+    m_eff = 0.5 * config.physics.particle_mass
+    v_escape = f_c / math.sqrt(config.physics.k_n * m_eff)
+    overlap_eq = f_c / config.physics.k_n
     dt = config.contact_timestep
 
     def bound(speed):
@@ -91,7 +91,7 @@ def pull_apart(config, force):
     """Settle a touching pair, ramp an equal and opposite separating force to `force`, hold; True if still bound."""
     commands = law_commands(config)
     f_c = commands.parameters.cohesion_force
-    half = 1.0 - 0.5 * f_c / config.k_n
+    half = 1.0 - 0.5 * f_c / config.physics.k_n
     ramp = 1500
     bodies = [Body((-half, 0, 0), force=(-force, 0.0, 0.0)), Body((half, 0, 0), force=(force, 0.0, 0.0))]
     settle = 800  # the JKR pair first falls into its own equilibrium overlap
@@ -119,7 +119,7 @@ def test_bridge_force_and_energy_for_unequal_radii(law):
     trajectory = run_bodies(commands, bodies, config.contact_timestep, 0, record=False)
     r_eff = r_i * r_j / (r_i + r_j)
     f_c = STRENGTH * 4 * (0.5 * r_eff) ** 2
-    f_spring = config.k_n * overlap  # repulsive Hookean part
+    f_spring = config.physics.k_n * overlap  # repulsive Hookean part
     assert trajectory.energy[0] == pytest.approx(-f_c * overlap, rel=1e-9)
     assert trajectory.force[0, 0, 0] == pytest.approx(-(f_spring - f_c), rel=1e-9)
     assert trajectory.force[0, 1, 0] == pytest.approx(f_spring - f_c, rel=1e-9)

@@ -23,8 +23,8 @@ def make_config(restitution, law="granular"):
 
 
 def reference_pair(config):
-    c = config.contact
-    return reference.Pair.paper(config.particle_mass, config.particles.radius, config.k_n, c.restitution_n,
+    c = config.physics.contact
+    return reference.Pair.paper(config.physics.particle_mass, config.physics.particles.radius, config.physics.k_n, c.restitution_n,
                                 c.restitution_t, c.mu_s, c.mu_r, c.mu_t, c.beta)
 
 
@@ -32,7 +32,7 @@ def head_on_lammps(config, speed, phase, timestep):
     gap = (2.0 + phase) * speed * timestep  # contact begins `phase` of a step after step 2
     bodies = [Body((-1.0 - gap / 2, 0.0, 0.0), (speed / 2, 0.0, 0.0)),
               Body((1.0 + gap / 2, 0.0, 0.0), (-speed / 2, 0.0, 0.0))]
-    steps = int(round(45 * config.contact_duration / 30 / timestep))
+    steps = int(round(45 * config.physics.contact_duration / 30 / timestep))
     trajectory = run_bodies(law_commands(config), bodies, timestep, steps)
     overlap = trajectory.overlap()
     restitution = (trajectory.v[-1, 1, 0] - trajectory.v[-1, 0, 0]) / speed

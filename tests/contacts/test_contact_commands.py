@@ -12,7 +12,7 @@ from ringlmp.model.contacts.granular import granular_commands as contact_command
 
 def test_defaults_reproduce_papers_spring_and_timestep():
     config = granular_config({})
-    assert config.k_n == pytest.approx(4.2e3, rel=0.01)  # paper Sect. 2.3: 4.2e3 kg s^-2
+    assert config.physics.k_n == pytest.approx(4.2e3, rel=0.01)  # paper Sect. 2.3: 4.2e3 kg s^-2
     assert config.contact_timestep == pytest.approx(0.074, rel=0.01)  # 0.074 s, 30 steps per contact
 
 
@@ -38,7 +38,7 @@ def test_rotational_resistance_follows_zhang_2017():
     p = contact_parameters(config)
     b = 0.5 * 2 * 0.5  # contact disc radius beta * (common radius 2 R_eff), m
     # torque laws: K_R = k_n (beta r)^2 / 4 on the relative rotation; LAMMPS's spring acts on R_eff * rotation
-    assert p.k_roll * 0.5**2 == pytest.approx(0.25 * config.k_n * b**2)
+    assert p.k_roll * 0.5**2 == pytest.approx(0.25 * config.physics.k_n * b**2)
     assert p.mu_roll * 0.5 == pytest.approx(0.25 * 1.05 * b)
     assert p.k_twist == pytest.approx(0.5 * p.k_t * b**2)
     assert p.mu_twist == pytest.approx(0.65 * 1.3 * b)

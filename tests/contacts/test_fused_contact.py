@@ -280,9 +280,9 @@ def paper_config(restitution, model="none", strength=0.0):
 
 
 def reference_pair(config):
-    c = config.contact
-    strength = config.cohesion.strength if config.cohesion.model == "bridge" else 0.0
-    return reference.Pair.paper(config.particle_mass, config.particles.radius, config.k_n, c.restitution_n,
+    c = config.physics.contact
+    strength = config.physics.cohesion.strength if config.physics.cohesion.model == "bridge" else 0.0
+    return reference.Pair.paper(config.physics.particle_mass, config.physics.particles.radius, config.physics.k_n, c.restitution_n,
                                 c.restitution_t, c.mu_s, c.mu_r, c.mu_t, c.beta, strength=strength)
 
 
@@ -293,7 +293,7 @@ def test_head_on_restitution(restitution):
     config = paper_config(restitution)
     speed, dt = 0.003, config.contact_timestep
     exact = reference.head_on(reference_pair(config), speed)
-    steps = int(round(45 * config.contact_duration / 30 / dt))
+    steps = int(round(45 * config.physics.contact_duration / 30 / dt))
     results = []
     for phase in np.linspace(0.02, 0.98, 5):
         gap = (2.0 + phase) * speed * dt
@@ -334,7 +334,7 @@ def test_static_pull_off_with_cohesion(margin, bound):
     commands = fused_contact_commands(config)
     f_c = commands.parameters.cohesion_force
     force = (1 + margin) * f_c
-    half = 1.0 - 0.5 * f_c / config.k_n
+    half = 1.0 - 0.5 * f_c / config.physics.k_n
     bodies = [Body((-half, 0, 0), force=(-force, 0.0, 0.0)), Body((half, 0, 0), force=(force, 0.0, 0.0))]
     trajectory = run_bodies(commands, bodies, config.contact_timestep, 800 + 3000, record=False, ramp_steps=1500,
                             ramp_start=800)
@@ -350,15 +350,15 @@ def test_bridge_force_and_energy_for_unequal_radii():
     trajectory = run_bodies(fused_contact_commands(config), bodies, config.contact_timestep, 0, record=False)
     f_c = 2.0 * 4 * (0.5 * r_i * r_j / (r_i + r_j)) ** 2
     assert trajectory.energy[0] == pytest.approx(-f_c * overlap, rel=1e-9)
-    assert trajectory.force[0, 1, 0] == pytest.approx(config.k_n * overlap - f_c, rel=1e-9)
+    assert trajectory.force[0, 1, 0] == pytest.approx(config.physics.k_n * overlap - f_c, rel=1e-9)
 
 
 @pytest.mark.parametrize("mode", ["rolling", "twisting"])
 def test_relative_spin_decays_at_the_limiting_torque(mode):
     """A pressed (10 N), counter-spinning pair: the same spins as granular, decaying at 2 M_max / I."""
     config = granular_config({"gravity": {"enabled": False}})
-    c = config.contact
-    inertia = 0.4 * config.particle_mass * config.particles.radius**2
+    c = config.physics.contact
+    inertia = 0.4 * config.physics.particle_mass * config.physics.particles.radius**2
     beta_r = c.beta * 2 * 0.5
     press = 10.0
     if mode == "rolling":
@@ -366,7 +366,7 @@ def test_relative_spin_decays_at_the_limiting_torque(mode):
     else:
         limit, axis, spin = 0.65 * c.mu_t * beta_r * press, np.array([1.0, 0.0, 0.0]), 0.1
     rate = 2.0 * limit / inertia
-    half = 1.0 - press / config.k_n / 2
+    half = 1.0 - press / config.physics.k_n / 2
     bodies = [Body((-half, 0, 0), omega=tuple(spin / 2 * axis), force=(press, 0, 0)),
               Body((half, 0, 0), omega=tuple(-spin / 2 * axis), force=(-press, 0, 0))]
     steps = int(0.8 * spin / rate / config.contact_timestep)

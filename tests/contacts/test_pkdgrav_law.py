@@ -37,10 +37,10 @@ def law_config(strength: float = 0.0, restitution: float = 0.8):
 
 def reference_law(config) -> reference.DoDEMLaw:
     """pkdgrav's parameters of `config`, from the paper's inputs (k_t = 2/7 k_n), not from ringlmp's numbers."""
-    contact = config.contact
-    return reference.DoDEMLaw(k_n=config.k_n, k_t=2.0 / 7.0 * config.k_n, eps_n=contact.restitution_n,
+    contact = config.physics.contact
+    return reference.DoDEMLaw(k_n=config.physics.k_n, k_t=2.0 / 7.0 * config.physics.k_n, eps_n=contact.restitution_n,
                               eps_t=contact.restitution_t, mu_s=contact.mu_s, mu_r=contact.mu_r, mu_t=contact.mu_t,
-                              beta=contact.beta, cohesion=config.cohesion_strength)
+                              beta=contact.beta, cohesion=config.physics.cohesion_strength)
 
 
 def mass(radius: float) -> float:

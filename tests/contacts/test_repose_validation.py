@@ -116,7 +116,7 @@ fix integrate grains nve/sphere
 fix weight grains gravity {GRAVITY!r} vector 0 0 -1
 variable lift equal "(step > {FILL_STEPS}) * (step - {FILL_STEPS}) * dt * {lift_speed!r}"
 region tube cylinder z 0 0 {TUBE_RADIUS} 0 {tube_top} side in open 1 open 2 move NULL NULL v_lift units box
-fix tube grains wall/gran/region granular hooke {p.k_n!r} {config.contact.restitution_n!r} damping coeff_restitution tangential linear_nohistory 0 0 region tube
+fix tube grains wall/gran/region granular hooke {p.k_n!r} {config.physics.contact.restitution_n!r} damping coeff_restitution tangential linear_nohistory 0 0 region tube
 fix drag grains viscous 40
 compute ke grains ke
 compute spin grains erotate/sphere

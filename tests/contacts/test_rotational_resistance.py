@@ -14,9 +14,9 @@ PRESS = 10.0  # N, external force pressing the pair together
 @pytest.mark.parametrize("mode", ["rolling", "twisting"])
 def test_relative_spin_decays_at_the_limiting_torque(mode):
     config = granular_config({"gravity": {"enabled": False}})
-    c = config.contact
-    mass = config.particle_mass
-    inertia = 0.4 * mass * config.particles.radius**2
+    c = config.physics.contact
+    mass = config.physics.particle_mass
+    inertia = 0.4 * mass * config.physics.particles.radius**2
     beta_r = c.beta * 2 * 0.5  # contact disc radius beta * (common radius 2 R_eff), m
     if mode == "rolling":
         limit = 0.25 * c.mu_r * beta_r * PRESS  # Zhang et al. (2017) M_R,max, N m
@@ -27,7 +27,7 @@ def test_relative_spin_decays_at_the_limiting_torque(mode):
         axis = np.array([1.0, 0.0, 0.0])  # along the line of centres: twisting
         spin = 0.1
     expected_rate = 2.0 * limit / inertia  # d(relative spin)/dt while sliding, rad s^-2
-    overlap = PRESS / config.k_n
+    overlap = PRESS / config.physics.k_n
     half = 1.0 - overlap / 2
     bodies = [Body((-half, 0, 0), omega=tuple(spin / 2 * axis), force=(PRESS, 0, 0)),
               Body((half, 0, 0), omega=tuple(-spin / 2 * axis), force=(-PRESS, 0, 0))]
@@ -39,7 +39,7 @@ def test_relative_spin_decays_at_the_limiting_torque(mode):
     rate = -np.polyfit(trajectory.t[window], relative[window], 1)[0]
     assert rate == pytest.approx(expected_rate, rel=0.02)
 
-    pair = reference.Pair.paper(mass, 1.0, config.k_n, c.restitution_n, c.restitution_t, c.mu_s, c.mu_r, c.mu_t,
+    pair = reference.Pair.paper(mass, 1.0, config.physics.k_n, c.restitution_n, c.restitution_t, c.mu_s, c.mu_r, c.mu_t,
                                 c.beta)
     start = reference.State(np.array([b.x for b in bodies], float), np.zeros((2, 3)),
                             np.array([b.omega for b in bodies], float))

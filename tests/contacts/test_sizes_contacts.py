@@ -29,9 +29,9 @@ def mass(radius):
 
 
 def pair_for(config, r_i, r_j):
-    c = config.contact
-    strength = config.cohesion.strength if config.cohesion.model == "bridge" else 0.0
-    return reference.paper_pair(mass(r_i), mass(r_j), r_i, r_j, config.k_n, c.restitution_n, c.restitution_t,
+    c = config.physics.contact
+    strength = config.physics.cohesion.strength if config.physics.cohesion.model == "bridge" else 0.0
+    return reference.paper_pair(mass(r_i), mass(r_j), r_i, r_j, config.physics.k_n, c.restitution_n, c.restitution_t,
                                 c.mu_s, c.mu_r, c.mu_t, c.beta, strength)
 
 
@@ -96,14 +96,14 @@ def test_relative_spin_of_a_pressed_unequal_pair(mode, spin):
     r_i, r_j = 0.5, 2.0
     press = 10.0
     axis = np.array([0.0, 0.0, 1.0]) if mode == "rolling" else np.array([1.0, 0.0, 0.0])
-    overlap = press / config.k_n
+    overlap = press / config.physics.k_n
     x0 = np.array([[-r_i + overlap / 2, 0, 0], [r_j - overlap / 2, 0, 0]])
     w0 = np.array([spin / 2 * axis, -spin / 2 * axis])
     bodies = [Body(tuple(x0[0]), omega=tuple(w0[0]), radius=r_i, force=(press, 0, 0)),
               Body(tuple(x0[1]), omega=tuple(w0[1]), radius=r_j, force=(-press, 0, 0))]
     dt = config.contact_timestep
-    b = config.contact.beta * 2 * r_i * r_j / (r_i + r_j)
-    limit = (0.25 * config.contact.mu_r if mode == "rolling" else 0.65 * config.contact.mu_t) * b * press
+    b = config.physics.contact.beta * 2 * r_i * r_j / (r_i + r_j)
+    limit = (0.25 * config.physics.contact.mu_r if mode == "rolling" else 0.65 * config.physics.contact.mu_t) * b * press
     rate = limit * (1 / (0.4 * mass(r_i) * r_i**2) + 1 / (0.4 * mass(r_j) * r_j**2))
     steps = 600 if spin < 1e-3 else int(0.8 * spin / rate / dt)
     run = run_bodies(fused_contact_commands(config), bodies, dt, steps)
@@ -128,11 +128,11 @@ def test_pull_off_of_unequal_particles(r_i, r_j, margin, bound):
     config = sizes_config("bridge", 2.0, restitution=0.55)
     f_c = pair_for(config, r_i, r_j).cohesion
     force = (1 + margin) * f_c
-    overlap = f_c / config.k_n
+    overlap = f_c / config.physics.k_n
     bodies = [Body((-r_i + overlap / 2, 0, 0), radius=r_i, force=(-force, 0.0, 0.0)),
               Body((r_j - overlap / 2, 0, 0), radius=r_j, force=(force, 0.0, 0.0))]
     pair = pair_for(config, r_i, r_j)
-    period = int(math.pi * math.sqrt(pair.m_eff / config.k_n) / config.contact_timestep)  # quasi-static: 50 contacts
+    period = int(math.pi * math.sqrt(pair.m_eff / config.physics.k_n) / config.contact_timestep)  # quasi-static: 50 contacts
     run = run_bodies(fused_contact_commands(config), bodies, config.contact_timestep, 80 * period, record=False,
                      ramp_steps=50 * period, ramp_start=20 * period)
     separation = np.linalg.norm(run.x[-1, 1] - run.x[-1, 0])

@@ -67,16 +67,16 @@ def lammps_gravity(config: Config, positions: np.ndarray, tilt_xy: float = 0.0, 
             lmp.command(cmd)
         n = len(positions)
         lmp.create_atoms(n, list(range(1, n + 1)), [1] * n, np.asarray(positions, dtype=float).ravel().tolist())
-        radius = config.particles.radius
+        radius = config.physics.particles.radius
         lmp.command(f"set group all diameter {2 * radius!r}")
-        lmp.command(f"set group all density {config.particles.density!r}")
+        lmp.command(f"set group all density {config.physics.particles.density!r}")
         lmp.command(deck.charge_command(settings))
         lmp.command(f"pair_style {deck.gravity_pair_substyle(settings)}")
         lmp.command("pair_coeff * *")
         for cmd in deck.gravity_commands(settings):
             lmp.command(cmd)
         lmp.command("neighbor 1.0 bin")
-        fix = f"fix integrate all hill {config.omega_orbit!r}"
+        fix = f"fix integrate all hill {config.physics.omega_orbit!r}"
         if background:
             fix += " " + deck.background_keyword(settings)
         lmp.command(fix)

@@ -20,7 +20,7 @@ def sheet_case():
     config = patch_config(30.0, accuracy=ACCURACY)
     length_x, length_y, _ = gravity.box_lammps(config)
     tilt = 0.3 * length_x
-    positions = random_layer(config.n_particles, length_x, length_y, tilt, 6.0, config.particles.radius, seed=7)
+    positions = random_layer(config.physics.n_particles, length_x, length_y, tilt, 6.0, config.physics.particles.radius, seed=7)
     return config, positions, tilt
 
 
@@ -31,7 +31,7 @@ def _rms_error(forces, reference, scale):
 def test_reference_is_converged(sheet_case):
     config, positions, tilt = sheet_case
     length_x, length_y, _ = gravity.box_lammps(config)
-    masses = np.full(len(positions), config.particle_mass)
+    masses = np.full(len(positions), config.physics.particle_mass)
     subset = positions[:150]
     narrow = sheet_forces(subset, masses[:150], length_x, length_y, tilt)
     wide = sheet_forces(subset, masses[:150], length_x, length_y, tilt, r_mid_sides=10.0, width_sides=2.0)
@@ -47,7 +47,7 @@ def test_forces_match_direct_summation(sheet_case, tilt_fraction):
     shifted = positions.copy()
     shifted[:, 0] += (tilt - tilt0) * (shifted[:, 1] / length_y)
     forces, x_after, _ = lammps_gravity(config, shifted, tilt)
-    reference = sheet_forces(x_after, np.full(len(x_after), config.particle_mass), length_x, length_y, tilt)
+    reference = sheet_forces(x_after, np.full(len(x_after), config.physics.particle_mass), length_x, length_y, tilt)
     error = _rms_error(forces, reference, gravity.reference_force(config))
     estimate = gravity.choose_pppm(config).error_total
     assert error < ACCURACY, f"rms error {error:.3g} of F_ref at tilt {tilt_fraction} L_X (estimate {estimate:.3g})"
@@ -63,7 +63,7 @@ def test_forces_match_direct_summation_after_box_flip(sheet_case):
     forces, x_after, tilt = lammps_gravity(config, shifted, start_tilt, deform_steps=3,
                                            deform_rate=10.0 * length_x)
     assert tilt < 0.0, f"box did not flip (xy = {tilt:g})"
-    reference = sheet_forces(x_after, np.full(len(x_after), config.particle_mass), length_x, length_y, tilt)
+    reference = sheet_forces(x_after, np.full(len(x_after), config.physics.particle_mass), length_x, length_y, tilt)
     error = _rms_error(forces, reference, gravity.reference_force(config))
     assert error < ACCURACY, f"rms error {error:.3g} of F_ref after the flip (xy = {tilt / length_x:.3f} L_X)"
 
@@ -76,20 +76,20 @@ def test_two_bodies_attract_newtonian():
     """
     side = 200.0
     pair_config = patch_config(side, tau_dyn=2.0 * math.pi / side**2)  # N = 2
-    assert pair_config.n_particles == 2
+    assert pair_config.physics.n_particles == 2
     tuned = gravity.choose_pppm(patch_config(side))
     settings = gravity.settings_for(pair_config, tuned.g_ewald, tuned.mesh, tuned.cutoff, tuned.order)
     f_ref = gravity.reference_force(patch_config(side))
     for separation in (2.0, 5.0, 10.0, 20.0):
         positions = np.array([[-0.5 * separation, 3.0, 0.2], [0.5 * separation, 3.0, 0.2]])
         forces, _, _ = lammps_gravity(pair_config, positions, 0.0, settings=settings)
-        expected = two_body_force(pair_config.particle_mass, separation)
+        expected = two_body_force(pair_config.physics.particle_mass, separation)
         # attraction along the line of centres (+X on the left particle); the images 200 m away change it by
         # (r / L)^3 ~ 1e-3 of itself at 20 m, 1e-6 F_ref
         assert abs(forces[0, 0] - expected) < ACCURACY * f_ref
         assert abs(forces[1, 0] + expected) < ACCURACY * f_ref
         assert np.all(np.abs(forces[:, 1:]) < ACCURACY * f_ref)
-        if separation == 2.0 * pair_config.particles.radius:
+        if separation == 2.0 * pair_config.physics.particles.radius:
             assert forces[0, 0] == pytest.approx(expected, rel=ACCURACY)
 
 
@@ -109,10 +109,10 @@ def test_uniform_sheet_pulls_with_two_pi_g_sigma():
     heights = (8.0, -8.0)
     positions = _lattice_sheet(config, count, heights)
     forces, x_after, _ = lammps_gravity(config, positions, 0.0)
-    sigma_sheet = count * count * config.particle_mass / side**2
-    expected = 2.0 * math.pi * G_NEWTON * sigma_sheet * config.particle_mass
+    sigma_sheet = count * count * config.physics.particle_mass / side**2
+    expected = 2.0 * math.pi * G_NEWTON * sigma_sheet * config.physics.particle_mass
     # each probe also feels the other probe's sheet of images 16 m away: -2 pi G (m / A) m sign(dz)
-    probe_pair = 2.0 * math.pi * G_NEWTON * config.particle_mass**2 / side**2
+    probe_pair = 2.0 * math.pi * G_NEWTON * config.physics.particle_mass**2 / side**2
     for k, height in enumerate(heights):
         fz = forces[count * count + k, 2]
         target = -math.copysign(expected + probe_pair, height)
@@ -129,7 +129,7 @@ def test_background_correction_only_changes_vertical_forces(sheet_case):
     # pull of the erfc pair forces cut beyond rc, -2 pi G m (M / A) erfc(g rc) / rc (z - z_cm)
     settings = gravity.choose_pppm(config)
     length_x, length_y, length_z = gravity.box_lammps(config)
-    mass = config.particle_mass
+    mass = config.physics.particle_mass
     total_mass = mass * len(x)
     area = length_x * length_y
     coefficient = (4.0 * math.pi * G_NEWTON * total_mass / (area * length_z)

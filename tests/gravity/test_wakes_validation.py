@@ -60,12 +60,12 @@ def main(argv=None) -> int:
     trajectory = Trajectory(run_dir / "trajectory.h5")
     spectrum = WakeSpectrum(trajectory).run().results
     contrast = [wake_contrast(trajectory[i], trajectory.mass) for i in range(len(trajectory))]
-    orbits = np.asarray(spectrum.time) / config.orbital_period
+    orbits = np.asarray(spectrum.time) / config.physics.orbital_period
     late = orbits >= 0.5 * orbits.max()  # the second half of the run: wakes have formed (< 1 orbit)
     summary = {
-        "n_particles": config.n_particles, "patch_lambda_c": args.size, "softening": args.softening,
+        "n_particles": config.physics.n_particles, "patch_lambda_c": args.size, "softening": args.softening,
         "respa_inner": make_plan(config).respa_inner,
-        "toomre_wavelength_m": config.toomre_wavelength,
+        "toomre_wavelength_m": config.physics.toomre_wavelength,
         "orbits": orbits.tolist(), "wavelength_over_lambda_c": np.asarray(spectrum.wavelength_over_toomre).tolist(),
         "pitch_angle_deg": np.asarray(spectrum.pitch_angle_deg).tolist(), "wake_contrast": contrast,
         "late_mean_wavelength_over_lambda_c": float(np.mean(np.asarray(spectrum.wavelength_over_toomre)[late])),

@@ -87,7 +87,7 @@ def test_a_rebound_file_starts_a_run_and_a_wrong_omega_is_refused(tmp_path):
     np.testing.assert_allclose(state.positions, positions, atol=1e-12)
     assert state.image_offset == pytest.approx(edges[0, 1])
     assert not state.spins.any()
-    rb.write(tmp_path / "s.bin", positions, velocities, radii, masses, edges, time, 2 * config.omega_orbit)
+    rb.write(tmp_path / "s.bin", positions, velocities, radii, masses, edges, time, 2 * config.physics.omega_orbit)
     with pytest.raises(ConfigError, match="OMEGA"):
         initial_particles(config)
 

@@ -23,7 +23,7 @@ def _config(softening: float, strength: float = 1.0, law: str = "pkdgrav"):
 def _deck_strength(config) -> float:
     """The cohesive strength c in the deck's pair_coeff line, Pa."""
     words = contacts.contact_commands(config).pair_coeffs[0].split()
-    if config.contact.law == "granular":
+    if config.physics.contact.law == "granular":
         return float(words[-2])  # "* * ring/contact kn e kt xt mu kr gr mur ktw gtw mutw c beta"
     return float(words[-1])  # "* * ring/contact kn kt en et mu_s mu_r mu_t beta c"
 
@@ -31,7 +31,7 @@ def _deck_strength(config) -> float:
 def _escape_speed(config) -> float:
     """v_esc = F_C / sqrt(k_n m_eff) of two equal particles, from the numbers the deck gets, m s^-1."""
     parameters = contacts.contact_parameters(config)
-    m_eff = 0.5 * config.particle_mass  # kg
+    m_eff = 0.5 * config.physics.particle_mass  # kg
     return parameters.cohesion_force / math.sqrt(parameters.k_n * m_eff)
 
 

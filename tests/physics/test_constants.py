@@ -43,4 +43,4 @@ def test_no_module_retypes_a_constant():
 def test_the_analysis_infers_the_orbit_the_config_has():
     # the pipeline infers the orbit radius from Omega; with one GM it gets the config's radius back exactly
     config = from_dict({"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False}})
-    assert math.isclose(orbital_radius_from_omega(config.omega_orbit), config.planet.orbit_radius, rel_tol=1e-12)
+    assert math.isclose(orbital_radius_from_omega(config.physics.omega_orbit), config.physics.planet.orbit_radius, rel_tol=1e-12)

@@ -33,8 +33,8 @@ def test_drawn_radii_follow_the_law(q, ratio):
     for k in (2, 3):
         moment = quad(lambda r: r ** (k - q), 0.5, 0.5 * ratio)[0] / quad(lambda r: r**-q, 0.5, 0.5 * ratio)[0]
         assert np.mean(radii**k) == pytest.approx(moment, rel=5.0 / len(radii))
-    tau = np.sum(np.pi * radii**2) / np.prod(config.patch_size)
-    assert abs(tau / config.patch.tau_dyn - 1) <= _tau_tolerance(config)
+    tau = np.sum(np.pi * radii**2) / np.prod(config.physics.patch_size)
+    assert abs(tau / config.physics.patch.tau_dyn - 1) <= _tau_tolerance(config)
     np.testing.assert_allclose(state.masses, 4 / 3 * np.pi * radii**3 * 1000.0, rtol=1e-12)
 
 
@@ -49,13 +49,13 @@ def test_no_overlaps_at_start_and_a_seed_is_reproducible():
     config = config_for(3.0, 4.0, side=50.0)
     state = initial_particles(config)
     x, r = state.positions, state.radii
-    lx, ly = config.patch_size
+    lx, ly = config.physics.patch_size
     d = x[:, None, :] - x[None, :, :]
     d[..., 0] -= lx * np.round(d[..., 0] / lx)
     d[..., 1] -= ly * np.round(d[..., 1] / ly)
     gap = np.sqrt(np.sum(d**2, axis=-1)) - (r[:, None] + r[None, :])
     np.fill_diagonal(gap, np.inf)
     assert gap.min() > 0.0
-    assert np.all(np.abs(x[:, 2]) + r <= 0.5 * config.patch.initial_thickness * 2.0 + 1e-12)
+    assert np.all(np.abs(x[:, 2]) + r <= 0.5 * config.physics.patch.initial_thickness * 2.0 + 1e-12)
     np.testing.assert_array_equal(initial_particles(config).radii, r)
     assert not np.array_equal(initial_particles(config_for(3.0, 4.0, side=50.0, seed=4)).radii, r)

@@ -45,7 +45,7 @@ def run_standalone(config, directory: Path) -> Path:
     assert result.returncode == 0, result.stdout + result.stderr
     timestep = float(next(line.split()[1] for line in deck_path.read_text().splitlines()
                           if line.startswith("timestep")))
-    return convert_dump(directory / "dump.lammpstrj", directory / "standalone.h5", config.omega_orbit, timestep)
+    return convert_dump(directory / "dump.lammpstrj", directory / "standalone.h5", config.physics.omega_orbit, timestep)
 
 
 @pytest.mark.parametrize("gravity", [False, True], ids=["verlet", "gravity-respa"])
@@ -112,7 +112,7 @@ def test_resume_after_kill_minus_nine_loses_and_duplicates_no_frame(tmp_path):
     # compare the first frames after the restart closely and the final state statistically
     first_after = np.flatnonzero(~before_kill)[0]
     drift = np.abs(resumed["position"][first_after] - uninterrupted["position"][first_after]).max()
-    assert drift < 1e-4 * config.particles.radius
+    assert drift < 1e-4 * config.physics.particles.radius
     energy = [np.mean(np.sum(run["velocity"][-1] ** 2, axis=1)) for run in (resumed, uninterrupted)]
     assert energy[0] == pytest.approx(energy[1], rel=0.02)
 
@@ -147,7 +147,7 @@ def test_two_ranks_share_a_patch_crowded_into_one_quadrant(tmp_path, state_file,
                         "gravity": {"enabled": False},
                         "run": {"orbits": 0.004, "output_interval": 250, "checkpoint_interval": 500}})
     velocities = np.random.default_rng(2).normal(0.0, 2e-3, positions.shape)
-    velocities[:, 1] += -1.5 * config.omega_orbit * positions[:, 0]
+    velocities[:, 1] += -1.5 * config.physics.omega_orbit * positions[:, 0]
     start = state_file(positions, velocities, np.diag([40.0, 40.0, 100.0]))
     config = config.replace(patch={"initial_state": str(start)})
     Simulation(config, tmp_path / "one", progress=False).run()
@@ -187,7 +187,7 @@ def test_two_ranks_keep_every_particle_through_flips_and_the_box_drift(tmp_path)
                                 "ranks": 2}})
     result = Simulation(config, tmp_path / "run", progress=False).run()
     data = frames(result.trajectory_path)
-    assert data["position"].shape[1] == config.n_particles
+    assert data["position"].shape[1] == config.physics.n_particles
     assert np.any(np.abs(np.diff(data["edges"][:, 0, 1])) > 0.5 * 120.0)  # the box flipped
     assert np.abs(data["position"][-1][:, 2]).max() < 10.0  # no particle thrown out of the layer
 
@@ -202,19 +202,19 @@ def test_dilute_patch_keeps_the_keplerian_shear_profile_across_box_flips(tmp_pat
     assert np.any(np.abs(np.diff(tilts)) > 0.5 * 40.0)  # the box flipped at least once
     x, vy = data["position"][..., 0].ravel(), data["velocity"][..., 1].ravel()
     slope, intercept = np.polyfit(x, vy, 1)
-    assert slope == pytest.approx(-1.5 * config.omega_orbit, rel=0.03)
-    assert abs(intercept) < 0.2 * config.omega_orbit * config.particles.radius
+    assert slope == pytest.approx(-1.5 * config.physics.omega_orbit, rel=0.03)
+    assert abs(intercept) < 0.2 * config.physics.omega_orbit * config.physics.particles.radius
 
 
 def test_trajectory_opens_with_mdanalysis(tmp_path, figure_has_content):
     import MDAnalysis
     from ringlmp.analysis.universe import HillH5MDReader
     sim = Simulation(small_patch(), tmp_path / "run", progress=False).run()
-    universe = MDAnalysis.Universe.empty(sim.config.n_particles, trajectory=False)
+    universe = MDAnalysis.Universe.empty(sim.config.physics.n_particles, trajectory=False)
     with pytest.raises(RuntimeError, match="length unit 'm' is not recognized"):  # MDAnalysis's table lacks m
         universe.load_new(str(sim.trajectory_path), format="H5MD", convert_units=False)
     universe.load_new(str(sim.trajectory_path), format=HillH5MDReader, convert_units=False)
-    assert universe.atoms.n_atoms == sim.config.n_particles
+    assert universe.atoms.n_atoms == sim.config.physics.n_particles
     assert len(universe.trajectory) == len(frames(sim.trajectory_path)["step"])
     universe.trajectory[-1]
     np.testing.assert_allclose(universe.atoms.positions, frames(sim.trajectory_path)["position"][-1], rtol=1e-6,

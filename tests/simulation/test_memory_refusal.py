@@ -24,7 +24,7 @@ config = from_dict({{"patch": {{"size_m": [150.0, 150.0], "tau_dyn": 1.0, "seed"
 with Simulation(config, {str(tmp_path / "r")!r}, progress=False) as sim:
     sim.run()
 peak_kb = open("/proc/self/status").read().split("VmHWM:")[1].split()[0]
-print(config.n_particles, int(peak_kb) * 1024)
+print(config.physics.n_particles, int(peak_kb) * 1024)
 """
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
@@ -43,8 +43,8 @@ def test_the_machine_says_what_it_has():
 def test_a_patch_far_beyond_the_memory_is_refused_before_lammps(tmp_path, monkeypatch):
     monkeypatch.setattr(memory, "available_memory_bytes", lambda: 2 * 2**30)  # a 2 GiB machine
     config = from_dict({"patch": {"size_lambda": [40.0, 40.0], "tau_dyn": 1.0}, "gravity": {"enabled": False}})
-    assert config.n_particles > 10**6
-    with pytest.raises(ConfigError, match=rf"{config.n_particles} particles on 1 rank\(s\) need ~.* GiB, this "
+    assert config.physics.n_particles > 10**6
+    with pytest.raises(ConfigError, match=rf"{config.physics.n_particles} particles on 1 rank\(s\) need ~.* GiB, this "
                                           r"machine has 2 GiB available"):
         Simulation(config, tmp_path / "huge", progress=False)
     assert not (tmp_path / "huge").exists()  # nothing written

@@ -28,7 +28,7 @@ def test_a_particle_in_an_fcc_clump_fits_in_its_neighbor_list():
     plan = make_plan(load(DEFAULT_CONFIG_PATH).replace(contact={"softening": 1.0}))
     one, page = deck.neighbor_list_bounds(plan)
     reach = plan.gravity.cutoff + deck.neighbor_skin(plan.config)
-    packed = fcc_neighbours(plan.config.reference_radius, reach)
+    packed = fcc_neighbours(plan.config.physics.reference_radius, reach)
     assert packed > deck.LAMMPS_NEIGH_ONE  # LAMMPS's default would overflow in such a clump ...
     assert packed <= one and page >= 10 * one  # ... ours does not
     text = deck.render_deck(plan, standalone=True)

@@ -31,13 +31,13 @@ def test_newton_off_gives_the_newton_on_trajectory_on_one_and_two_ranks(tmp_path
                                   "velocity_dispersion": 4.0},
                         "run": {"orbits": 0.03, "output_interval": "0.01 orbits",
                                 "checkpoint_interval": "1.0 orbits"}})
-    assert config.gravity.enabled
+    assert config.physics.gravity.enabled
     runs = {}
     for name, newton_on, ranks in (("on", True, 1), ("off", False, 1), ("off2", False, 2)):
         deck, timestep = rendered(config, tmp_path / name)
         assert "run_style       respa" in deck
         runs[name], _ = run_deck(tmp_path / name, with_newton_on(deck) if newton_on else deck, timestep,
-                                 config.omega_orbit, ranks=ranks)
+                                 config.physics.omega_orbit, ranks=ranks)
     reference = runs["on"]
     assert np.abs(reference["velocity"][-1] - reference["velocity"][0]).max() > 1e-4    # collisions happened
     assert_same_trajectory(reference, runs["off"])

@@ -77,8 +77,8 @@ def test_flow_rebuilds_give_lammps_checked_trajectory_with_fewer_builds(tmp_path
     flow_dir, check_dir = tmp_path / "flow", tmp_path / "check"
     deck, timestep = rendered(config, flow_dir)
     rendered(config, check_dir)
-    flow, flow_builds = run_deck(flow_dir, deck, timestep, config.omega_orbit)
-    check, check_builds = run_deck(check_dir, with_lammps_check(deck), timestep, config.omega_orbit)
+    flow, flow_builds = run_deck(flow_dir, deck, timestep, config.physics.omega_orbit)
+    check, check_builds = run_deck(check_dir, with_lammps_check(deck), timestep, config.physics.omega_orbit)
     assert_same_trajectory(flow, check)
     assert np.abs(flow["velocity"][-1] - flow["velocity"][0]).max() > 1e-4  # collisions changed the velocities
     if gravity:
@@ -102,16 +102,16 @@ def test_particles_on_the_flow_rebuild_when_the_shear_across_the_cutoff_reaches_
     config = probe.replace(patch={"initial_state": str(start)},
                            run={"orbits": 0.1, "output_interval": "0.05 orbits", "checkpoint_interval": "1.0 orbits"})
     deck, timestep = rendered(config, tmp_path)
-    frames, builds = run_deck(tmp_path, deck, timestep, config.omega_orbit)
+    frames, builds = run_deck(tmp_path, deck, timestep, config.physics.omega_orbit)
     skin = float(re.search(r"^neighbor\s+(\S+)", deck, re.M).group(1))
-    neighbor_cutoff = 2.0 * config.particles.radius + skin  # granular size list: r_i + r_j + skin
-    ratio = skin / (1.5 * config.omega_orbit * neighbor_cutoff * timestep)
+    neighbor_cutoff = 2.0 * config.physics.particles.radius + skin  # granular size list: r_i + r_j + skin
+    ratio = skin / (1.5 * config.physics.omega_orbit * neighbor_cutoff * timestep)
     interval = math.floor(ratio - 1.0) + 1
     steps = make_plan(config).schedule.n_lammps_steps  # 0.1 orbit = 2 output intervals of whole steps
     assert builds == steps // interval, (builds, steps, interval)
     assert np.any(np.abs(np.diff(frames["edges"][:, 0, 1])) > 0.5 * size)  # the box flipped
     elapsed = steps * timestep
-    expected_y = positions[:, 1] - 1.5 * config.omega_orbit * positions[:, 0] * elapsed
+    expected_y = positions[:, 1] - 1.5 * config.physics.omega_orbit * positions[:, 0] * elapsed
     dy = frames["position"][-1][:, 1] - expected_y
     np.testing.assert_allclose(dy - np.round(dy / size) * size, 0.0, atol=1e-8)
     np.testing.assert_allclose(frames["position"][-1][:, 0], positions[:, 0], atol=1e-9)
@@ -137,7 +137,7 @@ def test_particles_crossing_the_radial_boundary_keep_their_epicycles_through_a_b
                            run={"orbits": 0.1, "output_interval": "0.02 orbits", "checkpoint_interval": "1.0 orbits"})
     deck, timestep = rendered(config, tmp_path)
     deck = re.sub(r"^neighbor\s+\S+", "neighbor        20.0", deck, flags=re.M)
-    frames, _builds = run_deck(tmp_path, deck, timestep, config.omega_orbit)
+    frames, _builds = run_deck(tmp_path, deck, timestep, config.physics.omega_orbit)
     assert np.any(np.abs(np.diff(frames["edges"][:, 0, 1])) > 0.5 * size)  # the box flipped
     flip_time = 1.0 / (3.0 * omega)
     outside_at_flip = np.abs(epicycle(flip_time, *positions.T, *velocities.T, omega)[0][:, 0]) > 0.5 * size

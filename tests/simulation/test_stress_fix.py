@@ -33,7 +33,7 @@ def hot_patch(steps: int, **sections):
     for name, values in sections.items():
         data.setdefault(name, {}).update(values)
     config = from_dict(data)
-    steps_per_orbit = config.orbital_period / config.contact_timestep
+    steps_per_orbit = config.physics.orbital_period / config.contact_timestep
     return config.replace(run={"orbits": steps / steps_per_orbit})
 
 
@@ -59,7 +59,7 @@ def minimum_image(positions, edges):
 def test_translational_part_is_the_kinetic_tensor_of_the_frames_velocities(tmp_path):
     config = hot_patch(8)
     frames = run_frames(config, tmp_path / "run")
-    omega = config.omega_orbit
+    omega = config.physics.omega_orbit
     area = 30.0 * 30.0
     assert np.all(np.isnan(frames["pressure_translational"][0])), "the first frame ends no interval"
     for index in range(1, len(frames["position"])):
@@ -90,7 +90,7 @@ def test_collisional_part_is_the_contact_virial_of_the_frames_positions(tmp_path
         i, j = np.nonzero(np.triu(r < 2.0 * frames["radius"][0], 1))
         contacts_seen += len(i)
         overlap = 2.0 * frames["radius"][0] - r[i, j]
-        force_on_i = (config.k_n * overlap / r[i, j])[:, None] * d[i, j]
+        force_on_i = (config.physics.k_n * overlap / r[i, j])[:, None] * d[i, j]
         expected = np.einsum("pa,pb->ab", d[i, j], force_on_i) / area
         scale = max(np.abs(expected).max(), 1e-30)
         np.testing.assert_allclose(frames["pressure_collisional"][index], expected, rtol=0, atol=1e-9 * scale)
@@ -136,7 +136,7 @@ def test_gravitational_part_is_the_direct_summation_virial(tmp_path):
     assert measured[1, 0] == pytest.approx(expected_xy, rel=2e-3)
     assert measured[0, 2] == pytest.approx(expected_xz, rel=2e-3)
     assert frames["viscosity_gravitational"][index] == pytest.approx(
-        measured[0, 1] / (1.5 * config.omega_orbit * frames["mass"].sum() / area))
+        measured[0, 1] / (1.5 * config.physics.omega_orbit * frames["mass"].sum() / area))
 
 
 def test_gravitational_part_sampled_every_k_steps_is_the_mean_of_those_steps(tmp_path, monkeypatch):
@@ -146,7 +146,7 @@ def test_gravitational_part_sampled_every_k_steps_is_the_mean_of_those_steps(tmp
     gravity = {"enabled": True, "accuracy": 1e-4, "respa_inner": 1}
     every_step = run_frames(hot_patch(24, gravity=gravity), tmp_path / "every")
     config = hot_patch(24, gravity=gravity).replace(run={"output_interval": 12})
-    steps_per_orbit = config.orbital_period / config.contact_timestep
+    steps_per_orbit = config.physics.orbital_period / config.contact_timestep
     monkeypatch.setattr(run_plan, "GRAVITY_VIRIAL_SAMPLES_PER_ORBIT", steps_per_orbit / 4)
     assert run_plan.make_plan(config).schedule.gravity_virial_every == 4
     sampled = run_frames(config, tmp_path / "sampled")

@@ -20,7 +20,7 @@ LAWS: dict[str, ModuleType] = {"pkdgrav": pkdgrav, "granular": granular}
 
 def law_module(config: Config) -> ModuleType:
     """The module of `config`'s contact law."""
-    return LAWS[config.contact.law]
+    return LAWS[config.physics.contact.law]
 
 
 def contact_parameters(config: Config, respa_inner: int = 1):

@@ -90,14 +90,14 @@ class PerPairCoefficients:
 def contact_parameters(config: Config, respa_inner: int = 1) -> ContactParameters:
     """The contact model's numbers for `config`; history stiffnesses divided by `respa_inner` (see module doc)."""
     check_respa_inner(respa_inner)
-    contact = config.contact
+    contact = config.physics.contact
     if contact.law != "granular":
         raise ConfigError(f"contact.law = {contact.law!r}: these are the numbers of the law 'granular'")
     parts = contact.pkdgrav_parts
-    radius = config.reference_radius  # R; for a size distribution R_max: the numbers below are for the largest pair
-    m_eff = config.reduced_mass  # kg, two equal particles
+    radius = config.physics.reference_radius  # R; for a size distribution R_max: the numbers below are for the largest pair
+    m_eff = config.physics.reduced_mass  # kg, two equal particles
     r_eff = 0.5 * radius  # m
-    k_n = config.k_n
+    k_n = config.physics.k_n
     eta_n = restitution_damping(contact.restitution_n, m_eff, k_n)
     k_t = TANGENTIAL_STIFFNESS_RATIO * k_n
     tangential_mass = m_eff if "tangential_damping" in parts else TANGENTIAL_MASS_RATIO * m_eff
@@ -126,13 +126,13 @@ def contact_parameters(config: Config, respa_inner: int = 1) -> ContactParameter
         twist_limit_per_length = PKDGRAV_TWISTING_LIMIT_FACTOR * contact.mu_t * beta * contact.mu_s
     mu_twist = twist_limit_per_length * r_eff
     cohesion_force = 0.0
-    if config.cohesion.model != "none":
-        cohesion_force = bridge_force(config.cohesion_strength, beta, radius, radius)
+    if config.physics.cohesion.model != "none":
+        cohesion_force = bridge_force(config.physics.cohesion_strength, beta, radius, radius)
     # Under rRESPA pair granular advances its history springs by the outer timestep at every inner call, so they
     # grow M times too fast; dividing their stiffness by M restores the Verlet forces exactly.
     scale = 1.0 / respa_inner
     per_pair = None
-    if config.particles.polydisperse:
+    if config.physics.particles.polydisperse:
         # the torque laws of the module doc with a = beta 2 R_eff, eta_n and eta_t = x_t eta_n of each pair
         per_pair = PerPairCoefficients(
             gamma_roll_factor=ROLLING_DAMPING_FACTOR * disc**2,
@@ -154,16 +154,16 @@ def jkr_parameters(config: Config) -> tuple[float, float, float, float]:
     E* = E / (2 (1 - nu^2)) for two equal materials. d gives viscoelastic damping d m_eff a the Hookean eta_n at the
     contact radius a = sqrt(R_eff x_h) (see docs/contact_model.md for what differs).
     """
-    radius = config.particles.radius
+    radius = config.physics.particles.radius
     r_eff = 0.5 * radius
-    m_eff = 0.5 * config.particle_mass
-    f_c = bridge_force(config.cohesion_strength, config.contact.beta, radius, radius)
+    m_eff = 0.5 * config.physics.particle_mass
+    f_c = bridge_force(config.physics.cohesion_strength, config.physics.contact.beta, radius, radius)
     gamma = f_c / (3.0 * math.pi * r_eff)
-    v_design = config.contact.v_max
-    x_peak = v_design * math.sqrt(m_eff / config.k_n)
+    v_design = config.physics.contact.v_max
+    x_peak = v_design * math.sqrt(m_eff / config.physics.k_n)
     e_star = 15.0 * m_eff * v_design**2 / (16.0 * math.sqrt(r_eff) * x_peak**2.5)
     youngs = e_star * 2.0 * (1.0 - JKR_POISSON**2)
-    eta_n = restitution_damping(config.contact.restitution_n, m_eff, config.k_n)
+    eta_n = restitution_damping(config.physics.contact.restitution_n, m_eff, config.physics.k_n)
     damp = eta_n / (m_eff * math.sqrt(r_eff * x_peak))
     return youngs, JKR_POISSON, gamma, damp
 
@@ -179,12 +179,12 @@ def granular_commands(config: Config, respa_inner: int = 1, parameters: ContactP
     if p.per_pair is not None:
         raise ConfigError("a size distribution needs run.contact_kernel = 'fused' or 'auto': pair granular takes "
                           "one pair's rolling damping and twisting law")
-    rules = [part for part in config.contact.pkdgrav_parts if part in KERNEL_PARTS]
+    rules = [part for part in config.physics.contact.pkdgrav_parts if part in KERNEL_PARTS]
     if rules:
-        raise ConfigError(f"contact.pkdgrav_parts = {list(config.contact.pkdgrav_parts)!r}: pair granular has no rule "
+        raise ConfigError(f"contact.pkdgrav_parts = {list(config.physics.contact.pkdgrav_parts)!r}: pair granular has no rule "
                           f"{rules[0]!r}; use pair ring/contact (run.contact_kernel = 'auto')")
-    contact = config.contact
-    model = config.cohesion.model
+    contact = config.physics.contact
+    model = config.physics.cohesion.model
     c = coefficient
     tangential = f"tangential linear_history {c(p.k_t)} {c(p.tangential_damping_ratio)} {c(p.mu_s)}"
     rolling = f"rolling sds {c(p.k_roll)} {c(p.gamma_roll)} {c(p.mu_roll)}"
@@ -198,7 +198,7 @@ def granular_commands(config: Config, respa_inner: int = 1, parameters: ContactP
     styles = ["granular"]
     if model == "bridge":
         styles.append("cohesion/bridge")
-        coeffs.append(f"* * cohesion/bridge {c(config.cohesion_strength)} {c(contact.beta)}")
+        coeffs.append(f"* * cohesion/bridge {c(config.physics.cohesion_strength)} {c(contact.beta)}")
     return ContactCommands(styles=tuple(styles), pair_style=" ".join(styles), pair_coeffs=tuple(coeffs),
                            respa_levels=tuple(1 for _ in styles), requirements=("comm_modify vel yes",),
                            parameters=p)
@@ -216,22 +216,22 @@ def fused_commands(config: Config, respa_inner: int = 1, parameters: ContactPara
     (PerPairCoefficients) and the line ends in ``reff``. The pkdgrav parts that are rules (KERNEL_PARTS) are
     pair_style keywords.
     """
-    model = config.cohesion.model
+    model = config.physics.cohesion.model
     if model not in ("none", "bridge"):
         raise ConfigError(f"cohesion.model = {model!r}: pair ring/contact has the bridge cohesion only "
                           "(set run.contact_kernel = \"granular\" for 'jkr')")
     p = parameters or contact_parameters(config, respa_inner)
-    strength = config.cohesion_strength if model == "bridge" else 0.0
+    strength = config.physics.cohesion_strength if model == "bridge" else 0.0
     rolling_damping, twist = p.gamma_roll, (p.k_twist, p.gamma_twist, p.mu_twist)
     if p.per_pair is not None:  # a size distribution: ring/contact scales these with each pair's R_eff, eta_n
         rolling_damping = p.per_pair.gamma_roll_factor
         twist = (p.per_pair.k_twist_per_area, p.per_pair.gamma_twist_factor, p.per_pair.mu_twist_per_length)
-    numbers = (p.k_n, config.contact.restitution_n, p.k_t, p.tangential_damping_ratio, p.mu_s, p.k_roll,
-               rolling_damping, p.mu_roll, *twist, strength, config.contact.beta)
+    numbers = (p.k_n, config.physics.contact.restitution_n, p.k_t, p.tangential_damping_ratio, p.mu_s, p.k_roll,
+               rolling_damping, p.mu_roll, *twist, strength, config.physics.contact.beta)
     coeff = "* * ring/contact " + " ".join(coefficient(value) for value in numbers)
     if p.per_pair is not None:
         coeff += " reff"
-    style = " ".join(["ring/contact"] + [KERNEL_PARTS[part] for part in config.contact.pkdgrav_parts
+    style = " ".join(["ring/contact"] + [KERNEL_PARTS[part] for part in config.physics.contact.pkdgrav_parts
                                          if part in KERNEL_PARTS])
     return ContactCommands(styles=("ring/contact",), pair_style=style, pair_coeffs=(coeff,), respa_levels=(1,),
                            requirements=("comm_modify vel yes",), parameters=p)
@@ -242,6 +242,6 @@ def contact_commands(config: Config, respa_inner: int = 1, parameters: ContactPa
     """The granular law's contacts of a run: ring/contact unless run.contact_kernel = "granular" (or "auto" with
     JKR cohesion, which only pair granular has)."""
     kernel = config.run.contact_kernel
-    if kernel == "granular" or (kernel == "auto" and config.cohesion.model == "jkr"):
+    if kernel == "granular" or (kernel == "auto" and config.physics.cohesion.model == "jkr"):
         return granular_commands(config, respa_inner, parameters)
     return fused_commands(config, respa_inner, parameters)

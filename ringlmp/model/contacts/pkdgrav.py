@@ -47,18 +47,18 @@ class PkdgravParameters:
 def contact_parameters(config: Config, respa_inner: int = 1) -> PkdgravParameters:
     """pkdgrav's parameters for `config` (k_t = 2/7 k_n; c softened with the springs, Config.cohesion_strength)."""
     check_respa_inner(respa_inner)
-    contact = config.contact
+    contact = config.physics.contact
     if contact.law != "pkdgrav":
         raise ConfigError(f"contact.law = {contact.law!r}: these are the numbers of the law 'pkdgrav'")
-    k_n = config.k_n
+    k_n = config.physics.k_n
     k_t = TANGENTIAL_STIFFNESS_RATIO * k_n
-    m_eff = config.reduced_mass
-    strength = config.cohesion_strength if config.cohesion.model == "bridge" else 0.0
+    m_eff = config.physics.reduced_mass
+    strength = config.physics.cohesion_strength if config.physics.cohesion.model == "bridge" else 0.0
     return PkdgravParameters(
         k_n=k_n, k_t=k_t, restitution_n=contact.restitution_n, restitution_t=contact.restitution_t,
         mu_s=contact.mu_s, mu_r=contact.mu_r, mu_t=contact.mu_t, beta=contact.beta, cohesion_strength=strength,
         respa_inner=respa_inner, eta_n=restitution_damping(contact.restitution_n, m_eff, k_n),
-        eta_t=restitution_damping(contact.restitution_t, m_eff, k_t), cohesion_force=config.cohesion_force)
+        eta_t=restitution_damping(contact.restitution_t, m_eff, k_t), cohesion_force=config.physics.cohesion_force)
 
 
 def contact_commands(config: Config, respa_inner: int = 1, parameters: PkdgravParameters | None = None
