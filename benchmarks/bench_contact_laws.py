@@ -50,7 +50,8 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))  # the source checkout
 
 from bench_performance import machine  # noqa: E402
-from ringlmp import deck, load  # noqa: E402
+from ringlmp import load  # noqa: E402
+from ringlmp.engine import deck  # noqa: E402
 from ringlmp.model.initial_state import initial_particles  # noqa: E402
 from ringlmp.model.plan import make_plan  # noqa: E402
 from ringlmp.engine.plugin import PLUGIN_FILENAME as PLUGIN_NAME, plugin_file  # noqa: E402

@@ -20,7 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_performance import default_physics, machine, side_by_side, timed_deck, without_hill  # noqa: E402
 
-from ringlmp import deck as deck_module  # noqa: E402
+from ringlmp.engine import deck as deck_module  # noqa: E402
 from ringlmp.model.plan import make_plan  # noqa: E402
 from ringlmp.lifecycle.simulation import Simulation  # noqa: E402
 

@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import bench_performance as bench  # noqa: E402
-from ringlmp import deck as deck_module  # noqa: E402
+from ringlmp.engine import deck as deck_module  # noqa: E402
 from ringlmp.config import load  # noqa: E402
 from ringlmp.model.plan import make_plan  # noqa: E402
 

@@ -39,8 +39,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the source checkout, not a stale installed copy
 
-from ringlmp import deck as deck_module  # noqa: E402
-from ringlmp import gravity  # noqa: E402
+from ringlmp.engine import deck as deck_module  # noqa: E402
+from ringlmp.model import gravity  # noqa: E402
 from ringlmp.config import Config, from_dict  # noqa: E402
 from ringlmp.physics.constants import SHEAR_RATE  # noqa: E402
 from ringlmp.engine.runtime import lmp_executable, mpiexec, subprocess_environment  # noqa: E402

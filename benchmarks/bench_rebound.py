@@ -281,11 +281,11 @@ def main(argv=None) -> int:
         raise SystemExit(f"{state_path}: no particle masses")
     frame = trajectory[len(trajectory) - 1]
     base = patch_config(1.0, viscosity=False, initial_state=state_path)
-    omega, radius = base.omega_orbit, base.reference_radius
+    omega, radius = base.physics.omega_orbit, base.physics.reference_radius
     start_layer = layer(frame.positions_hill, frame.velocities_hill, omega, radius)
     start_layer["wave_m"], start_layer["pitch_deg"] = dominant_wave(frame.positions_hill, trajectory.mass,
                                                                     frame.lattice)
-    results = {"machine": host, "n_particles": base.n_particles, "settled_orbits": args.settle_orbits,
+    results = {"machine": host, "n_particles": base.physics.n_particles, "settled_orbits": args.settle_orbits,
                "start_layer": start_layer, "orbits_per_run": args.orbits, "repeat": args.repeat, "cases": {}}
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
@@ -318,20 +318,20 @@ def main(argv=None) -> int:
             entry["orbits_simulated"] = args.warmup + sum(r["orbits"] for r in samples[name])
             if isinstance(case, RinglmpCase):
                 cfg = case.config
-                entry.update(softening=cfg.contact.softening, viscosity=cfg.run.viscosity,
+                entry.update(softening=cfg.physics.contact.softening, viscosity=cfg.run.viscosity,
                              respa_inner=case.respa_inner, contact_dt_s=cfg.contact_timestep,
                              contact_steps_per_orbit=cfg.contact_steps_per_orbit,
                              gravity_evaluations_per_orbit=case.schedule.lammps_steps_per_orbit
-                             if cfg.gravity.enabled else 0.0)
+                             if cfg.physics.gravity.enabled else 0.0)
                 entry["loop_us_per_particle_step"] = (1e6 * entry["loop_cpu_s_per_orbit"]
-                                                      / (cfg.n_particles * cfg.contact_steps_per_orbit))
+                                                      / (cfg.physics.n_particles * cfg.contact_steps_per_orbit))
                 case.close()
             else:
                 collisions = sum(r["collisions"] for r in samples[name])
                 orbits = sum(r["orbits"] for r in samples[name])
                 entry.update(steps_per_orbit=REBOUND_STEPS_PER_ORBIT,
                              gravity_evaluations_per_orbit=REBOUND_STEPS_PER_ORBIT,
-                             collisions_per_particle_per_orbit=collisions / base.n_particles / orbits)
+                             collisions_per_particle_per_orbit=collisions / base.physics.n_particles / orbits)
             results["cases"][name] = entry
         for softening in (1.0, PRESET_SOFTENING):
             name = f"ringlmp_s{softening:g}"

@@ -39,7 +39,7 @@ def config_for(ratio: float, n_target: int):
     patch = {"initial_thickness": 7.0, "velocity_dispersion": 1.0}  # a dense layer from the start
     probe = from_dict({"particles": particles, "gravity": {"enabled": False},
                        "patch": {"size_m": [100.0, 100.0], **patch}})
-    side = 100.0 * math.sqrt(n_target / probe.n_particles)
+    side = 100.0 * math.sqrt(n_target / probe.physics.n_particles)
     return from_dict({"particles": particles, "gravity": {"enabled": False},
                       "patch": {"size_m": [side, side], **patch}, "run": {"orbits": 1.0}})
 

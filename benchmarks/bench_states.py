@@ -39,7 +39,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the source checkout
 
 from bench_performance import machine, run_deck, side_by_side, timed_deck  # noqa: E402
-from ringlmp import deck, load  # noqa: E402
+from ringlmp import load  # noqa: E402
+from ringlmp.engine import deck  # noqa: E402
 from ringlmp.model.plan import make_plan  # noqa: E402
 from ringlmp.lifecycle.run_folder import checkpoint_step, newest_checkpoint  # noqa: E402
 

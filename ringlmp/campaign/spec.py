@@ -267,8 +267,8 @@ def _base_data(data: dict, source_dir: Path) -> dict:
         path = (source_dir / base).resolve()
         loaded = load(path)  # validate it with the config's own messages, and resolve its paths
         tables = read_toml(path)
-        if loaded.patch.initial_state is not None:
-            tables["patch"]["initial_state"] = loaded.patch.initial_state
+        if loaded.physics.patch.initial_state is not None:
+            tables["patch"]["initial_state"] = loaded.physics.patch.initial_state
         return tables
     if not isinstance(base, dict):
         raise CampaignError(f"base = {base!r}: must be a config file path or inline tables [base.patch] ...")

@@ -74,7 +74,7 @@ def test_set_and_ranks_override_the_config(tmp_path):
                  "--set", "patch.size_m=[30.0, 36.0]", "--ranks", "3")
     assert result.returncode == 0, result.stderr
     rendered = load(tmp_path / "d" / "config.toml")
-    assert rendered.physics.contact.restitution_n == 0.5 and rendered.patch.size_m == (30.0, 36.0)
+    assert rendered.physics.contact.restitution_n == 0.5 and rendered.physics.patch.size_m == (30.0, 36.0)
     assert rendered.run.ranks == 3
     bad = cli("render", str(config_path), "-o", str(tmp_path / "e"), "--set", "contact.restitution_n=1.5")
     assert bad.returncode != 0 and "contact.restitution_n" in bad.stderr and "Traceback" not in bad.stderr

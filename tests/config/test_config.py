@@ -130,9 +130,9 @@ def test_softening_keeps_the_cohesive_escape_speed_and_scales_the_timestep():
     from ringlmp.model.contacts import contact_parameters
     stiff = from_dict({"cohesion": {"model": "bridge", "strength": 2.0}})
     soft = stiff.replace(contact={"softening": 4.0})
-    m_eff = 0.5 * stiff.particle_mass
+    m_eff = 0.5 * stiff.physics.particle_mass
     p_stiff, p_soft = contact_parameters(stiff), contact_parameters(soft)
-    assert soft.k_n == pytest.approx(stiff.k_n / 16.0)
+    assert soft.physics.k_n == pytest.approx(stiff.physics.k_n / 16.0)
     assert soft.contact_timestep == pytest.approx(4.0 * stiff.contact_timestep)
     # binding energy F_C^2 / (2 k_n) per reduced mass -> escape speed F_C / sqrt(k_n m_eff)
     v_esc = [p.cohesion_force / math.sqrt(p.k_n * m_eff) for p in (p_stiff, p_soft)]

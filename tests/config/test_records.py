@@ -27,7 +27,7 @@ def test_an_old_record_is_the_granular_law_with_its_old_id(tmp_path):
     path = tmp_path / CONFIG_NAME
     path.write_text(toml_writer.dumps(old_record()))
     recorded = load_record(path)
-    assert recorded.contact.law == "granular"
+    assert recorded.physics.contact.law == "granular"
     assert statepoint_id(recorded) == statepoint_id(from_dict({**SECTIONS, "contact": {"law": "granular"}}))
     assert load(path).contact.law == "pkdgrav"  # the same text as a new config: today's default
     physics = {section: values for section, values in old_record().items() if section != "run"}
@@ -41,4 +41,4 @@ def test_a_resume_never_changes_the_runs_law(tmp_path):
     with pytest.raises(RunFolderError, match="contact.law"):
         resumed_config(tmp_path, from_dict(SECTIONS))  # a config without law: the pkdgrav law, refused
     same = resumed_config(tmp_path, from_dict({**SECTIONS, "contact": {"law": "granular"}, "run": {"orbits": 3.0}}))
-    assert same.contact.law == "granular" and same.run.orbits == 3.0
+    assert same.physics.contact.law == "granular" and same.run.orbits == 3.0

@@ -201,7 +201,7 @@ def ring_config(gravity: bool):
                           "velocity_dispersion": 20.0},
                 "gravity": {"enabled": gravity, "respa_inner": 4 if gravity else "auto"}}
     probe = granular_config(sections)
-    return granular_config(dict(sections, run={"orbits": 1000 * probe.contact_timestep / probe.orbital_period,
+    return granular_config(dict(sections, run={"orbits": 1000 * probe.contact_timestep / probe.physics.orbital_period,
                                          "output_interval": 200, "checkpoint_interval": 100000}))
 
 

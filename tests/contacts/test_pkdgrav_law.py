@@ -160,7 +160,7 @@ def ring_config(law: str, parts=(), gravity: bool = False):
                           "velocity_dispersion": 20.0},
                 "gravity": {"enabled": gravity, "respa_inner": 4 if gravity else "auto"}}
     probe = from_dict(sections)
-    return from_dict(dict(sections, run={"orbits": 1000 * probe.contact_timestep / probe.orbital_period,
+    return from_dict(dict(sections, run={"orbits": 1000 * probe.contact_timestep / probe.physics.orbital_period,
                                          "output_interval": 200, "checkpoint_interval": 100000}))
 
 

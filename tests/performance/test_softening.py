@@ -39,13 +39,13 @@ def _escape_speed(config) -> float:
 @pytest.mark.parametrize("softening", SOFTENINGS)
 def test_softening_scales_spring_timestep_and_cohesion(softening, law):
     stiff, soft = _config(1.0, law=law), _config(softening, law=law)
-    assert soft.k_n == pytest.approx(stiff.k_n / softening**2, rel=1e-12)
+    assert soft.physics.k_n == pytest.approx(stiff.physics.k_n / softening**2, rel=1e-12)
     assert soft.contact_timestep == pytest.approx(stiff.contact_timestep * softening, rel=1e-12)
-    assert soft.contact_duration == pytest.approx(stiff.contact_duration * softening, rel=1e-12)
-    assert soft.cohesion_strength == pytest.approx(1.0 / softening, rel=1e-12)
+    assert soft.physics.contact_duration == pytest.approx(stiff.physics.contact_duration * softening, rel=1e-12)
+    assert soft.physics.cohesion_strength == pytest.approx(1.0 / softening, rel=1e-12)
     # the contact model (and so the deck) sees the rescaled cohesion force
     assert contacts.contact_parameters(soft).cohesion_force == pytest.approx(
-        bridge_force(1.0 / softening, soft.contact.beta, 1.0, 1.0), rel=1e-12)
+        bridge_force(1.0 / softening, soft.physics.contact.beta, 1.0, 1.0), rel=1e-12)
     assert _deck_strength(soft) == pytest.approx(1.0 / softening, rel=1e-12)
 
 
@@ -57,6 +57,6 @@ def test_softening_keeps_escape_speed_and_scales_overlap(softening, law):
     # binding energy F_C^2 / (2 k_n) is kept; the peak overlap at a given impact speed grows by s
     assert contacts.contact_parameters(soft).binding_energy == pytest.approx(
         contacts.contact_parameters(stiff).binding_energy, rel=1e-12)
-    m_eff = 0.5 * stiff.particle_mass
-    overlap = [stiff.contact.v_max * math.sqrt(m_eff / c.k_n) for c in (stiff, soft)]
+    m_eff = 0.5 * stiff.physics.particle_mass
+    overlap = [stiff.physics.contact.v_max * math.sqrt(m_eff / c.k_n) for c in (stiff, soft)]
     assert overlap[1] == pytest.approx(softening * overlap[0], rel=1e-12)

@@ -8,7 +8,8 @@ import sys
 
 import pytest
 
-from ringlmp import Simulation, from_dict, memory
+from ringlmp import Simulation, from_dict
+from ringlmp.engine import memory
 from ringlmp.config import ConfigError
 
 

@@ -96,7 +96,7 @@ def test_particles_on_the_flow_rebuild_when_the_shear_across_the_cutoff_reaches_
     grid = np.arange(-size / 2 + 5.0, size / 2, 10.0)
     x, y = np.meshgrid(grid, grid, indexing="ij")
     positions = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
-    velocities = np.column_stack([np.zeros(x.size), -1.5 * probe.omega_orbit * positions[:, 0], np.zeros(x.size)])
+    velocities = np.column_stack([np.zeros(x.size), -1.5 * probe.physics.omega_orbit * positions[:, 0], np.zeros(x.size)])
     edges = hill_box_edges(size, size, make_plan(probe).box_height, 0.0)
     start = state_file(positions, velocities, edges)
     config = probe.replace(patch={"initial_state": str(start)},
@@ -126,7 +126,7 @@ def test_particles_crossing_the_radial_boundary_keep_their_epicycles_through_a_b
 
     size = 100.0
     probe = from_dict({"patch": {"size_m": [size, size]}, "gravity": {"enabled": False}})
-    omega = probe.omega_orbit
+    omega = probe.physics.omega_orbit
     x, y = np.meshgrid(49.8 - 10.0 * np.arange(10), -45.0 + 10.0 * np.arange(10), indexing="ij")
     positions = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
     rng = np.random.default_rng(5)

@@ -11,7 +11,8 @@ import h5py
 import numpy as np
 import pytest
 
-from ringlmp import Simulation, from_dict, plan
+from ringlmp import Simulation, from_dict
+from ringlmp.model import plan
 from ringlmp.config import run_end_step
 from ringlmp.io import h5md
 

@@ -142,7 +142,7 @@ def test_gravitational_part_is_the_direct_summation_virial(tmp_path):
 def test_gravitational_part_sampled_every_k_steps_is_the_mean_of_those_steps(tmp_path, monkeypatch):
     """gravity_every K (the plan's ~500 samples per orbit): an interval's gravitational mean is the mean of the
     every-step values at its steps divisible by K; the other parts still average every step."""
-    from ringlmp import plan as run_plan
+    from ringlmp.model import plan as run_plan
     gravity = {"enabled": True, "accuracy": 1e-4, "respa_inner": 1}
     every_step = run_frames(hot_patch(24, gravity=gravity), tmp_path / "every")
     config = hot_patch(24, gravity=gravity).replace(run={"output_interval": 12})
@@ -162,7 +162,7 @@ def test_contact_parts_sampled_every_j_contact_steps_are_the_mean_of_those_steps
     """contact_every J (the plan's ~6 samples per contact in long output intervals): an interval's translational
     and collisional means are the means of the every-step values at the 1st, (J+1)-th, ... contact steps of the run;
     the trajectory is the same as sampling every step (the fix changes no force)."""
-    from ringlmp import plan as run_plan
+    from ringlmp.model import plan as run_plan
     contact = {"restitution_n": 1.0, "restitution_t": 1.0, "mu_s": 0.0, "mu_r": 0.0, "mu_t": 0.0}
     every_step = run_frames(hot_patch(120, contact=contact), tmp_path / "every")
     config = hot_patch(120, contact=contact).replace(run={"output_interval": 40})
@@ -190,7 +190,7 @@ def test_contact_parts_sampled_every_j_contact_steps_are_the_mean_of_those_steps
 def test_a_resumed_run_samples_the_contact_steps_an_uninterrupted_one_does(tmp_path, monkeypatch):
     """The sampled contact steps follow the LAMMPS clock: stopped at a checkpoint and resumed, a run's interval
     means are those of the uninterrupted run."""
-    from ringlmp import plan as run_plan
+    from ringlmp.model import plan as run_plan
     config = hot_patch(120, contact={"restitution_n": 1.0, "restitution_t": 1.0, "mu_s": 0.0, "mu_r": 0.0,
                                      "mu_t": 0.0}).replace(run={"output_interval": 40, "checkpoint_interval": 40})
     monkeypatch.setattr(run_plan, "STRESS_SAMPLES_PER_CONTACT",

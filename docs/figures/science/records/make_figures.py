@@ -48,7 +48,7 @@ WINDOW_ORBITS = (1.5, 3.0)  # the second half of the 3-orbit softened runs: ever
 EQUAL_TIMES_ORBITS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0)  # the per-cohesion equal-time tables
 WINDOW_KEYS = ("cohesion.strength", "contact.softening", "patch.seed")
 DEFAULTS = from_dict({})  # the paper's B ring, as every run here
-OMEGA_R = DEFAULTS.omega_orbit * DEFAULTS.reference_radius  # m s-1, the speed unit
+OMEGA_R = DEFAULTS.physics.omega_orbit * DEFAULTS.physics.reference_radius  # m s-1, the speed unit
 NUMBERS = ("cohesion_paper_equivalent_pa", "clump_semi_major_axis_m", "clump_semi_major_axis_err_m",
            "largest_aggregate_share", "largest_aggregate_share_err",
            "clump_max_number_density_m2", "clump_max_number_density_err_m2", "tau_phys", "tau_phys_err",
@@ -76,7 +76,7 @@ def evolution_runs() -> list[RunEvolution]:
             summary = next(r for r in csv.DictReader(handle) if r["id"] == run_id)
         # a single-run report names no seed (its campaign file, docs/campaigns/transition.toml, leaves the default);
         # the summary row has the cohesion, the softening and, where swept, the seed
-        known = {"patch.seed": DEFAULTS.patch.seed, **summary}
+        known = {"patch.seed": DEFAULTS.physics.patch.seed, **summary}
         columns = {"id": run_id, **{key: float(known[key]) for key in WINDOW_KEYS}}
         label = (f"{columns['cohesion.strength']:g} Pa, s {columns['contact.softening']:g}, "
                  f"seed {columns['patch.seed']:g} ({run_id})")
