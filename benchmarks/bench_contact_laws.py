@@ -52,6 +52,7 @@ sys.path.insert(0, str(HERE.parent))  # the source checkout
 from bench_performance import machine  # noqa: E402
 from ringlmp import load  # noqa: E402
 from ringlmp.engine import deck  # noqa: E402
+from ringlmp.io import folder_layout  # noqa: E402
 from ringlmp.model.initial_state import initial_particles  # noqa: E402
 from ringlmp.model.plan import make_plan  # noqa: E402
 from ringlmp.engine.plugin import PLUGIN_FILENAME as PLUGIN_NAME, plugin_file  # noqa: E402
@@ -76,7 +77,7 @@ def write_cases(state: Path, directory: Path, plugin: Path, old_plugin: Path | N
     state's description."""
     config = load(state).replace(gravity={"enabled": False})
     plans = {law: make_plan(config.replace(contact={"law": law})) for law in ("granular", "pkdgrav")}
-    deck.write_data_file(directory / deck.DATA_NAME, plans["granular"], initial_particles(config))
+    deck.write_data_file(directory / folder_layout.DATA_NAME, plans["granular"], initial_particles(config))
     decks = {}
     for law, plan in plans.items():
         text = deck.render_deck(plan, standalone=False, directory=directory)

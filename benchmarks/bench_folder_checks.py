@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ringlmp.lifecycle.run_folder import disk_space_problem
+from ringlmp.lifecycle.run_folder import RunFolder
 
 
 def per_call(function, repeats: int) -> float:
@@ -31,7 +31,7 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as directory:
         folder = Path(directory)
-        disk = per_call(lambda: disk_space_problem(folder, 30_000 * 80 + 4096, int(args.checkpoint_mb * 2**20)),
+        disk = per_call(lambda: RunFolder(folder).disk_space_problem(30_000 * 80 + 4096, int(args.checkpoint_mb * 2**20)),
                         20_000)
         orphan = per_call(lambda: os.kill(os.getpid(), 0), 20_000)
         data = os.urandom(int(args.checkpoint_mb * 2**20))

@@ -56,7 +56,7 @@ from ringlmp.io import rebound as ringlmp_rebound  # noqa: E402
 from ringlmp.physics.hill import peculiar_velocities  # noqa: E402
 from ringlmp.physics.lattice import ShearLattice  # noqa: E402
 from ringlmp.physics.overlaps import contact_pairs  # noqa: E402
-from ringlmp.lifecycle.run_folder import LOG_NAME  # noqa: E402
+from ringlmp.io.folder_layout import LOG_NAME  # noqa: E402
 from ringlmp.lifecycle.simulation import Simulation  # noqa: E402
 
 RESTITUTION = 0.5

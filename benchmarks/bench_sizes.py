@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ringlmp.engine import deck
+from ringlmp.io import folder_layout  # noqa: E402
 from ringlmp.config import from_dict
 from ringlmp.model.initial_state import initial_particles
 from ringlmp.engine.runtime import CORE_STYLES, new_lammps
@@ -46,7 +47,7 @@ def config_for(ratio: float, n_target: int):
 
 def run_case(config, neighbor: str, skin_radii: float, warmup: int, steps: int, workdir: Path):
     plan = make_plan(config)
-    deck.write_data_file(workdir / deck.DATA_NAME, plan, initial_particles(config))
+    deck.write_data_file(workdir / folder_layout.DATA_NAME, plan, initial_particles(config))
     text = deck.render_deck(plan, standalone=False, directory=workdir)
     skin = skin_radii * (config.physics.particles.smallest_radius if neighbor.endswith("rmin") else config.physics.reference_radius)
     lines = []

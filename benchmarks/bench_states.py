@@ -42,7 +42,8 @@ from bench_performance import machine, run_deck, side_by_side, timed_deck  # noq
 from ringlmp import load  # noqa: E402
 from ringlmp.engine import deck  # noqa: E402
 from ringlmp.model.plan import make_plan  # noqa: E402
-from ringlmp.lifecycle.run_folder import checkpoint_step, newest_checkpoint  # noqa: E402
+from ringlmp.io.folder_layout import checkpoint_step  # noqa: E402
+from ringlmp.lifecycle.run_folder import RunFolder  # noqa: E402
 
 # config overrides of each case (applied to the state's own config)
 CASES = {"fused": {},
@@ -105,7 +106,7 @@ def bench_state(state: Path, case_names: list[str], ranks: list[int], contact_st
                 workdir: Path, profile_dir: Path | None, old_plugin: Path | None = None) -> dict:
     """The cases from the state's newest checkpoint, ~`contact_steps` contact steps each (a whole number of LAMMPS
     steps, at least 2), interleaved; with old_plugin, each also with that build ("<case>_old")."""
-    checkpoint = newest_checkpoint(state)
+    checkpoint = RunFolder(state).newest_checkpoint()
     if checkpoint is None:
         raise SystemExit(f"{state}: no checkpoint to start from")
     directory = workdir / state_name(state)

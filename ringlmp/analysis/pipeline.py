@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ringlmp.io.folder_layout import trajectory_in
 from ringlmp.io.h5md import Trajectory, TrajectoryError, damaged_frames
 
 from .base import REGISTRY
@@ -42,8 +43,7 @@ def diagnostic_versions() -> dict:
 
 def resolve_trajectory_path(path_or_run_dir) -> Path:
     """RUN_DIR -> RUN_DIR/trajectory.h5; a file path is returned unchanged."""
-    path = Path(path_or_run_dir)
-    return path / "trajectory.h5" if path.is_dir() else path
+    return trajectory_in(path_or_run_dir)
 
 
 def _sample_indices(start, n_frames, n_sample):

@@ -6,7 +6,7 @@ Public API: :func:`load_campaign` / :func:`from_mapping` (parse and validate), :
 """
 
 from ringlmp.campaign.spec import Campaign, CampaignError, Statepoint, from_mapping, load_campaign, statepoint_id
-from ringlmp.campaign.store import RunState, states
+from ringlmp.campaign.run_states import RunState, states
 from ringlmp.campaign.local import run_local
 from ringlmp.campaign.slurm import scheduler_states, submit
 

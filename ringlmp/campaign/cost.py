@@ -23,9 +23,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from ringlmp.io.folder_layout import LOG_NAME
 from ringlmp.physics.cohesion import escape_speed
 
-LOG_NAME = "log.lammps"
 LOOP_PATTERN = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 RECENT_ORBITS = 0.5  # the recent cost: the chunks of the last half orbit (structure forms over the first orbits)
 
@@ -125,7 +125,7 @@ def run_core_hours(n_particles: int, contact_steps: int, model_us: float, logged
 
 
 def hours_left(run, plan) -> float | None:
-    """Wall hours a started run (store.RunState) still needs on free cores: its remaining orbits (to run.orbits: at
+    """Wall hours a started run (run_states.RunState) still needs on free cores: its remaining orbits (to run.orbits: at
     most, with run.stop_after_equilibrium) at the cost its log shows for the last half orbit, over the ranks it is
     configured with; None before its first chunk. plan: its RunPlan."""
     schedule = plan.schedule

@@ -16,7 +16,7 @@ import signal
 import subprocess
 import sys
 import time
-from ringlmp.campaign import store
+from ringlmp.campaign import run_states
 from ringlmp.campaign.spec import Campaign, CampaignError
 
 TO_DO_STATES = {"pending", "killed"}
@@ -32,27 +32,27 @@ def core_budget(max_cores: int | None) -> int:
     return max_cores
 
 
-def runs_to_do(campaign: Campaign, retry_failed: bool = False) -> list[store.RunState]:
+def runs_to_do(campaign: Campaign, retry_failed: bool = False) -> list[run_states.RunState]:
     """Pending and killed runs (and failed ones if asked), in campaign order; done and running ones are skipped."""
     wanted = TO_DO_STATES | ({"failed"} if retry_failed else set())
-    return [run for run in store.states(campaign) if run.state in wanted]
+    return [run for run in run_states.states(campaign) if run.state in wanted]
 
 
 def run_local(campaign: Campaign, max_cores: int | None = None, retry_failed: bool = False,
-              python: str = sys.executable, log=print) -> list[store.RunState]:
+              python: str = sys.executable, log=print) -> list[run_states.RunState]:
     """Run every pending or killed run of the campaign; return the final states of all runs."""
     budget = core_budget(max_cores)
     too_big = [sp for sp in campaign.statepoints if sp.config.run.ranks > budget]
     if too_big:
         raise CampaignError(f"run.ranks = {too_big[0].config.run.ranks} exceeds the core budget of {budget} "
                             "(--max-cores or os.cpu_count()); lower [base.run] ranks")
-    store.prepare(campaign)
+    run_states.prepare(campaign)
     wanted = TO_DO_STATES | ({"failed"} if retry_failed else set())
     queue = runs_to_do(campaign, retry_failed)
     skipped = len(campaign.statepoints) - len(queue)
     log(f"ringlmp sweep: {len(queue)} runs to do ({skipped} done, running or failed skipped), "
         f"{budget} cores")
-    running: dict[subprocess.Popen, store.RunState] = {}
+    running: dict[subprocess.Popen, run_states.RunState] = {}
     used = 0
 
     def stop_children(signum, _frame):
@@ -67,23 +67,23 @@ def run_local(campaign: Campaign, max_cores: int | None = None, retry_failed: bo
                 ranks = run.statepoint.config.run.ranks
                 if used + ranks <= budget:
                     queue.remove(run)
-                    run = store.run_state(campaign, run.statepoint)  # another executor may have taken it since
+                    run = run_states.run_state(campaign, run.statepoint)  # another executor may have taken it since
                     if run.state not in wanted:
                         log(f"ringlmp sweep: {run.statepoint.id} is {run.state} now, skipped")
                         continue
                     verb = "resuming" if run.state == "killed" else "starting"
                     log(f"ringlmp sweep: {verb} {run.statepoint.id} ({run.statepoint.values}, {ranks} ranks)")
-                    running[store.launch(run, python, "local", executor_pid=os.getpid())] = run
+                    running[run_states.launch(run, python, "local", executor_pid=os.getpid())] = run
                     used += ranks
             time.sleep(POLL_SECONDS)
             for process, run in list(running.items()):
                 code = process.poll()
                 if code is None:
                     continue
-                store.record_exit(run.directory, code)
+                run_states.record_exit(run.directory, code)
                 del running[process]
                 used -= run.statepoint.config.run.ranks
-                final = store.run_state(campaign, run.statepoint)
+                final = run_states.run_state(campaign, run.statepoint)
                 message = f": {final.error}" if final.state == "failed" else ""
                 log(f"ringlmp sweep: {run.statepoint.id} {final.state}{message}")
     except KeyboardInterrupt:
@@ -95,8 +95,8 @@ def run_local(campaign: Campaign, max_cores: int | None = None, retry_failed: bo
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
-            store.record_exit(run.directory, process.returncode)
+            run_states.record_exit(run.directory, process.returncode)
         raise
     finally:
         signal.signal(signal.SIGTERM, previous)
-    return store.states(campaign)
+    return run_states.states(campaign)

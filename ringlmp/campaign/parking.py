@@ -16,9 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ringlmp.lifecycle import parked_run
-from ringlmp.campaign import store
+from ringlmp.campaign import run_states
 from ringlmp.campaign.spec import Campaign
-from ringlmp.lifecycle.run_folder import RunFolderError
+from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError
 
 PARKED_DIRECTORY = "parked"
 STOP_POLL_SECONDS = 2.0
@@ -39,10 +39,10 @@ def default_directory(campaign: Campaign) -> Path:
     return base / PARKED_DIRECTORY / campaign.name
 
 
-def _process_ids(run: store.RunState) -> set[int]:
+def _process_ids(run: run_states.RunState) -> set[int]:
     """The pids that may still be running the run: its own (status.json, launch.json) and its executor's."""
-    status = store.read_json(run.directory / store.STATUS_NAME)
-    launch = store.read_json(run.directory / store.LAUNCH_NAME)
+    status = run_states.read_json(RunFolder(run.directory).status_file)
+    launch = run_states.read_json(run.directory / run_states.LAUNCH_NAME)
     pids = {status.get("pid"), launch.get("pid"), launch.get("executor_pid")}
     return {int(pid) for pid in pids if isinstance(pid, int) and pid != os.getpid()}
 
@@ -50,8 +50,8 @@ def _process_ids(run: store.RunState) -> set[int]:
 def stop_runs(campaign: Campaign, timeout: float, log=print) -> None:
     """SIGTERM the campaign's live runs and their executors (a run stops after its current chunk, status
     "killed", at its last checkpoint) and wait until none lives; RunFolderError after `timeout` seconds."""
-    live = {pid for run in store.states(campaign) if run.state == "running" for pid in _process_ids(run)
-            if store.pid_alive(pid)}
+    live = {pid for run in run_states.states(campaign) if run.state == "running" for pid in _process_ids(run)
+            if run_states.pid_alive(pid)}
     for pid in sorted(live):
         log(f"ringlmp sweep park: stopping process {pid}")
         try:
@@ -59,9 +59,9 @@ def stop_runs(campaign: Campaign, timeout: float, log=print) -> None:
         except ProcessLookupError:
             pass
     deadline = time.monotonic() + timeout
-    while any(store.pid_alive(pid) for pid in live):
+    while any(run_states.pid_alive(pid) for pid in live):
         if time.monotonic() > deadline:
-            raise RunFolderError(f"ringlmp sweep park: processes {sorted(p for p in live if store.pid_alive(p))} "
+            raise RunFolderError(f"ringlmp sweep park: processes {sorted(p for p in live if run_states.pid_alive(p))} "
                                  f"still run after {timeout:g} s; stop them and park again")
         time.sleep(STOP_POLL_SECONDS)
 
@@ -73,7 +73,7 @@ def park(campaign: Campaign, into: Path | None = None, timeout: float = 3600.0, 
     into = Path(into) if into is not None else default_directory(campaign)
     stop_runs(campaign, timeout, log)
     parked = []
-    for run in store.states(campaign):
+    for run in run_states.states(campaign):
         if run.state == "done" and run.directory.is_dir():
             parked_run.park_done(run.directory, into / run.statepoint.id)
             log(f"ringlmp sweep park: {run.statepoint.id} done at {run.orbits_done:.3g} orbits -> its record in "

@@ -25,7 +25,8 @@ import math
 from pathlib import Path
 
 from ringlmp.campaign import report_figures as figures_of
-from ringlmp.campaign import store
+from ringlmp.campaign import run_states
+from ringlmp.io.folder_layout import trajectory_in
 from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS, RunEvolution, run_evolution, write_evolution
 from ringlmp.campaign.report_snapshots import snapshot_grids
 from ringlmp.campaign.report_window import write_window
@@ -59,7 +60,7 @@ def diagnostic_columns(analysis: dict) -> dict:
     return row
 
 
-def row_for(run: store.RunState, analysis: dict) -> dict:
+def row_for(run: run_states.RunState, analysis: dict) -> dict:
     """One CSV row: statepoint columns, then equilibrium-averaged results (SI units in the column names)."""
     config = run.statepoint.config
     lx, ly = config.physics.patch_size
@@ -92,15 +93,15 @@ def row_for(run: store.RunState, analysis: dict) -> dict:
 PARTIAL_STATES = ("running", "paused", "killed", "failed")  # reported by --partial from the frames written so far
 
 
-def analysis_directory(run: store.RunState, campaign: Campaign) -> Path:
+def analysis_directory(run: run_states.RunState, campaign: Campaign) -> Path:
     """Where a run's analysis.json and snapshot.png are: its folder when done, else CAMPAIGN_DIR/partial/<id>."""
     return run.directory if run.state == "done" else campaign.directory / "partial" / run.statepoint.id
 
 
-def _analysis(run: store.RunState, campaign: Campaign, n_rays: int) -> dict:
+def _analysis(run: run_states.RunState, campaign: Campaign, n_rays: int) -> dict:
     out_dir = analysis_directory(run, campaign)
     path = out_dir / "analysis.json"
-    trajectory = run.directory / "trajectory.h5"
+    trajectory = trajectory_in(run.directory)
     from ringlmp.analysis.pipeline import analyze, diagnostic_versions
     analysis = json.loads(path.read_text()) if path.is_file() else {}
     # stale: older than the trajectory, or made by diagnostics of other versions (or before one existed)
@@ -111,11 +112,11 @@ def _analysis(run: store.RunState, campaign: Campaign, n_rays: int) -> dict:
     return analysis
 
 
-def _reportable(run: store.RunState, partial: bool) -> bool:
+def _reportable(run: run_states.RunState, partial: bool) -> bool:
     if run.state == "done":
         return True
     return partial and run.state in PARTIAL_STATES and run.orbits_done > 0 and \
-        (run.directory / "trajectory.h5").is_file()
+        (trajectory_in(run.directory)).is_file()
 
 
 def varied_keys(campaigns: list[Campaign]) -> tuple[str, ...]:
@@ -131,17 +132,17 @@ def varied_keys(campaigns: list[Campaign]) -> tuple[str, ...]:
     return tuple(keys + [key for key, seen in values.items() if len(seen) > 1 and key not in keys])
 
 
-def physics_value(run: store.RunState, key: str):
+def physics_value(run: run_states.RunState, key: str):
     """A run's value of the physics key "section.field" (or run.timestep), as its config file holds it."""
     section, name = key.split(".")
     return run.statepoint.config.to_dict()[section][name]
 
 
-def _unique_runs(campaigns: list[Campaign]) -> list[tuple[store.RunState, Campaign]]:
+def _unique_runs(campaigns: list[Campaign]) -> list[tuple[run_states.RunState, Campaign]]:
     """Each run once (two campaign files may hold the same run folder), with the campaign it was found in."""
     seen, pairs = set(), []
     for campaign in campaigns:
-        for run in store.states(campaign):
+        for run in run_states.states(campaign):
             if run.directory.resolve() not in seen:
                 seen.add(run.directory.resolve())
                 pairs.append((run, campaign))
@@ -190,7 +191,7 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         ordered = figures_of.in_group_order(rows, groups)
         style = {"colors": figures_of.run_colors(row["id"] for row in ordered),  # one colour per run everywhere
                  "labels": {row["id"]: figures_of.run_label(row, keys) for row in rows}}
-        trajectories = {run.statepoint.id: run.directory / "trajectory.h5" for run, _ in done}
+        trajectories = {run.statepoint.id: trajectory_in(run.directory) for run, _ in done}
         figures.append(figures_of.versus_cohesion(
             rows, groups, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
                            ("clump_max_number_density_m2", "max number density [m$^{-2}$]"),
@@ -208,7 +209,7 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
                 figures.append(figures_of.trend_figure(rows, groups, key, out_dir / f"trend_{key}.png",
                                                        colors=style["colors"]))
         evolutions = [RunEvolution(style["labels"][row["id"]], {"id": row["id"], **{key: row[key] for key in keys}},
-                                   run_evolution(run.directory / "trajectory.h5"),
+                                   run_evolution(trajectory_in(run.directory)),
                                    run.statepoint.config.physics.omega_orbit * run.statepoint.config.physics.reference_radius)
                       for row, (run, _) in zip(rows, done)]
         figures.append(write_evolution(evolutions, out_dir, times_orbits, colors=style["colors"])["figure"])

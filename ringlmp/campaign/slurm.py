@@ -28,7 +28,7 @@ from pathlib import Path
 
 import jinja2
 
-from ringlmp.campaign import store
+from ringlmp.campaign import run_states
 from ringlmp.campaign.spec import (DEFAULT_WALLTIME, PLAIN_TOKEN, Campaign, CampaignError, job_layout,
                                    walltime_seconds, walltime_warning)
 from ringlmp.engine.launcher import launch_words
@@ -80,7 +80,7 @@ def render_array_script(campaign: Campaign, manifest: Path, n_tasks: int, python
 
 
 def _jobs(campaign: Campaign) -> list[dict]:
-    data = store.read_json(campaign.directory / SLURM_DIR / JOBS_NAME)
+    data = run_states.read_json(campaign.directory / SLURM_DIR / JOBS_NAME)
     return data.get("jobs", [])
 
 
@@ -99,8 +99,8 @@ def _record_job(slurm_dir: Path, job: dict) -> None:
     """Add a submitted job to jobs.json, under a lock: the tasks of an array resubmit themselves at once."""
     with open(slurm_dir / f".{JOBS_NAME}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        jobs = store.read_json(slurm_dir / JOBS_NAME).get("jobs", [])
-        store.write_json_atomic(slurm_dir / JOBS_NAME, {"jobs": jobs + [job]})
+        jobs = run_states.read_json(slurm_dir / JOBS_NAME).get("jobs", [])
+        run_states.write_json_atomic(slurm_dir / JOBS_NAME, {"jobs": jobs + [job]})
 
 
 def resubmit_task(manifest: Path, index: int) -> str:
@@ -127,7 +127,7 @@ def squeue_tasks(campaign: Campaign) -> dict[str, str] | None:
         if "Invalid job id" in result.stderr:
             return {}  # every job has left the queue
         return None
-    manifests = {job["job_id"]: store.read_json(Path(job["manifest"])).get("runs", []) for job in jobs}
+    manifests = {job["job_id"]: run_states.read_json(Path(job["manifest"])).get("runs", []) for job in jobs}
     tasks = {}
     for line in result.stdout.split("\n"):
         fields = line.split()
@@ -149,7 +149,7 @@ def sacct_states(campaign: Campaign) -> dict[str, str]:
                              ",".join(job["job_id"] for job in jobs)], capture_output=True, text=True, timeout=30)
     if result.returncode != 0:
         return {}  # "Slurm accounting storage is disabled"
-    manifests = {job["job_id"]: store.read_json(Path(job["manifest"])).get("runs", []) for job in jobs}
+    manifests = {job["job_id"]: run_states.read_json(Path(job["manifest"])).get("runs", []) for job in jobs}
     found = {}
     for line in result.stdout.splitlines():
         task, _, state = line.partition("|")
@@ -165,10 +165,10 @@ def submit(campaign: Campaign, dry_run: bool = False, retry_failed: bool = False
     """Write the manifest and array script for the runs still to do and sbatch it (unless dry_run).
 
     Returns {"script", "manifest", "n_tasks", "job_id"} (job_id None for a dry run or when nothing is to do)."""
-    store.prepare(campaign)
+    run_states.prepare(campaign)
     queued = squeue_tasks(campaign) or {}
     wanted = {"pending", "killed"} | ({"failed"} if retry_failed else set())
-    todo = [run for run in store.states(campaign) if run.state in wanted and run.statepoint.id not in queued]
+    todo = [run for run in run_states.states(campaign) if run.state in wanted and run.statepoint.id not in queued]
     slurm_dir = campaign.directory / SLURM_DIR
     slurm_dir.mkdir(parents=True, exist_ok=True)
     if not todo:
@@ -177,7 +177,7 @@ def submit(campaign: Campaign, dry_run: bool = False, retry_failed: bool = False
     number = len(list(slurm_dir.glob("manifest-*.json")))
     manifest = slurm_dir / f"manifest-{number}.json"
     script = slurm_dir / f"array-{number}.sh"
-    store.write_json_atomic(manifest, {"campaign": campaign.name, "retry_failed": retry_failed,
+    run_states.write_json_atomic(manifest, {"campaign": campaign.name, "retry_failed": retry_failed,
                                        "runs": [{"index": i, "id": run.statepoint.id, "directory": str(run.directory)}
                                                 for i, run in enumerate(todo)]})
     script.write_text(render_array_script(campaign, manifest, len(todo), python))
@@ -192,10 +192,10 @@ def submit(campaign: Campaign, dry_run: bool = False, retry_failed: bool = False
     return {"script": script, "manifest": manifest, "n_tasks": len(todo), "job_id": job_id}
 
 
-def scheduler_states(campaign: Campaign, log=print) -> list[store.RunState]:
+def scheduler_states(campaign: Campaign, log=print) -> list[run_states.RunState]:
     """Run states from the files, refined by squeue: a pending or killed run whose task waits is "queued", one whose
     task runs is "running"; a killed run that sacct (if available) saw end gets Slurm's reason as its error."""
-    runs = store.states(campaign)
+    runs = run_states.states(campaign)
     tasks = squeue_tasks(campaign)
     if tasks is None:
         log("ringlmp sweep: squeue unavailable; states from the runs' status files only")

@@ -25,7 +25,7 @@ physics always maps to the same run directory whatever order or spelling the cam
 
 Campaign folders made before this rule (ids that hashed only the non-default fields, `legacy_statepoint_id`) are
 migrated by `ringlmp sweep run`: a run directory under a legacy id whose statepoint.json holds exactly this
-statepoint's physics is renamed to the new id (ringlmp.campaign.store.prepare); one with other physics is left as
+statepoint's physics is renamed to the new id (ringlmp.campaign.run_states.prepare); one with other physics is left as
 it is.
 """
 

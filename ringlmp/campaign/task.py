@@ -19,10 +19,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ringlmp.campaign import slurm, store
+from ringlmp.campaign import run_states, slurm
 from ringlmp.campaign.spec import CampaignError, Statepoint
 from ringlmp.config import load_record
-from ringlmp.lifecycle.run_folder import CONFIG_NAME, RunFolderError, read_status
+from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError
 
 
 class WalltimeWarning:
@@ -50,7 +50,7 @@ class WalltimeWarning:
 def checkpoint_step(directory: Path) -> int:
     """Step of the run's last complete checkpoint (status.json), -1 if none."""
     try:
-        return int(read_status(directory).get("checkpoint_step", -1))
+        return int(RunFolder(directory).read_status().get("checkpoint_step", -1))
     except (RunFolderError, TypeError, ValueError):
         return -1
 
@@ -76,15 +76,15 @@ def resubmit_after_warning(manifest_path: Path, index: int, directory: Path, sta
 
 def run_task(manifest_path: Path, index: int, python: str = sys.executable) -> int:
     warning = WalltimeWarning()
-    manifest = store.read_json(manifest_path)
+    manifest = run_states.read_json(manifest_path)
     runs = manifest.get("runs", [])
     if not 0 <= index < len(runs):
         print(f"ringlmp task: index {index} outside manifest {manifest_path} ({len(runs)} runs)", file=sys.stderr)
         return 2
     directory = Path(runs[index]["directory"])
-    statepoint_file = store.read_json(directory / store.STATEPOINT_NAME)
-    statepoint = Statepoint(index, load_record(directory / CONFIG_NAME), statepoint_file.get("values", {}))
-    run = store.directory_state(directory, statepoint)
+    statepoint_file = run_states.read_json(directory / run_states.STATEPOINT_NAME)
+    statepoint = Statepoint(index, load_record(RunFolder(directory).config_file), statepoint_file.get("values", {}))
+    run = run_states.directory_state(directory, statepoint)
     print(f"ringlmp task {index}: {directory} is {run.state} ({run.progress}) in job {os.environ.get('SLURM_JOB_ID')}",
           flush=True)
     if run.state in ("done", "running"):
@@ -93,12 +93,12 @@ def run_task(manifest_path: Path, index: int, python: str = sys.executable) -> i
         print(f"ringlmp task {index}: not retried: {run.error}", file=sys.stderr)
         return 1
     started_from = checkpoint_step(directory)
-    process = store.launch(run, python, "slurm", job_id=os.environ.get("SLURM_ARRAY_JOB_ID"),
+    process = run_states.launch(run, python, "slurm", job_id=os.environ.get("SLURM_ARRAY_JOB_ID"),
                            task_id=os.environ.get("SLURM_ARRAY_TASK_ID"))
     warning.watch(process)
     code = process.wait()
-    store.record_exit(directory, code)
-    final = store.directory_state(directory, statepoint)
+    run_states.record_exit(directory, code)
+    final = run_states.directory_state(directory, statepoint)
     print(f"ringlmp task {index}: {directory} {final.state}" + (f": {final.error}" if final.error else ""),
           flush=True)
     if final.state == "done":

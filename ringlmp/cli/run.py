@@ -76,7 +76,7 @@ def _cmd_run(args) -> int:
     from ringlmp.config import load as load_config
     from ringlmp.config import load_record
     from ringlmp.model.initial_state import particle_count
-    from ringlmp.lifecycle.run_folder import CONFIG_NAME
+    from ringlmp.lifecycle.run_folder import RunFolder
     from ringlmp.lifecycle.simulation import Simulation
     if args.resume:
         if args.config and args.out is None and not Path(args.config).is_dir():
@@ -89,8 +89,8 @@ def _cmd_run(args) -> int:
         # the given config's physics must be the run's (resumed_config refuses a change), its run control is used
         if given is not None:
             requested = load_config(given).replace(**overrides)
-        elif overrides and (out / CONFIG_NAME).is_file():
-            requested = load_record(out / CONFIG_NAME).replace(**overrides)
+        elif overrides and RunFolder(out).config_file.is_file():
+            requested = load_record(RunFolder(out).config_file).replace(**overrides)
         simulation = Simulation(requested, out, resume=True)
     else:
         if args.more_orbits is not None:
@@ -122,19 +122,19 @@ def _cmd_run(args) -> int:
 
 def _cmd_render(args) -> int:
     from ringlmp.model.plan import make_plan
-    from ringlmp.lifecycle.run_folder import FolderLock, clear_run_files, refuse_overwrite
+    from ringlmp.lifecycle.run_folder import RunFolder
     from ringlmp.lifecycle.simulation import render_folder
     config = _config(args.config, _overrides(args))
-    lock = FolderLock(Path(args.out))  # never into a folder a run is writing, --force or not
-    lock.acquire()
+    folder = RunFolder(args.out)
+    folder.lock.acquire()  # never into a folder a run is writing, --force or not
     try:
         if args.force:
-            clear_run_files(Path(args.out))  # the folder becomes the new deck's, as with run --force
+            folder.clear()  # the folder becomes the new deck's, as with run --force
         else:
-            refuse_overwrite(Path(args.out), config.to_toml())
-        deck_path = render_folder(make_plan(config), Path(args.out))
+            folder.refuse_overwrite(config.to_toml())
+        deck_path = render_folder(make_plan(config), folder)
     finally:
-        lock.release()
+        folder.lock.release()
     print(f"ringlmp: wrote {deck_path} and its data file; run it there with: lmp -in {deck_path.name}")
     return 0
 

@@ -28,12 +28,12 @@ def _campaign(args):
 
 
 def _status(campaign, executor) -> int:
-    from ringlmp.campaign import store
+    from ringlmp.campaign import run_states
     from ringlmp.campaign.slurm import scheduler_states
     runs = scheduler_states(campaign) if executor == "slurm" or \
-        (campaign.directory / "slurm" / "jobs.json").is_file() else store.states(campaign)
+        (campaign.directory / "slurm" / "jobs.json").is_file() else run_states.states(campaign)
     print(f"campaign {campaign.name}: {campaign.directory}")
-    print("\n".join(store.summary_lines(runs, _time_left(campaign, runs))))
+    print("\n".join(run_states.summary_lines(runs, _time_left(campaign, runs))))
     return 1 if any(run.state == "failed" for run in runs) else 0
 
 
@@ -65,7 +65,7 @@ def _time_left(campaign, runs) -> dict[str, str]:
 
 
 def _cmd_sweep(args) -> int:
-    from ringlmp.campaign import presets, store
+    from ringlmp.campaign import presets, run_states
     from ringlmp.campaign.spec import CampaignError
     words = list(args.words)
     action = words.pop(0) if words and words[0] in ACTIONS else "run"
@@ -92,7 +92,7 @@ def _cmd_sweep(args) -> int:
     if action == "park":
         parking.park(campaign, parked)
         return 0
-    store.prepare(campaign)
+    run_states.prepare(campaign)
     parking.unpark(campaign, parked)
     print(presets.describe_estimate(campaign, presets.estimate_cost(campaign)))
     if args.executor == "slurm":
@@ -100,13 +100,13 @@ def _cmd_sweep(args) -> int:
         submit(campaign, dry_run=args.dry_run, retry_failed=args.retry_failed)
         return 0
     if args.dry_run:
-        store.prepare(campaign)
-        print("\n".join(store.summary_lines(store.states(campaign))))
+        run_states.prepare(campaign)
+        print("\n".join(run_states.summary_lines(run_states.states(campaign))))
         print(f"ringlmp sweep: dry run, prepared {campaign.runs_directory}; nothing started")
         return 0
     from ringlmp.campaign.local import run_local
     runs = run_local(campaign, max_cores=args.max_cores, retry_failed=args.retry_failed)
-    print("\n".join(store.summary_lines(runs)))
+    print("\n".join(run_states.summary_lines(runs)))
     return 1 if any(run.state == "failed" for run in runs) else 0
 
 

@@ -6,7 +6,6 @@ pair styles, pair_coeff lines, kspace and fix keywords.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import jinja2
@@ -18,24 +17,13 @@ from ringlmp.model.contacts import ContactCommands, contact_commands
 from ringlmp.model.gravity import NEIGHBOR_SKIN_RADII, PPPMSettings, charge_per_mass
 from ringlmp.model.initial_state import ParticleState
 from ringlmp.io.dump import DUMP_COLUMNS
+from ringlmp.io.folder_layout import DATA_NAME, DUMP_NAME, checkpoint_name
 from ringlmp.physics.constants import SHEAR_RATE
 from ringlmp.physics.hill import hill_to_lammps
 from ringlmp.physics.ring import sphere_volume
 from ringlmp.model.plan import RunPlan
 
-DECK_NAME = "in.lmp"
-DATA_NAME = "initial.data"
-DUMP_NAME = "dump.lammpstrj"
-CHECKPOINT_STEM = "checkpoint"
 TEMPLATE_NAME = "ring_patch.lmp.j2"
-
-
-PARTIAL_SUFFIX = ".partial"  # the driver's LAMMPS writes checkpoint.<step>.restart.partial; renamed once complete
-
-
-def checkpoint_name(lammps_step: int, partial: bool = False) -> str:
-    """File name of the checkpoint (LAMMPS restart file) written at a LAMMPS step (partial: while being written)."""
-    return f"{CHECKPOINT_STEM}.{lammps_step}.restart" + (PARTIAL_SUFFIX if partial else "")
 
 
 def template_directory() -> Path:

@@ -2,78 +2,23 @@
 `mpiexec -n N python -m ringlmp.lifecycle.mpi_worker DIR PLAN STEP [--checkpoint NAME] [--intact-through STEP]`.
 
 Every rank receives the parent's run plan (a pickle the parent wrote; nothing is re-read from the folder's config)
-and where to start (the parent decides it once: ringlmp.lifecycle.simulation.ResumePoint), and drives the same deck through
+and where to start (the parent decides it once: ringlmp.lifecycle.run_folder.ResumePoint), and drives the same deck through
 its own LAMMPS instance (LAMMPS splits the patch by domain decomposition); rank 0 alone writes the trajectory,
 status and progress. The parent owns the folder's lock; a rank on the parent's host exits within seconds of the
-parent's death (an orphan must not write the folder, and one waiting in a collective for a dead rank would wait
-forever).
+parent's death (operations.OrphanGuard).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import pickle
-import socket
 import sys
-import threading
-import time
 from pathlib import Path
 
 from ringlmp.engine.runtime import mpi_finalize
-from ringlmp.lifecycle.run_folder import STATUS_NAME, RunFolderError, read_status, write_json_atomic
-from ringlmp.lifecycle.simulation import PARENT_ENV, PARENT_HOST_ENV, ResumePoint, Simulation, SimulationError
-
-PARENT_POLL_S = 0.5  # s between two looks at the parent
-RANK0_FIRST_S = 2.0  # s the other ranks wait after seeing the parent gone, for rank 0 to write status.json
-ORPHAN_EXIT_CODE = 3
-
-
-def process_alive(pid: int) -> bool:
-    """Whether process `pid` runs on this host (a zombie, killed but not yet reaped, does not)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True  # another user's: alive
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return True  # no /proc: the signal's answer stands
-    return state not in ("Z", "X")
-
-
-def exit_when_orphaned(parent: int, rank: int, run_dir: Path) -> None:
-    """Poll `parent` every PARENT_POLL_S; once it is gone, end this process at once (os._exit: a rank inside a
-    LAMMPS collective never returns to Python), rank 0 recording why in status.json first. A frame or checkpoint
-    cut short is what a resume repairs."""
-    while process_alive(parent):
-        time.sleep(PARENT_POLL_S)
-    if rank != 0:
-        time.sleep(RANK0_FIRST_S)  # rank 0 records why first: the first rank to exit makes hydra kill the others
-        os._exit(ORPHAN_EXIT_CODE)
-    try:
-        status = read_status(run_dir)
-    except RunFolderError:
-        status = {}
-    reason = (f"the ringlmp process that started this MPI run (pid {parent}) is gone: stopped after step "
-              f"{status.get('step', 0)}; resume with `ringlmp run --resume {run_dir}`")
-    try:
-        write_json_atomic(run_dir / STATUS_NAME, {**status, "state": "failed", "error": reason, "updated": time.time()})
-    finally:
-        print(f"ringlmp: error: {reason}", file=sys.stderr, flush=True)
-        os._exit(ORPHAN_EXIT_CODE)
-
-
-def watch_parent(run_dir: Path) -> None:
-    """Start exit_when_orphaned in a daemon thread if the parent runs on this host (on another node its pid means
-    nothing; there the launcher ends the ranks once this node's are gone)."""
-    parent, host = os.environ.get(PARENT_ENV), os.environ.get(PARENT_HOST_ENV)
-    if parent and host == socket.gethostname():
-        rank = int(os.environ.get("PMI_RANK", "0"))
-        threading.Thread(target=exit_when_orphaned, args=(int(parent), rank, run_dir), daemon=True,
-                         name="ringlmp-parent-watch").start()
+from ringlmp.lifecycle.operations import OrphanGuard
+from ringlmp.lifecycle.run_folder import ResumePoint, RunFolderError
+from ringlmp.lifecycle.simulation import PARENT_ENV, PARENT_HOST_ENV, Simulation, SimulationError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -86,7 +31,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="the step of the last frame the trajectory keeps as written (-1: none)")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
-    watch_parent(Path(args.run_dir).resolve())
+    guard = OrphanGuard.for_this_rank(Path(args.run_dir).resolve(), PARENT_ENV, PARENT_HOST_ENV)
+    if guard is not None:
+        guard.start()
     plan = pickle.loads(Path(args.plan).read_bytes())
     simulation = Simulation(out_dir=args.run_dir, progress=not args.quiet, plan=plan,
                             start=ResumePoint(args.checkpoint, args.intact_through))
@@ -100,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1  # no MPI_Finalize: the other ranks may be inside a collective; hydra tears them down
     finally:
         simulation.close()
-    mpi_finalize()  # every rank waits here for rank 0's files; see lammps_runtime.mpi_finalize
+    mpi_finalize()  # every rank waits here for rank 0's files; see ringlmp.engine.runtime.mpi_finalize
     return 0
 
 

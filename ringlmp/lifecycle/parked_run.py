@@ -16,11 +16,10 @@ import os
 import shutil
 from pathlib import Path
 
-from ringlmp.lifecycle.run_folder import (CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, checkpoint_step,
-                                newest_checkpoint, read_status, write_json_atomic)
+from ringlmp.io.folder_layout import CHECKPOINT_GLOB, PARKED_SUFFIX, checkpoint_step
+from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError, write_json_atomic
 
-PARKED_SUFFIX = ".xz"
-PARKED_GLOB = "checkpoint.*.restart" + PARKED_SUFFIX
+PARKED_GLOB = CHECKPOINT_GLOB + PARKED_SUFFIX
 PROCESS_FIELDS = ("pid", "host")  # status.json fields of the process that wrote it: meaningless on another machine
 CHUNK_BYTES = 1 << 22
 
@@ -56,44 +55,44 @@ def park(run_dir: Path, into: Path) -> Path:
     """Write the resume state of the stopped run in `run_dir` into the folder `into` (created; its older parked
     checkpoints removed); return the compressed checkpoint. RunFolderError if a process holds the run or it has no
     checkpoint."""
-    run_dir, into = Path(run_dir), Path(into)
-    lock = FolderLock(run_dir)
-    lock.acquire()  # refuses a run that is still going: park a stopped run (ringlmp sweep park stops it first)
+    run, into = RunFolder(run_dir), Path(into)
+    run.lock.acquire()  # refuses a run that is still going: park a stopped run (ringlmp sweep park stops it first)
     try:
-        checkpoint = newest_checkpoint(run_dir)
-        status = read_status(run_dir)
+        checkpoint = run.newest_checkpoint()
+        status = run.read_status()
         if status.get("checkpoint"):
-            named = run_dir / str(status["checkpoint"])
+            named = run.path / str(status["checkpoint"])
             checkpoint = named if named.is_file() else checkpoint
         if checkpoint is None:
-            raise RunFolderError(f"cannot park {run_dir}: it has no checkpoint")
+            raise RunFolderError(f"cannot park {run.path}: it has no checkpoint")
         into.mkdir(parents=True, exist_ok=True)
         target = into / (checkpoint.name + PARKED_SUFFIX)
         if not target.is_file():
             _copy_compressed(checkpoint, target)
-        _write_record(run_dir, into, {**status, "checkpoint": checkpoint.name, "step": checkpoint_step(checkpoint),
+        _write_record(run, into, {**status, "checkpoint": checkpoint.name, "step": checkpoint_step(checkpoint),
                                       "state": "killed" if status.get("state") != "done" else "done"}, keep=target)
         return target
     finally:
-        lock.release()
+        run.lock.release()
 
 
 def park_done(run_dir: Path, into: Path) -> None:
     """Record the finished run of `run_dir` in the folder `into`: its config.toml and status.json (state "done",
     without the process), any parked checkpoint removed. RunFolderError if the run is not done."""
-    run_dir, into = Path(run_dir), Path(into)
-    status = read_status(run_dir)
+    run, into = RunFolder(run_dir), Path(into)
+    status = run.read_status()
     if status.get("state") != "done":
-        raise RunFolderError(f"cannot record {run_dir} as done: its state is {status.get('state')!r}")
+        raise RunFolderError(f"cannot record {run.path} as done: its state is {status.get('state')!r}")
     into.mkdir(parents=True, exist_ok=True)
-    _write_record(run_dir, into, status, keep=None)
+    _write_record(run, into, status, keep=None)
 
 
-def _write_record(run_dir: Path, into: Path, status: dict, keep: Path | None) -> None:
-    """`into`'s config.toml from run_dir, its status.json (`status` without the process fields), and no parked
+def _write_record(run: RunFolder, into: Path, status: dict, keep: Path | None) -> None:
+    """`into`'s config.toml from the run's, its status.json (`status` without the process fields), and no parked
     checkpoint but `keep`."""
-    shutil.copyfile(run_dir / CONFIG_NAME, into / CONFIG_NAME)
-    write_json_atomic(into / STATUS_NAME, {key: value for key, value in status.items() if key not in PROCESS_FIELDS})
+    parked = RunFolder(into)
+    shutil.copyfile(run.config_file, parked.config_file)
+    write_json_atomic(parked.status_file, {key: value for key, value in status.items() if key not in PROCESS_FIELDS})
     for old in into.glob(PARKED_GLOB):
         if old != keep:
             old.unlink()
@@ -101,9 +100,9 @@ def _write_record(run_dir: Path, into: Path, status: dict, keep: Path | None) ->
 
 def parked_done(folder: Path) -> bool:
     """Whether `folder` records a finished run (park_done)."""
-    folder = Path(folder)
-    return (folder / STATUS_NAME).is_file() and read_status(folder).get("state") == "done" \
-        and parked_checkpoint(folder) is None
+    parked = RunFolder(folder)
+    return parked.status_file.is_file() and parked.read_status().get("state") == "done" \
+        and parked_checkpoint(parked.path) is None
 
 
 def expand(run_dir: Path) -> Path | None:
@@ -113,7 +112,7 @@ def expand(run_dir: Path) -> Path | None:
     packed = parked_checkpoint(run_dir)
     if packed is None:
         return None
-    plain = newest_checkpoint(run_dir)
+    plain = RunFolder(run_dir).newest_checkpoint()
     if plain is not None and checkpoint_step(plain) >= checkpoint_step(packed.with_suffix("")):
         return None
     target = packed.with_suffix("")
@@ -126,22 +125,23 @@ def unpark(parked_dir: Path, run_dir: Path) -> bool:
     the parked step (a finished run's record: unless it has a status of its own); return whether it did. The
     campaign's own config.toml in run_dir, if any, is kept (its run control may ask for more orbits; its physics is
     the parked run's, the statepoint id says so)."""
-    parked_dir, run_dir = Path(parked_dir), Path(run_dir)
+    parked, run = RunFolder(parked_dir), RunFolder(run_dir)
+    parked_dir, run_dir = parked.path, run.path
     if parked_done(parked_dir):
-        if (run_dir / STATUS_NAME).is_file():
+        if run.status_file.is_file():
             return False  # the run folder has its own record (this machine ran it, or runs it now)
         run_dir.mkdir(parents=True, exist_ok=True)
     else:
         step = parked_step(parked_dir)
         if step is None:
             return False
-        plain = newest_checkpoint(run_dir)
+        plain = run.newest_checkpoint()
         if plain is not None and checkpoint_step(plain) >= step:
             return False
         run_dir.mkdir(parents=True, exist_ok=True)
         packed = parked_checkpoint(parked_dir)
         _copy_expanded(packed, run_dir / packed.with_suffix("").name)
-    if not (run_dir / CONFIG_NAME).is_file():
-        shutil.copyfile(parked_dir / CONFIG_NAME, run_dir / CONFIG_NAME)
-    write_json_atomic(run_dir / STATUS_NAME, read_status(parked_dir))
+    if not run.config_file.is_file():
+        shutil.copyfile(parked.config_file, run.config_file)
+    run.write_status(parked.read_status())
     return True

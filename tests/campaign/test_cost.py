@@ -137,7 +137,7 @@ def test_estimate_uses_the_structure_and_a_started_runs_own_log(tmp_path, monkey
 
 def test_time_left_is_the_remaining_orbits_at_the_recent_cost_over_the_ranks(tmp_path):
     from ringlmp.campaign import cost
-    from ringlmp.campaign.store import RunState
+    from ringlmp.campaign.run_states import RunState
     from ringlmp.model.plan import make_plan
     path = tmp_path / "transition.toml"
     path.write_text(TRANSITION)

@@ -12,7 +12,7 @@ import time
 import h5py
 import pytest
 
-from ringlmp.campaign import load_campaign, run_local, states, store
+from ringlmp.campaign import load_campaign, run_local, run_states, states
 from ringlmp.cli import main as sweep_main
 from ringlmp.campaign.spec import CampaignError
 
@@ -148,7 +148,7 @@ def test_a_retried_failure_resumes_from_its_checkpoint_and_keeps_its_frames(tiny
     from ringlmp import Simulation
     campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]', orbits=0.004))
     run_dir = campaign.run_directory(campaign.statepoints[0])
-    store.prepare(campaign, log=lambda *_: None)  # the campaign's run folder (config.toml, statepoint.json)
+    run_states.prepare(campaign, log=lambda *_: None)  # the campaign's run folder (config.toml, statepoint.json)
     with Simulation(campaign.statepoints[0].config, run_dir, progress=False) as sim:
         sim.run(more_orbits=0.002)
     status_path = run_dir / "status.json"

@@ -68,7 +68,7 @@ def test_changing_a_default_changes_the_id():
 
 
 def test_legacy_run_directory_is_migrated_to_the_new_id(tmp_path):
-    from ringlmp.campaign import store
+    from ringlmp.campaign import run_states
     data = {"campaign": {"name": "m"}, "base": BASE, "sweep": {"cohesion.strength": [0.0, 0.5]}}
     result = from_mapping(data, directory=tmp_path)
     first, second = result.statepoints
@@ -79,7 +79,7 @@ def test_legacy_run_directory_is_migrated_to_the_new_id(tmp_path):
     other = result.runs_directory / legacy_statepoint_id(second.config)  # a legacy folder of other physics
     other.mkdir()
     (other / "statepoint.json").write_text(json.dumps(first.to_json()))
-    store.prepare(result, log=lambda *_: None)
+    run_states.prepare(result, log=lambda *_: None)
     assert not legacy.exists()
     assert json.loads((result.run_directory(first) / "status.json").read_text())["step"] == 5
     assert other.exists() and not result.run_directory(second).joinpath("status.json").exists()

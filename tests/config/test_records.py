@@ -8,7 +8,8 @@ import pytest
 
 from ringlmp.config import RECORD_DEFAULTS, from_dict, load, load_record
 from ringlmp.io import toml_writer
-from ringlmp.lifecycle.run_folder import CONFIG_NAME, RunFolderError, resumed_config
+from ringlmp.io.folder_layout import CONFIG_NAME
+from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError
 from ringlmp.model.statepoint import same_physics, statepoint_id
 
 SECTIONS = {"gravity": {"enabled": False}, "cohesion": {"model": "bridge", "strength": 2.0},
@@ -37,8 +38,8 @@ def test_an_old_record_is_the_granular_law_with_its_old_id(tmp_path):
 
 def test_a_resume_never_changes_the_runs_law(tmp_path):
     (tmp_path / CONFIG_NAME).write_text(toml_writer.dumps(old_record()))
-    assert resumed_config(tmp_path, None).contact.law == "granular"
+    assert RunFolder(tmp_path).resumed_config(None).physics.contact.law == "granular"
     with pytest.raises(RunFolderError, match="contact.law"):
-        resumed_config(tmp_path, from_dict(SECTIONS))  # a config without law: the pkdgrav law, refused
-    same = resumed_config(tmp_path, from_dict({**SECTIONS, "contact": {"law": "granular"}, "run": {"orbits": 3.0}}))
+        RunFolder(tmp_path).resumed_config(from_dict(SECTIONS))  # a config without law: the pkdgrav law, refused
+    same = RunFolder(tmp_path).resumed_config(from_dict({**SECTIONS, "contact": {"law": "granular"}, "run": {"orbits": 3.0}}))
     assert same.physics.contact.law == "granular" and same.run.orbits == 3.0

@@ -58,5 +58,5 @@ def test_softening_keeps_escape_speed_and_scales_overlap(softening, law):
     assert contacts.contact_parameters(soft).binding_energy == pytest.approx(
         contacts.contact_parameters(stiff).binding_energy, rel=1e-12)
     m_eff = 0.5 * stiff.physics.particle_mass
-    overlap = [stiff.physics.contact.v_max * math.sqrt(m_eff / c.k_n) for c in (stiff, soft)]
+    overlap = [stiff.physics.contact.v_max * math.sqrt(m_eff / c.physics.k_n) for c in (stiff, soft)]
     assert overlap[1] == pytest.approx(softening * overlap[0], rel=1e-12)

@@ -17,7 +17,7 @@ from ringlmp.analysis.equilibrium import EquilibriumDetector
 from ringlmp.config import ConfigError
 from ringlmp.io.h5md import Trajectory
 from ringlmp.analysis.equilibrium import DETECTOR_VERSION
-from ringlmp.lifecycle.guards import EQUILIBRIUM_MIN_FRAMES, EquilibriumStop, still_stopped
+from ringlmp.lifecycle.equilibrium_stop import EQUILIBRIUM_MIN_FRAMES, EquilibriumStop, still_stopped
 
 OMEGA = 2.0 * math.pi  # s^-1: one orbit per second, so times read as orbits
 FRAME = 0.05  # orbits between frames

@@ -11,7 +11,7 @@ from ringlmp import Simulation, from_dict
 from ringlmp.config import ConfigError
 from ringlmp.engine.launcher import SRUN, LauncherNotFound, launch_command, ranks_on_this_node
 from ringlmp.engine.runtime import mpiexec
-from ringlmp.lifecycle.run_folder import resumed_config
+from ringlmp.lifecycle.run_folder import RunFolder
 from ringlmp.lifecycle.simulation import SimulationError
 
 
@@ -77,7 +77,7 @@ def test_a_resume_may_change_the_launcher(tmp_path):
     """A run started on a workstation goes on under srun on a cluster: the launcher is run control."""
     (tmp_path / "r").mkdir()
     (tmp_path / "r" / "config.toml").write_text(run_config(ranks=2).to_toml())
-    resumed = resumed_config(tmp_path / "r", run_config(ranks=64, launcher="srun"))
+    resumed = RunFolder(tmp_path / "r").resumed_config(run_config(ranks=64, launcher="srun"))
     assert (resumed.run.ranks, resumed.run.launcher) == (64, "srun")
 
 

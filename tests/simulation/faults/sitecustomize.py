@@ -30,13 +30,12 @@ if _FAULT:
 
         h5md._append = _append_then_die
     elif _where == "checkpoint":
-        from ringlmp.lifecycle.simulation import Simulation
+        from ringlmp.lifecycle.run_folder import RunFolder
 
-        _keep = Simulation._keep_checkpoint
+        _keep = RunFolder.keep_checkpoint
 
-        def _die_then_keep(self, step):
-            if self.rank == 0:
-                _die_at_count()
-            _keep(self, step)
+        def _die_then_keep(self, step, retained_every, status):
+            _die_at_count()  # the run folder keeps checkpoints on rank 0 only
+            _keep(self, step, retained_every, status)
 
-        Simulation._keep_checkpoint = _die_then_keep
+        RunFolder.keep_checkpoint = _die_then_keep

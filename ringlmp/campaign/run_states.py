@@ -1,4 +1,5 @@
-"""Run directories of a campaign and the state of each run, read from the files the runs write.
+"""A campaign's runs: their folders (prepared from the statepoints), the state of each run read from the files it
+writes, and the launch of a run with its record (launch.json).
 
 Layout::
 
@@ -30,24 +31,15 @@ from pathlib import Path
 
 from ringlmp.campaign.spec import Campaign, Statepoint
 from ringlmp.config import run_end_step
-from ringlmp.lifecycle.run_folder import CONFIG_NAME, STATUS_NAME, FolderLock, RunFolderError, read_status
+from ringlmp.lifecycle.run_folder import FolderLock, RunFolder, RunFolderError, write_json_atomic
 from ringlmp.model.statepoint import legacy_statepoint_id, same_physics
-from ringlmp.lifecycle.guards import still_stopped
+from ringlmp.lifecycle.equilibrium_stop import still_stopped
 
 STATEPOINT_NAME = "statepoint.json"
 LAUNCH_NAME = "launch.json"
 STDOUT_NAME = "run.out"
 STDERR_NAME = "run.err"
 STATES = ("done", "running", "killed", "failed", "queued", "pending")
-
-
-def write_json_atomic(path: Path, data) -> None:
-    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
-    try:
-        tmp.write_text(json.dumps(data, indent=2))
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def read_json(path: Path) -> dict:
@@ -129,7 +121,7 @@ def directory_state(directory: Path, statepoint: Statepoint) -> RunState:
     config = statepoint.config
     total = config.run.orbits
     try:
-        status = read_status(directory)
+        status = RunFolder(directory).read_status()
     except RunFolderError as err:
         return RunState(statepoint, directory, "failed", 0.0, total, str(err), False)
     launch = read_json(directory / LAUNCH_NAME)
@@ -181,7 +173,7 @@ def migrate_legacy_directories(campaign: Campaign, log=print) -> None:
             continue
         lock = FolderLock(old)
         try:
-            if pid_alive(read_json(old / STATUS_NAME).get("pid")):
+            if pid_alive(read_json(RunFolder(old).status_file).get("pid")):
                 raise RunFolderError(f"{old} is running")
             lock.acquire()
         except RunFolderError:
@@ -209,7 +201,7 @@ def prepare(campaign: Campaign, log=print) -> None:
         directory = campaign.run_directory(sp)
         directory.mkdir(exist_ok=True)
         write_json_atomic(directory / STATEPOINT_NAME, sp.to_json())
-        config_path = directory / CONFIG_NAME
+        config_path = RunFolder(directory).config_file
         text = sp.config.to_toml()
         if not config_path.is_file() or config_path.read_text() != text:
             tmp = config_path.with_name(config_path.name + ".tmp")
@@ -237,13 +229,13 @@ def run_command(python: str, directory: Path, run: RunState | None) -> list[str]
     """`ringlmp run` for a fresh run, `ringlmp run --resume` (to the campaign's orbits and early stop) for a killed
     one and a retried failed one: a resume goes on from the last checkpoint, or, with none, starts at step 0 with
     the old trajectory kept aside, so a retry never deletes what the failed run wrote."""
-    if run is not None and run.state in ("killed", "failed") and (directory / STATUS_NAME).is_file():
+    if run is not None and run.state in ("killed", "failed") and RunFolder(directory).status_file.is_file():
         control = run.statepoint.config.run
         return [python, "-m", "ringlmp.cli", "run", "--resume", str(directory), "--orbits", repr(control.orbits),
                 "--stop-after-equilibrium", "false" if control.stop_after_equilibrium is False
                 else repr(control.stop_after_equilibrium)]
     # a fresh start of a campaign's run: the campaign owns the folder, so leftovers of a failed start are replaced
-    return [python, "-m", "ringlmp.cli", "run", str(directory / CONFIG_NAME), "--out", str(directory), "--force"]
+    return [python, "-m", "ringlmp.cli", "run", str(RunFolder(directory).config_file), "--out", str(directory), "--force"]
 
 
 def launch(run: RunState, python: str, executor: str, **extra) -> subprocess.Popen:

@@ -6,7 +6,7 @@ import json
 
 from ringlmp.analysis.equilibrium import DETECTOR_VERSION
 from ringlmp.campaign import from_mapping
-from ringlmp.campaign.store import directory_state
+from ringlmp.campaign.run_states import directory_state
 from ringlmp.model.plan import schedule
 
 
@@ -85,7 +85,7 @@ def test_a_run_stopped_at_equilibrium_is_done_until_the_campaign_asks_for_more_o
 
 
 def test_a_campaign_resume_passes_its_early_stop_on(tmp_path):
-    from ringlmp.campaign.store import RunState, run_command
+    from ringlmp.campaign.run_states import RunState, run_command
     data = {"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False},
                                                "run": {"orbits": 5.0, "stop_after_equilibrium": 1.5}},
             "sweep": {"cohesion.strength": [0.0]}}
@@ -120,7 +120,7 @@ def test_an_exited_unreaped_ringlmp_process_is_not_alive():
     import subprocess
     import sys
     import time
-    from ringlmp.campaign.store import pid_alive
+    from ringlmp.campaign.run_states import pid_alive
     process = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(0.5)", "ringlmp-run-resume"])
     deadline = time.monotonic() + 10
     while not pid_alive(process.pid) and time.monotonic() < deadline:  # until its exec shows
@@ -135,19 +135,19 @@ def test_an_exited_unreaped_ringlmp_process_is_not_alive():
 def test_a_campaign_edited_between_its_runs_keeps_each_runs_physics(tmp_path):
     """Physics edited in the campaign file makes new statepoints (new run folders), the old runs stay as they were;
     a run's config.toml edited by hand is put back to its statepoint's at the next sweep (issue 33)."""
-    from ringlmp.campaign import store
+    from ringlmp.campaign import run_states
     data = {"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False}},
             "sweep": {"particles.density": [900.0, 1000.0]}}
     campaign = from_mapping(data, directory=tmp_path)
-    store.prepare(campaign, log=lambda _line: None)
+    run_states.prepare(campaign, log=lambda _line: None)
     first = [campaign.run_directory(sp) for sp in campaign.statepoints]
     texts = [(directory / "config.toml").read_text() for directory in first]
     edited = first[0] / "config.toml"
     edited.write_text(texts[0].replace("restitution_n = 0.8", "restitution_n = 0.3"))
-    store.prepare(campaign, log=lambda _line: None)
+    run_states.prepare(campaign, log=lambda _line: None)
     assert edited.read_text() == texts[0]  # the statepoint's physics, not the hand edit
     changed = from_mapping({**data, "base": {**data["base"], "contact": {"restitution_n": 0.5}}}, directory=tmp_path)
-    store.prepare(changed, log=lambda _line: None)
+    run_states.prepare(changed, log=lambda _line: None)
     second = [changed.run_directory(sp) for sp in changed.statepoints]
     assert not set(first) & set(second)  # new physics, new folders
     assert [(directory / "config.toml").read_text() for directory in first] == texts  # the old runs untouched
