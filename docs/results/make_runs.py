@@ -11,7 +11,7 @@ from ringlmp.campaign.runs_table import RunRecord, write
 
 HERE = Path(__file__).resolve().parent
 DOCS = HERE.parent
-SCIENCE = DOCS / "figures" / "science"
+SCIENCE = DOCS / "records" / "science"
 TABLE = HERE / "runs.csv"
 # run id -> the report whose evolution.csv (and summary.csv, for the equilibrium start) hold its rows
 SOURCES = {

@@ -1,4 +1,4 @@
-"""docs/figures/science/records/make_figures.py (issue 13's runs of record) reads the rows it says it reads: each
+"""docs/records/science/runs_of_record/make_figures.py (issue 13's runs of record) reads the rows it says it reads: each
 record's committed summary row is there, and its cohesion, softening and run id are those its label names; the
 figures and tables redraw from them, and docs/results.md holds the table they give."""
 
@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 spec = importlib.util.spec_from_file_location("records_figures",
-                                              ROOT / "docs" / "figures" / "science" / "records" / "make_figures.py")
+                                              ROOT / "docs" / "records" / "science" / "runs_of_record" / "make_figures.py")
 records_figures = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(records_figures)
 

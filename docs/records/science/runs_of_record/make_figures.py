@@ -5,7 +5,7 @@ softenings, the runs side by side at equal times (softening_<c>Pa/: equal_time.m
 evolution.csv rows.
 
 Each run enters once, with the row of its longest report; the lines are split by softening. Run from the
-repository root: `python docs/figures/science/records/make_figures.py` (writes next to this file).
+repository root: `python docs/records/science/runs_of_record/make_figures.py` (writes next to this file).
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ RECORDS = (("transition/summary.csv", "e5d85a06445c", "0.32 Pa, s 1 (e5d85a06445
 SHORT_RECORDS = (("softening/summary.csv", "20518985f8af", "2.05 Pa, s 2 (20518985f8af, 12-18)"),
                  ("softening/summary.csv", "c55b722ab2f0", "2.05 Pa, s 4 (c55b722ab2f0, 12-18)"))
 RESULTS = SCIENCE.parents[1] / "results.md"  # its runs-of-record table is written between these two lines:
-TABLE_START = "<!-- runs of record: written by docs/figures/science/records/make_figures.py -->"
+TABLE_START = "<!-- runs of record: written by docs/records/science/runs_of_record/make_figures.py -->"
 TABLE_END = "<!-- end of the runs of record -->"
 # (evolution.csv, run id) of every softening-1, 2, 4 run with frames over WINDOW_ORBITS
 EVOLUTIONS = (("transition_0.32Pa_2026-12-20/evolution.csv", "e5d85a06445c"),
