@@ -7,7 +7,8 @@ measured radial velocity dispersion; and with the trend of Wisdom & Tremaine (19
 part takes over as tau grows (nu_coll / nu_trans increases with tau). Softened springs (contact.softening = 4) and
 small patches (40 m x 40 m, 130-760 particles), 8 orbits, the last 5 analysed.
 
-Run as a script to print the table of docs/analysis.md:  python tests/analysis/test_viscosity_validation.py OUT
+Run as a script to print the table of docs/records/2026-12-15_viscosity_validation.md:
+    python tests/analysis/test_viscosity_validation.py OUT
 """
 from __future__ import annotations
 

@@ -3,7 +3,8 @@
 tau_dyn = 1.4, rho = 1000 kg m^-3, R = 1 m, no cohesion, patch 2 x 2 lambda_c, ~3 orbits. Reports the dominant wake
 wavelength in lambda_c and the pitch angle per frame, and how strongly the dominant mode stands above the Poisson
 noise of the same grid; published local simulations (Salo 1995; Daisaka & Ida 1999) find 0.5-1 lambda_c and
-10-30 degrees. Writes RUN_DIR/wakes.json and a snapshot; the outcome is recorded in docs/gravity.md.
+10-30 degrees. Writes RUN_DIR/wakes.json and a snapshot; docs/gravity.md ("Wakes") states the outcome, and
+docs/records/2026-12-14_wake_validation.md records the runs.
 
     python tests/gravity/test_wakes_validation.py RUN_DIR [--orbits 3] [--softening 4] [--ranks 2] [--respa auto]
 """
@@ -46,7 +47,7 @@ def main(argv=None) -> int:
     parser.add_argument("--respa", type=lambda v: v if v == "auto" else int(v), default="auto",
                         help="contact steps per gravity step (default: ringlmp.model.gravity's choice)")
     parser.add_argument("--size", type=float, default=2.0, help="patch side in Toomre wavelengths")
-    parser.add_argument("--figures", help="copy the snapshot here as wakes_snapshot.png (e.g. docs/figures)")
+    parser.add_argument("--figures", help="copy the snapshot here as wakes_snapshot.png (e.g. docs/records/wakes)")
     args = parser.parse_args(argv)
     config = from_dict({"patch": {"tau_dyn": 1.4, "size_lambda": [args.size, args.size], "seed": 11},
                         "particles": {"density": 1000.0},
