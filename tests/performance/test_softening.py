@@ -1,6 +1,7 @@
 """`[contact] softening` s: k_n / s^2, dt x s, cohesion c / s, so the cohesive escape speed F_C / sqrt(k_n m_eff) is kept.
 
-Fast (no LAMMPS). docs/performance.md has the stiffness study that validates the range of s.
+Fast (no LAMMPS). docs/performance.md states the validated range of s; the stiffness study behind it is
+docs/records/2026-12-14_stiffness_study.md.
 """
 
 import math
