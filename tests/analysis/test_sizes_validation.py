@@ -1,6 +1,6 @@
 """Size segregation of a non-self-gravitating patch with a power-law size distribution (slow).
 
-The run of docs/sizes.md, "Validation runs" (docs/figures/sizes/segregation_q3_x4.toml: q = 3, R 0.5-2 m, tau_dyn 1,
+The run of docs/sizes.md, "Validation" (docs/records/sizes/segregation_q3_x4.toml: q = 3, R 0.5-2 m, tau_dyn 1,
 60 m patch, 1550 particles, paper contacts, 3 orbits; ~5 CPU minutes), analysed from EQUILIBRATED_ORBITS to the end with
 SizeResolved in 4 geometric radius bins, against independent answers:
 
@@ -41,7 +41,7 @@ from ringlmp.analysis.figures import plot_snapshot  # noqa: E402
 from ringlmp.analysis.sizes import SizeResolved  # noqa: E402
 from ringlmp.io.h5md import Trajectory  # noqa: E402
 
-CONFIG = Path(__file__).resolve().parents[2] / "docs" / "figures" / "sizes" / "segregation_q3_x4.toml"
+CONFIG = Path(__file__).resolve().parents[2] / "docs" / "records" / "sizes" / "segregation_q3_x4.toml"
 EQUILIBRATED_ORBITS = 2.0  # the layer starts 10 R_max thick at 2 Omega R_max; energy and heights level off by ~2
 VIRIAL_CLOSURE = 0.05
 PER_BIN_SUPPORT = (1.0, 1.8)
@@ -138,7 +138,7 @@ if __name__ == "__main__":
     parser.add_argument("--run", action="store_true", help="run the validation config there unless finished")
     parser.add_argument("--from-orbits", type=float, default=EQUILIBRATED_ORBITS)
     parser.add_argument("--to-orbits", type=float, default=np.inf)
-    parser.add_argument("--figures", type=Path, help="PNG prefix, e.g. docs/figures/sizes/segregation_q3_x4")
+    parser.add_argument("--figures", type=Path, help="PNG prefix, e.g. docs/records/sizes/segregation_q3_x4")
     args = parser.parse_args()
     trajectory = run_or_reuse(args.run_dir) if args.run else Trajectory(args.run_dir / "trajectory.h5")
     print(json.dumps(measure(trajectory, args.from_orbits, args.to_orbits), indent=1))
