@@ -1,5 +1,5 @@
 """MkDocs hook (mkdocs.yml `hooks:`): one API reference page per public ringlmp module, rendered from its
-docstrings by mkdocstrings, listed in the nav under "API reference".
+docstrings by mkdocstrings, listed in the nav under "API reference", before the "Records" section.
 
 A module is public unless a part of its dotted name starts with "_" (``__init__.py`` stands for its package);
 ``ringlmp.cli.__main__`` only runs the CLI. The modules are found in the source tree, so a new module gets its page
@@ -13,6 +13,7 @@ from pathlib import Path
 from mkdocs.structure.files import File
 
 PACKAGE = Path(__file__).resolve().parent.parent / "ringlmp"
+RECORDS_SECTION = "Records"  # mkdocs.yml's nav section of the dated records
 
 
 def public_modules() -> list[str]:
@@ -45,7 +46,11 @@ def _nav(modules: list[str], package: str) -> list:
 
 
 def on_config(config):
-    config.nav.append({"API reference": _nav(public_modules(), "ringlmp")})
+    """The API reference goes after the user guide and the design pages, before the Records section (at the end
+    of a nav without one)."""
+    titles = [next(iter(entry)) if isinstance(entry, dict) else None for entry in config.nav]
+    at = titles.index(RECORDS_SECTION) if RECORDS_SECTION in titles else len(config.nav)
+    config.nav.insert(at, {"API reference": _nav(public_modules(), "ringlmp")})
     return config
 
 

@@ -1,5 +1,6 @@
 """Every code block of README.md and the documentation pages (docs/*.md, docs/guide/*.md, docs/campaigns/README.md)
-is run or parsed, so that none of them rots. A block is a fenced Markdown block, checked by its language:
+is run or parsed, so that none of them rots; not those of docs/records/, whose records keep the commands of their
+day. A block is a fenced Markdown block, checked by its language:
 
 - ```python: compiled (ast.parse), then run in a fresh Python process, in a folder that holds `my.toml`, a tiny
   patch (TINY_CONFIG: 178 particles without gravity at a = 1e7 m, where an orbit takes 17 simulated minutes and

@@ -12,6 +12,7 @@ import ringlmp
 
 PACKAGE = Path(ringlmp.__file__).resolve().parent
 ROOT = Path(__file__).resolve().parents[2]
+# not docs/records/: a record names the modules of its day
 PAGES = [ROOT / "README.md", ROOT / "examples" / "README.md", *sorted((ROOT / "docs").glob("*.md")),
          *sorted((ROOT / "docs" / "guide").glob("*.md")), ROOT / "docs" / "campaigns" / "README.md"]
 REFERENCE = re.compile(r"\bringlmp(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
