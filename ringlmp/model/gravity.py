@@ -81,7 +81,7 @@ MAX_FFT_POINTS = 2**27  # refuse meshes above this (about 2 GB of FFT work array
 # function that fix deform makes PPPM recompute every (outer) step; and per extra ghost atom (the shell the gravity
 # cutoff adds beyond the contacts' one) per inner step, for its forward communication (the decks run newton off,
 # so no reverse communication; measured at N = 8000: comm time with a 14.3 m ghost cutoff against the contacts'
-# own, 0.58x of the newton-on cost, docs/gravity.md).
+# own, 0.58x of the newton-on cost, docs/records/2026-12-14_performance_benchmarks.md).
 COST_PER_PAIR = 0.0093
 COST_PER_STENCIL_POINT = 0.002
 COST_PER_FFT_POINT_LOG = 0.0035
