@@ -123,7 +123,6 @@ def _cmd_run(args) -> int:
 def _cmd_render(args) -> int:
     from ringlmp.model.plan import make_plan
     from ringlmp.lifecycle.run_folder import RunFolder
-    from ringlmp.lifecycle.simulation import render_folder
     config = _config(args.config, _overrides(args))
     folder = RunFolder(args.out)
     folder.lock.acquire()  # never into a folder a run is writing, --force or not
@@ -132,7 +131,7 @@ def _cmd_render(args) -> int:
             folder.clear()  # the folder becomes the new deck's, as with run --force
         else:
             folder.refuse_overwrite(config.to_toml())
-        deck_path = render_folder(make_plan(config), folder)
+        deck_path = folder.write_inputs(make_plan(config))
     finally:
         folder.lock.release()
     print(f"ringlmp: wrote {deck_path} and its data file; run it there with: lmp -in {deck_path.name}")

@@ -96,6 +96,16 @@ def subprocess_environment() -> dict[str, str]:
     return env
 
 
+def required_styles(plan) -> tuple[tuple[str, str], ...]:
+    """The (kind, style) pairs the deck of `plan` uses, which new_lammps checks the loaded LAMMPS has."""
+    from ringlmp.model.contacts import contact_commands
+    contact = contact_commands(plan.config, plan.respa_inner, plan.contact)
+    styles = list(CORE_STYLES) + [("fix", "hill")] + [("pair", style) for style in contact.styles]
+    if plan.config.physics.gravity.enabled:
+        styles += [("pair", "coul/long"), ("kspace", "pppm")]
+    return tuple(styles)
+
+
 def new_lammps(cmdargs: list[str] | None = None, required_styles=CORE_STYLES + PLUGIN_STYLES[:1], comm=None):
     """A LAMMPS instance with ringlmp's plugin loaded and `required_styles` ((kind, name) pairs) checked."""
     lammps = lammps_module()

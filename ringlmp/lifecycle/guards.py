@@ -31,7 +31,7 @@ def reference_energy(state, config: Config) -> float:
 
 
 def check_frame(state, config: Config, reference: float) -> None:
-    """BlowUp with a one-line reason if the frame (ringlmp.lifecycle.simulation.State) is not physical; reference: the
+    """BlowUp with a one-line reason if the frame (ringlmp.engine.state.State) is not physical; reference: the
     run's reference energy per mass, J kg^-1."""
     for name in ("positions", "velocities", "spins"):
         if not np.all(np.isfinite(getattr(state, name))):

@@ -17,8 +17,9 @@ from pathlib import Path
 
 from ringlmp.engine.runtime import mpi_finalize
 from ringlmp.lifecycle.operations import OrphanGuard
+from ringlmp.lifecycle.ranks import PARENT_ENV, PARENT_HOST_ENV
 from ringlmp.lifecycle.run_folder import ResumePoint, RunFolderError
-from ringlmp.lifecycle.simulation import PARENT_ENV, PARENT_HOST_ENV, Simulation, SimulationError
+from ringlmp.lifecycle.simulation import Simulation, SimulationError
 
 
 def main(argv: list[str] | None = None) -> int:

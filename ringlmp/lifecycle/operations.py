@@ -235,6 +235,24 @@ class ProgressReport(Operation):
             self._bar.close()
 
 
+class SnapshotWriter(Operation):
+    """snapshot.png of a segment's last frame (rank 0), titled with the run's time and physics; written to a
+    temporary name and renamed: never a half-written file."""
+
+    trigger = AfterChunks()  # acts when the segment ends
+
+    def finish(self, sim) -> None:
+        if sim.rank != 0:
+            return
+        from ringlmp.analysis.figures import plot_trajectory_frame
+        from ringlmp.io.h5md import Trajectory
+        trajectory = Trajectory(sim.folder.trajectory)
+        path = sim.folder.snapshot_file
+        tmp = path.with_name(f".{path.stem}.{os.getpid()}.png")
+        plot_trajectory_frame(trajectory, trajectory[trajectory.n_frames - 1], tmp)  # title from its config_toml
+        os.replace(tmp, path)
+
+
 def process_alive(pid: int) -> bool:
     """Whether process `pid` runs on this host (a zombie, killed but not yet reaped, does not)."""
     try:

@@ -19,9 +19,11 @@ from pathlib import Path
 import numpy as np
 
 from ringlmp.config import Config, ConfigError, from_record, load_record
+from ringlmp.engine import deck
 from ringlmp.io import folder_layout as layout
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError, recorded_config_toml
+from ringlmp.model.initial_state import initial_particles
 from ringlmp.model.statepoint import statepoint_id
 
 CHECKPOINT_POSITION_TOLERANCE = 1e-6  # m, a checkpoint's positions against the frame written at its step
@@ -167,6 +169,15 @@ class RunFolder:
     def checkpoint(self, step: int | str, partial: bool = False) -> Path:
         """checkpoint.<step>.restart (.partial while LAMMPS writes it; step "*" gives the deck's pattern)."""
         return self.path / layout.checkpoint_name(step, partial)
+
+    def write_inputs(self, plan) -> Path:
+        """config.toml, initial.data and the standalone deck in.lmp of `plan` (a model.plan.RunPlan); the deck's
+        path."""
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.config_file.write_text(plan.config.to_toml())
+        deck.write_data_file(self.data_file, plan, initial_particles(plan.config))
+        self.deck_file.write_text(deck.render_deck(plan, standalone=True))
+        return self.deck_file
 
     # ---- status ------------------------------------------------------------------------------------------------
     def read_status(self) -> dict:

@@ -12,41 +12,27 @@ from __future__ import annotations
 
 import math
 import os
-import pickle
-import socket
-import subprocess
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from ringlmp._version import __version__
-from ringlmp.config import Config, ConfigError, run_end_step
+from ringlmp.config import Config, ConfigError
 from ringlmp.engine import deck
-from ringlmp.engine.launcher import launch_command, ranks_on_this_node
+from ringlmp.engine.launcher import ranks_on_this_node
 from ringlmp.engine.memory import memory_problem
+from ringlmp.engine.state import State, StateReader
 from ringlmp.io import h5md
+from ringlmp.io.folder_layout import checkpoint_step
 from ringlmp.lifecycle.equilibrium_stop import stale_stop, still_stopped
 from ringlmp.lifecycle.guards import BlowUp, reference_energy
 from ringlmp.lifecycle.operations import (AtFrames, BlowUpGuard, CheckpointKeeper, DiskGuard, EquilibriumWatch,
-                                          FrameWriter, Moment, Operation, ProgressReport)
+                                          FrameWriter, Moment, Operation, ProgressReport, SnapshotWriter)
 from ringlmp.lifecycle.parked_run import expand as expand_parked_checkpoint
-from ringlmp.io.folder_layout import checkpoint_step
+from ringlmp.lifecycle.ranks import WORKER_ENV, RankLauncher
 from ringlmp.lifecycle.run_folder import FRESH_START, ResumePoint, RunFolder, RunFolderError
-from ringlmp.model.contacts import contact_commands
-from ringlmp.model.initial_state import initial_particles
 from ringlmp.model.plan import RunPlan, make_plan
 from ringlmp.model.statepoint import statepoint_id
-from ringlmp.physics.constants import G
-from ringlmp.physics.hill import (hill_box_edges, lammps_to_hill, lammps_to_hill_images, lattice_steps,
-                                  nearest_image_counts, wrap_into_patch)
-from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
-
-WORKER_ENV = "RINGLMP_MPI_WORKER"
-PARENT_ENV = "RINGLMP_MPI_PARENT"  # pid of the process that launched mpiexec and holds the folder's lock
-PARENT_HOST_ENV = "RINGLMP_MPI_PARENT_HOST"  # the host it runs on (its pid means nothing on another node)
 
 
 class Stopped(KeyboardInterrupt):
@@ -55,27 +41,6 @@ class Stopped(KeyboardInterrupt):
 
 class SimulationError(RuntimeError):
     """A run failed (lost atoms, a blow-up, a LAMMPS error) or cannot be resumed."""
-
-
-@dataclass(frozen=True)
-class State:
-    """The particles at one moment, Hill frame, SI, sorted by id: positions (N, 3) m, velocities (N, 3) m/s (shear
-    included), spins (N, 3) rad/s, radii (N,) m, masses (N,) kg, ids (N,), box_edges (3, 3) m (rows = lattice
-    vectors), time in s, LAMMPS step and orbits done; images (N, 3) integer periodic image counts since step 0,
-    positions + images @ box_edges being the positions in the unbounded sheet (docs/h5md_layout.md, "Image")."""
-
-    positions: np.ndarray
-    velocities: np.ndarray
-    spins: np.ndarray
-    radii: np.ndarray
-    masses: np.ndarray
-    ids: np.ndarray
-    box_edges: np.ndarray
-    time: float
-    step: int
-    orbits: float
-    images: np.ndarray
-
 
 
 class Simulation:
@@ -105,9 +70,9 @@ class Simulation:
         self._equilibrium: EquilibriumWatch | None = None  # run.stop_after_equilibrium's watch, set at start
         self._past_stop = False  # this run goes on past an earlier early stop: no watch
         self._user_operations: list[Operation] = []
-        self._mpiexec: subprocess.Popen | None = None
+        self._ranks: RankLauncher | None = None  # a multi-rank segment's launcher while it runs
         self._closed = False  # close() ends the Simulation: its lock is gone, so it may not write again
-        self._previous_images: np.ndarray | None = None  # the last state's image counts (LAMMPS keeps them modulo)
+        self._reader: StateReader | None = None  # reads the State from LAMMPS once it runs
         self._given_start: ResumePoint | None = None  # an MPI worker's start, decided by its parent
         if plan is not None:  # an MPI worker: the parent checked the folder, owns its lock and says where to start
             self.plan, self.config, self.resume = plan, plan.config, True
@@ -164,8 +129,8 @@ class Simulation:
         """Stop after the current chunk (frame, checkpoint and status written), raising Stopped; safe to call from
         a signal handler. A multi-rank run passes the request on to its launcher (mpiexec, srun) as SIGTERM."""
         self._stop_reason = reason
-        if self._mpiexec is not None and self._mpiexec.poll() is None:
-            self._mpiexec.terminate()
+        if self._ranks is not None:
+            self._ranks.terminate()
 
     def add_operation(self, operation: Operation) -> None:
         """Add a job of one's own to the run loop (ringlmp.lifecycle.operations.Operation), after the frame writer
@@ -186,37 +151,18 @@ class Simulation:
     # ---- files -------------------------------------------------------------------------------------------------
     def render(self) -> Path:
         """Write config.toml, initial.data and the standalone deck in.lmp into out_dir; return the deck's path."""
-        return render_folder(self.plan, self.folder)
-
-    def _parameters(self, masses: np.ndarray) -> dict:
-        """/parameters of the trajectory; N, Sigma and lambda_c from the particles' masses [kg] (a start read from
-        a file need not hold the config's N)."""
-        physics, steps = self.config.physics, self.plan.schedule
-        sigma = particles_surface_density(masses, physics.patch_size[0] * physics.patch_size[1])
-        return {"omega_orbit": physics.omega_orbit, "surface_density": sigma,
-                "toomre_wavelength": toomre_wavelength(sigma, physics.omega_orbit, G),
-                "patch_size": np.array([*physics.patch_size, self.plan.box_height]), "n_particles": len(masses),
-                "timestep": steps.lammps_dt, "contact_timestep": steps.contact_dt, "G": G, "k_n": physics.k_n,
-                "respa_inner": self.plan.respa_inner, **physics.size_parameters()}  # size fields only if polydisperse
+        return self.folder.write_inputs(self.plan)
 
     def _trajectory_record(self, state) -> tuple:
         """What a trajectory file records of the run (h5md.create, h5md.rebuild): radii, masses, parameters,
         config TOML, ringlmp's version."""
-        return state.radii, state.masses, self._parameters(state.masses), self.config.to_toml(), __version__
+        return (state.radii, state.masses, self.plan.trajectory_parameters(state.masses), self.config.to_toml(),
+                __version__)
 
     # ---- LAMMPS ------------------------------------------------------------------------------------------------
-    def _required_styles(self):
-        from ringlmp.engine.runtime import CORE_STYLES
-        styles = list(CORE_STYLES) + [("fix", "hill")]
-        contact = contact_commands(self.config, self.plan.respa_inner, self.plan.contact)
-        styles += [("pair", style) for style in contact.styles]
-        if self.config.physics.gravity.enabled:
-            styles += [("pair", "coul/long"), ("kspace", "pppm")]
-        return tuple(styles)
-
     def _start_lammps(self, restart_file: str | None) -> None:
-        from ringlmp.engine.runtime import new_lammps
-        self.lmp = new_lammps(["-log", "none", "-screen", "none"], required_styles=self._required_styles())
+        from ringlmp.engine.runtime import new_lammps, required_styles
+        self.lmp = new_lammps(["-log", "none", "-screen", "none"], required_styles=required_styles(self.plan))
         self.rank = self.lmp.extract_setting("world_rank")
         world = self.lmp.extract_setting("world_size")
         run = self.config.run
@@ -242,41 +188,11 @@ class Simulation:
                                       "(vertical escape or too large a timestep); see log.lammps") from None
             raise SimulationError(f"LAMMPS failed in {self.out_dir}: {message}") from None
 
-    def _gather(self, name: str, count: int) -> np.ndarray:
-        """Per-atom double property `name` of all atoms, sorted by id: (N, count), or (N,) for count 1 (collective:
-        every rank gets every atom)."""
-        values = np.array(np.ctypeslib.as_array(self.lmp.gather_atoms(name, 1, count)), dtype=float)
-        return values.reshape(self.lmp.get_natoms(), count) if count > 1 else values
-
     def state(self) -> State:
         """The particles now (collective under MPI); starts LAMMPS (or resumes the folder's run) if needed."""
         self._refuse_if_closed()
         self._ensure_started()
-        boxlo, boxhi, xy, _yz, _xz, _periodicity, _changed = self.lmp.extract_box()
-        lengths = [hi - lo for lo, hi in zip(boxlo, boxhi)]
-        edges = hill_box_edges(lengths[0], lengths[1], lengths[2], xy)
-        positions_lammps_hill = lammps_to_hill(self._gather("x", 3))
-        positions, velocities = wrap_into_patch(positions_lammps_hill, lammps_to_hill(self._gather("v", 3)), edges,
-                                                self.config.physics.omega_orbit)
-        step = int(self.lmp.extract_global("ntimestep"))
-        return State(positions=positions, velocities=velocities, spins=lammps_to_hill(self._gather("omega", 3)),
-                     radii=self._gather("radius", 1), masses=self._gather("rmass", 1),
-                     ids=np.arange(1, self.lmp.get_natoms() + 1, dtype=np.int64), box_edges=edges,
-                     time=self.plan.schedule.time(step), step=step, orbits=self.plan.schedule.orbits(step),
-                     images=self._image_counts(positions_lammps_hill, positions, edges))
-
-    def _image_counts(self, positions_lammps_hill: np.ndarray, positions: np.ndarray, edges: np.ndarray):
-        """Hill image counts of the particles (collective): LAMMPS's image flags in Hill axes plus the lattice steps
-        wrap_into_patch took from LAMMPS's positions (m) to the written ones; LAMMPS keeps each flag modulo
-        2**IMGBITS, so each count is taken nearest to the previous state's (or, after a resume, to the count the
-        trajectory recorded at the checkpoint's step; not if that holds other particles: another run's checkpoint,
-        which the resume then refuses)."""
-        flags = np.ctypeslib.as_array(self.lmp.gather_atoms("image", 0, 3)).reshape(-1, 3)
-        counts = lammps_to_hill_images(flags) + lattice_steps(positions, positions_lammps_hill, edges)
-        if self._previous_images is not None and self._previous_images.shape == counts.shape:
-            counts = nearest_image_counts(counts, self._previous_images, 2 ** self.lmp.extract_setting("IMGBITS"))
-        self._previous_images = counts
-        return counts
+        return self._reader.read()
 
     @property
     def orbits_done(self) -> float:
@@ -315,12 +231,7 @@ class Simulation:
         asked = self.config.run.orbits if to_orbits is None else to_orbits
         if stopped and (more_orbits is not None or asked > float(stopped.get("orbits_asked", 0.0))):
             self._past_stop = True  # extending a run that stopped early: it runs to its new end
-        if more_orbits is not None:
-            target = done + steps.steps_for(more_orbits)
-        elif to_orbits is not None:
-            target = run_end_step(to_orbits, self.config.run.output_interval, steps.lammps_steps_per_orbit)
-        else:
-            target = steps.n_lammps_steps
+        target = steps.target_step(done, self.config.run, to_orbits, more_orbits)
         if target <= done:
             if self.rank == 0:
                 print(f"ringlmp: {self.out_dir} is already at {steps.orbits(done):.4g} orbits (asked for "
@@ -385,8 +296,8 @@ class Simulation:
         self._start_lammps(checkpoint)
         self._segment_start = int(self.lmp.extract_global("ntimestep"))
         # every rank, before the first state's collective gathers (rank 0 touches the trajectory only after them)
-        self._previous_images = (None if checkpoint is None else
-                                 h5md.recorded_images(self.trajectory_path, self._segment_start))
+        self._reader = StateReader(self.lmp, self.plan, None if checkpoint is None else
+                                   h5md.recorded_images(self.trajectory_path, self._segment_start))
         self.status = {**self.folder.read_status(), "pid": os.getpid()}  # every rank: the same reference energy
         self.status.pop("error", None)
         self.status["statepoint"] = statepoint_id(self.config)  # resumed_config has checked it against the run's
@@ -444,7 +355,7 @@ class Simulation:
         """(times [s], energies [J kg^-1]) of the frames up to `step` the resumed trajectory kept (or was rebuilt
         with), read by every rank after rank 0 has kept it: the collective gather is the barrier (rank 0 enters it
         only after _prepare_trajectory). Every rank then decides alike, as for check_frame: same frames, same code."""
-        self._gather("id", 1)
+        self._reader.gather("id", 1)
         times, energies = h5md.energy_history(self.trajectory_path, step)
         if len(times) == 0 and self.rank == 0:
             print(f"ringlmp: {self.trajectory_path} holds no kinetic energies before step {step}: the equilibrium "
@@ -480,7 +391,8 @@ class Simulation:
         self._write_status()
         progress = ProgressReport(steps.orbits(target_step), steps.orbits(step), self.show_progress and self.rank == 0)
         operations = [DiskGuard(SimulationError), *self._frame_operations(),
-                      CheckpointKeeper(steps.checkpoint_every, steps.retained_checkpoint_every), progress]
+                      CheckpointKeeper(steps.checkpoint_every, steps.retained_checkpoint_every), progress,
+                      SnapshotWriter()]
         for operation in operations:
             operation.start(self)
         equilibrated = False
@@ -502,13 +414,11 @@ class Simulation:
             progress.finish(self)
         if self._stop_reason is not None and not equilibrated:
             raise Stopped(self._stop_reason)
+        self.status.update(state="done" if step >= steps.n_lammps_steps or equilibrated else "paused")
+        self._write_status()
         for operation in operations:
             if operation is not progress:
                 operation.finish(self)
-        self.status.update(state="done" if step >= steps.n_lammps_steps or equilibrated else "paused")
-        self._write_status()
-        if self.rank == 0:
-            self.write_snapshot()
 
     def _after_chunk(self, step: int, target_step: int, operations: list[Operation]) -> bool:
         """Let the due operations act on the moment after the chunk ending at `step`; write status. True if the
@@ -558,61 +468,18 @@ class Simulation:
     def _run_under_mpiexec(self, target_step: int) -> "Simulation":
         if self.rank == 0 and not self.folder.status_file.is_file() and self.folder.newest_checkpoint() is None:
             self.render()
-        self.folder.plan_file.write_bytes(pickle.dumps(self.plan))
         start = self._resume_point() if self.resume else FRESH_START
-        env = dict(os.environ, **{WORKER_ENV: "1", PARENT_ENV: str(os.getpid()), PARENT_HOST_ENV: socket.gethostname()})
-        command = launch_command(self.config.run.launcher, self.config.run.ranks) + [
-            sys.executable, "-m", "ringlmp.lifecycle.mpi_worker", str(self.out_dir), str(self.folder.plan_file),
-            str(target_step), *start.worker_arguments()]
-        if not self.show_progress:
-            command.append("--quiet")
-        started = time.time()
+        self._ranks = RankLauncher(self.folder, self.plan, quiet=not self.show_progress)
         try:
-            # the launcher inherits the folder lock's descriptor: a flock lasts while any holder keeps it open, so the
-            # folder stays locked until the workers are gone, even if this process is SIGKILLed
-            self._mpiexec = subprocess.Popen(command, env=env, pass_fds=(self.folder.lock.fileno(),))
-            returncode = self._mpiexec.wait()
+            failure = self._ranks.run(target_step, start)
             if self._stop_reason is not None:
                 raise Stopped(self._stop_reason)
         except BaseException as err:
-            if self._mpiexec is not None and self._mpiexec.poll() is None:
-                self._mpiexec.kill()
-                self._mpiexec.wait()
             self._record_failure(err)
             raise
         finally:
-            self._mpiexec = None
-        if returncode != 0:
-            try:
-                status = self.folder.read_status()
-            except RunFolderError:
-                status = {}
-            fresh = status.get("updated", 0) >= started  # a worker's own reason, not an earlier run's
-            raise SimulationError(status["error"] if fresh and status.get("error") else
-                                  f"MPI run in {self.out_dir} failed: run.launcher = {self.config.run.launcher!r} "
-                                  f"exited with code {returncode}; see its output and {self.folder.log_file}")
+            self._ranks = None
+        if failure is not None:
+            raise SimulationError(failure)
         self.resume = True
         return self
-
-    def write_snapshot(self) -> Path:
-        """snapshot.png of the last frame, titled with the run's time and physics (written to a temporary name and
-        renamed: never a half-written file)."""
-        from ringlmp.analysis.figures import plot_trajectory_frame
-        trajectory = h5md.Trajectory(self.trajectory_path)
-        last = trajectory[trajectory.n_frames - 1]
-        path = self.folder.snapshot_file
-        tmp = path.with_name(f".{path.stem}.{os.getpid()}.png")
-        plot_trajectory_frame(trajectory, last, tmp)  # title from the trajectory's config_toml
-        os.replace(tmp, path)
-        return path
-
-
-def render_folder(plan: RunPlan, folder: RunFolder | Path) -> Path:
-    """config.toml, initial.data and the standalone deck in.lmp of `plan` in the run folder; the deck's path."""
-    folder = folder if isinstance(folder, RunFolder) else RunFolder(folder)
-    folder.path.mkdir(parents=True, exist_ok=True)
-    particles = initial_particles(plan.config)
-    folder.config_file.write_text(plan.config.to_toml())
-    deck.write_data_file(folder.data_file, plan, particles)
-    folder.deck_file.write_text(deck.render_deck(plan, standalone=True))
-    return folder.deck_file

@@ -11,12 +11,16 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
+import numpy as np
+
 from ringlmp.model import contacts
 from ringlmp.model import gravity
 from ringlmp.config import Config, ConfigError, run_end_step
 from ringlmp.model.contacts.granular import ContactParameters
 from ringlmp.model.contacts.pkdgrav import PkdgravParameters
 from ringlmp.model.gravity import PPPMSettings
+from ringlmp.physics.constants import G
+from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
 
 
 GRAVITY_VIRIAL_SAMPLES_PER_ORBIT = 500  # samples of the gravitational virial per orbit (viscosity measurement)
@@ -53,6 +57,15 @@ class StepSchedule:
     def orbits(self, lammps_step: int) -> float:
         """Orbits done at a LAMMPS step."""
         return lammps_step / self.lammps_steps_per_orbit
+
+    def target_step(self, done: int, run, to_orbits: float | None = None, more_orbits: float | None = None) -> int:
+        """The LAMMPS step a run at step `done` is advanced to: by `more_orbits`, to `to_orbits` in all (the
+        run-end rule of run_end_step with run.output_interval), else to the whole run."""
+        if more_orbits is not None:
+            return done + self.steps_for(more_orbits)
+        if to_orbits is not None:
+            return run_end_step(to_orbits, run.output_interval, self.lammps_steps_per_orbit)
+        return self.n_lammps_steps
 
     def steps_for(self, orbits: float) -> int:
         """LAMMPS steps of `orbits` orbits (at least 1)."""
@@ -111,6 +124,17 @@ class RunPlan:
     def respa_inner(self) -> int:
         """Contact steps per LAMMPS step M (1 = Verlet)."""
         return self.schedule.respa_inner
+
+    def trajectory_parameters(self, masses) -> dict:
+        """The trajectory's /parameters; N, Sigma and lambda_c from the particles' masses [kg] (a start read from a
+        file need not hold the config's N)."""
+        physics, steps = self.config.physics, self.schedule
+        sigma = particles_surface_density(masses, physics.patch_size[0] * physics.patch_size[1])
+        return {"omega_orbit": physics.omega_orbit, "surface_density": sigma,
+                "toomre_wavelength": toomre_wavelength(sigma, physics.omega_orbit, G),
+                "patch_size": np.array([*physics.patch_size, self.box_height]), "n_particles": len(masses),
+                "timestep": steps.lammps_dt, "contact_timestep": steps.contact_dt, "G": G, "k_n": physics.k_n,
+                "respa_inner": self.respa_inner, **physics.size_parameters()}  # size fields only if polydisperse
 
     @property
     def box_lammps(self) -> tuple[float, float, float]:

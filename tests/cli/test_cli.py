@@ -63,7 +63,7 @@ def test_render_writes_a_deck_and_data_file(tmp_path):
     deck = (tmp_path / "deck" / "in.lmp").read_text()
     assert "fix             hill all hill" in deck and "read_data       initial.data" in deck
     data = (tmp_path / "deck" / "initial.data").read_text()
-    assert f"{from_dict({'patch': {'size_m': [30.0, 30.0]}}).n_particles} atoms" in data
+    assert f"{from_dict({'patch': {'size_m': [30.0, 30.0]}}).physics.n_particles} atoms" in data
 
 
 def test_every_cli_command_has_help():

@@ -155,4 +155,4 @@ def test_a_spring_too_soft_for_shear_driven_impacts_is_refused_even_in_a_cold_la
     with pytest.raises(ConfigError, match="contact.k_n"):
         from_dict(cold)
     stiff_enough = {**cold, "contact": {"k_n": 1e3, "v_max": 1e-7}}  # overlap 0.6 mm/s * sqrt(2094 kg / 1e3) = 0.9 mm
-    assert from_dict(stiff_enough).k_n == 1e3
+    assert from_dict(stiff_enough).physics.k_n == 1e3

@@ -22,7 +22,7 @@ def config_for(path):
 
 def grid_start(state_file, **changes):
     """16 spheres of 1 m on a 5 m grid at rest in the shear flow, Hill frame."""
-    omega = from_dict({"patch": {"size_m": [SIZE, SIZE]}}).omega_orbit
+    omega = from_dict({"patch": {"size_m": [SIZE, SIZE]}}).physics.omega_orbit
     grid = np.arange(-SIZE / 2 + 2.5, SIZE / 2, 5.0)
     x, y = np.meshgrid(grid, grid, indexing="ij")
     positions = changes.get("positions", np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)]))

@@ -41,7 +41,7 @@ def test_initial_state_beside_the_config_is_found_from_any_working_directory(tmp
             assert parameters["n_particles"] == 3 and parameters["surface_density"] == pytest.approx(sigma)
             assert parameters["toomre_wavelength"] == pytest.approx(
                 4 * np.pi**2 * 6.674e-11 * sigma / parameters["omega_orbit"]**2, rel=1e-3)
-        recorded = ringlmp.load(out / "config.toml").patch.initial_state
+        recorded = ringlmp.load(out / "config.toml").physics.patch.initial_state
         assert recorded == str(start.resolve())
     rendered = cli("render", str(config_dir / "cfg.toml"), "-o", str(tmp_path / "deck"), cwd=elsewhere)
     assert rendered.returncode == 0, rendered.stderr
@@ -108,7 +108,7 @@ def test_with_gravity_a_start_file_of_another_surface_density_is_refused_naming_
         ringlmp.load(tmp_path / "wrong.toml")
     assert "surface density" in str(err.value)
     (tmp_path / "right.toml").write_text(body.format(tau=round(tau_file, 4), g="true"))
-    assert ringlmp.load(tmp_path / "right.toml").surface_density == pytest.approx(100 * 4188.79 / 900, rel=1e-3)
+    assert ringlmp.load(tmp_path / "right.toml").physics.surface_density == pytest.approx(100 * 4188.79 / 900, rel=1e-3)
     (tmp_path / "free.toml").write_text(body.format(tau=0.5, g="false"))
     ringlmp.load(tmp_path / "free.toml")
 

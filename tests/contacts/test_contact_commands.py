@@ -22,11 +22,11 @@ def test_granular_line_for_defaults():
     (line,) = commands.pair_coeffs
     words = line.split()
     assert words[:4] == ["*", "*", "granular", "hooke"]
-    assert float(words[4]) == pytest.approx(granular_config({}).k_n)
+    assert float(words[4]) == pytest.approx(granular_config({}).physics.k_n)
     assert float(words[5]) == 0.8 and words[6:8] == ["damping", "coeff_restitution"]
     tangential = words[words.index("tangential") + 1:]
     assert tangential[0] == "linear_history"
-    assert float(tangential[1]) == pytest.approx(2.0 / 7.0 * granular_config({}).k_n)
+    assert float(tangential[1]) == pytest.approx(2.0 / 7.0 * granular_config({}).physics.k_n)
     assert float(tangential[2]) == pytest.approx(2.0 / 7.0)  # eta_t / eta_n for e_t = e_n
     assert float(tangential[3]) == 1.0
     assert "rolling sds" in line and "twisting sds" in line

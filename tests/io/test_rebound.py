@@ -77,7 +77,7 @@ def test_rebounds_shear_flow_and_radial_images_are_ringlmps(tmp_path):
 
 
 def test_a_rebound_file_starts_a_run_and_a_wrong_omega_is_refused(tmp_path):
-    omega = from_dict({"patch": {"size_m": [LX, LY], "tau_dyn": 0.2}, "gravity": {"enabled": False}}).omega_orbit
+    omega = from_dict({"patch": {"size_m": [LX, LY], "tau_dyn": 0.2}, "gravity": {"enabled": False}}).physics.omega_orbit
     positions, velocities, radii, masses, edges, time = random_frame(n=10)
     rb.write(tmp_path / "s.bin", positions, velocities, radii, masses, edges, time, omega)
     # the file must exist before the config is read: a config's initial_state is checked when it is loaded

@@ -45,7 +45,7 @@ def jacobi(position, velocity, omega):
 
 
 def test_epicycle_ten_orbits_at_paper_timestep(tmp_path, state_file):
-    omega = from_dict({}).omega_orbit
+    omega = from_dict({}).physics.omega_orbit
     amplitude = 5.0  # m, radial epicycle amplitude
     position = np.array([10.0, 0.0, 0.5])
     # guiding centre at x = 10 m minus the amplitude: v_y = -1.5 W x_c - ..., built from epicycle elements
@@ -66,7 +66,7 @@ def test_epicycle_ten_orbits_at_paper_timestep(tmp_path, state_file):
 
 
 def test_circular_orbit_stays_put(tmp_path, state_file):
-    omega = from_dict({}).omega_orbit
+    omega = from_dict({}).physics.omega_orbit
     position = np.array([17.0, -12.0, 0.0])
     velocity = np.array([0.0, -1.5 * omega * position[0], 0.0])
     _, times, pos, vel, _ = single_particle_run(tmp_path, state_file, position, velocity, orbits=2.0,
@@ -79,7 +79,7 @@ def test_circular_orbit_stays_put(tmp_path, state_file):
 
 
 def test_radial_boundary_crossings_follow_unwrapped_solution(tmp_path, state_file):
-    omega = from_dict({}).omega_orbit
+    omega = from_dict({}).physics.omega_orbit
     amplitude = 30.0  # m: the epicycle spans more than the 40 m patch, so it crosses both radial edges
     position = np.array([0.0, 10.0, 0.0])
     velocity = np.array([omega * amplitude, 0.0, 0.0])  # guiding centre at x = 0: v_y = 0 at x = 0

@@ -36,7 +36,7 @@ def epicycle_unbounded(positions0, times, omega):
 
 def test_unwrapped_positions_follow_the_unbounded_epicycles_through_crossings_flips_and_a_resume(tmp_path,
                                                                                                   state_file):
-    omega = from_dict({}).omega_orbit
+    omega = from_dict({}).physics.omega_orbit
     positions0, start = lattice_start(state_file, omega)
     config = from_dict({"patch": {"size_m": [LENGTH_X, LENGTH_Y], "initial_state": str(start), "tau_dyn": 0.4},
                         "gravity": {"enabled": False}, "contact": {"softening": 10.0},
