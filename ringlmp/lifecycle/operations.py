@@ -35,7 +35,7 @@ from ringlmp.lifecycle.equilibrium_stop import EquilibriumStop
 from ringlmp.lifecycle.guards import check_frame
 from ringlmp.lifecycle.progress import Progress
 from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError, write_json_atomic
-from ringlmp.io.h5md import append_frame, frame_observables, interval_observables
+from ringlmp.io import h5md
 from ringlmp.physics.ring import particles_surface_density
 
 FRAME_BYTES_PER_PARTICLE = 92  # a frame's position, velocity, angular velocity, id (float64/int64), image (int32)
@@ -164,14 +164,14 @@ class FrameWriter(Operation):
 
     def act(self, sim, moment: Moment) -> None:
         state = moment.state
-        moment.observables = frame_observables(state.positions, state.velocities, state.spins, state.masses,
+        moment.observables = h5md.frame_observables(state.positions, state.velocities, state.spins, state.masses,
                                                state.radii, sim.config.physics.omega_orbit)
         if sim.rank != 0 or (self.intact_through is not None and state.step <= self.intact_through):
             return
         observables = {**moment.observables, **self._interval_observables(sim, state)}
         fields = {"position": state.positions, "velocity": state.velocities, "angular_velocity": state.spins,
                   "id": state.ids, "image": state.images, "box/edges": state.box_edges}
-        append_frame(sim.folder.trajectory, state.step, state.time, fields, observables)
+        h5md.append_frame(sim.folder.trajectory, state.step, state.time, fields, observables)
 
     @staticmethod
     def _interval_observables(sim, state) -> dict[str, np.ndarray]:
@@ -181,7 +181,7 @@ class FrameWriter(Operation):
             return {}
         vector = [sim.lmp.extract_fix(deck.STRESS_FIX_ID, 0, 1, index) for index in range(deck.STRESS_VECTOR_LENGTH)]
         area = float(np.prod(sim.config.physics.patch_size))
-        return interval_observables(deck.stress_means(vector), area, sim.config.physics.omega_orbit,
+        return h5md.interval_observables(deck.stress_means(vector), area, sim.config.physics.omega_orbit,
                                     particles_surface_density(state.masses, area))
 
 
@@ -245,8 +245,7 @@ class SnapshotWriter(Operation):
         if sim.rank != 0:
             return
         from ringlmp.analysis.figures import plot_trajectory_frame
-        from ringlmp.io.h5md import Trajectory
-        trajectory = Trajectory(sim.folder.trajectory)
+        trajectory = h5md.Trajectory(sim.folder.trajectory)
         path = sim.folder.snapshot_file
         tmp = path.with_name(f".{path.stem}.{os.getpid()}.png")
         plot_trajectory_frame(trajectory, trajectory[trajectory.n_frames - 1], tmp)  # title from its config_toml

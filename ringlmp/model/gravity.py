@@ -44,11 +44,10 @@ go into one coefficient: G_eff = G (1 + L_z erfc(g rc) / (2 rc)), see PPPMSettin
 
 from __future__ import annotations
 
-import math
+import collections
 import dataclasses
+import math
 from dataclasses import dataclass
-
-import functools
 
 from ringlmp.config import Config, ConfigError
 from ringlmp.physics.constants import COULOMB_QQR2E_SI, G
@@ -411,17 +410,22 @@ def charge_per_mass() -> float:
     return math.sqrt(G / COULOMB_QQR2E_SI)
 
 
-@functools.lru_cache(maxsize=256)
-def _cached_choice(physics, contact_timestep: float, height: float) -> PPPMSettings:
-    return choose_pppm(Config(physics=physics, run=dataclasses.replace(Config().run, timestep=contact_timestep)),
-                       height)
+PLAN_CACHE_SIZE = 256  # PPPM choices kept (a sweep's statepoints without cohesion)
+_plans: collections.OrderedDict = collections.OrderedDict()
 
 
 def plan_pppm(config: Config, height: float) -> PPPMSettings:
-    """choose_pppm for a config with gravity, cached on its physics and contact timestep (the run control does not
-    change it), for a box of height `height` m."""
+    """choose_pppm for a config with gravity, for a box of height `height` m; remembered per physics without its
+    cohesion and per contact timestep, on which alone the choice depends (a cohesion sweep, the paper's 9 values,
+    costs one choice; the run control changes nothing)."""
     if not config.physics.gravity.enabled:
         raise ConfigError("gravity.enabled = false: no gravity plan to make")
-    # keyed without cohesion, which PPPM does not depend on: a cohesion sweep (the paper's 9 values) costs one choice
-    physics = dataclasses.replace(config.physics, cohesion=type(config.physics.cohesion)())
-    return _cached_choice(physics, config.contact_timestep, height)
+    key = (dataclasses.replace(config.physics, cohesion=type(config.physics.cohesion)()), config.contact_timestep,
+           height)
+    if key in _plans:
+        _plans.move_to_end(key)
+        return _plans[key]
+    _plans[key] = choice = choose_pppm(config, height)
+    if len(_plans) > PLAN_CACHE_SIZE:
+        _plans.popitem(last=False)
+    return choice

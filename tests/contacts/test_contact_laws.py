@@ -56,7 +56,7 @@ def test_jkr_needs_the_granular_law():
 def test_parts_are_canonical_and_hash_only_when_given():
     """Parts in any order and repeated are the same physics; the granular law without parts keeps the id it had
     before the fields existed (RECORD_DEFAULTS), the pkdgrav law and each part give new ones."""
-    assert config_with("granular", ["sliding", "rolling_limit", "sliding"]).contact.pkdgrav_parts == \
+    assert config_with("granular", ["sliding", "rolling_limit", "sliding"]).physics.contact.pkdgrav_parts == \
         ("sliding", "rolling_limit")
     ids = {statepoint_id(config_with("granular", [part])) for part in PKDGRAV_PARTS}
     ids |= {statepoint_id(config_with("granular")), statepoint_id(config_with("pkdgrav"))}
