@@ -1,5 +1,5 @@
-"""Cost of the contact kernel: today's `hybrid/overlay granular cohesion/bridge` vs the fused plugin style
-`ring/contact` (same ContactParameters), side by side in one process on one rank, on
+"""Cost of the contact kernel: `hybrid/overlay granular cohesion/bridge` (run.contact_kernel "granular") vs the
+fused plugin style `ring/contact` (same ContactParameters), side by side in one process on one rank, on
 
   dilute  -- a hot gas of unit spheres on a loose simple-cubic lattice (spacing 2.2 m, v ~ v_max), few contacts;
   clumpy  -- the compressed, sheared, cohesive (c = 7 Pa) fcc packing of tests/contacts/test_fused_contact.py

@@ -1,6 +1,7 @@
-"""Cost of the run folder's safety work on the driver's path (issue 12): the disk-space and orphan checks run
-before every output chunk, the fsync + rename once per checkpoint. Prints microseconds per call and their share
-of a chunk of the given wall time (default: 110 s, a 0.05-orbit chunk of the 30k-particle 7 Pa run on 2 ranks).
+"""Cost of the run folder's safety work on the driver's path: the disk-space and orphan checks run before every
+output chunk, the fsync + rename once per checkpoint (benchmarks/RESULTS.md, "Run-folder safety work on the driver's
+path"). Prints microseconds per call and their share of a chunk of the given wall time (default: 110 s, a
+0.05-orbit chunk of the 30k-particle 7 Pa run on 2 ranks).
 
     python benchmarks/bench_folder_checks.py [--chunk-seconds S] [--checkpoint-mb MB]
 """

@@ -40,7 +40,7 @@ from ringlmp.model.plan import make_plan  # noqa: E402
 DEFAULT_PRESET = Path(__file__).resolve().parent.parent / "ringlmp" / "presets" / "default.toml"
 SECTIONS = ("Pair", "Neigh", "Comm")
 GRAVITY_CASES = ("verlet", "respa", "respa_2M")
-# the physics docs/gravity.md's tables were measured with (the default patch until it became rho = 700, softening 4)
+# the physics docs/gravity.md's tables are measured with, fixed apart from the default patch (rho = 700, softening 4)
 MEASURED_PHYSICS = {"particles": {"density": 1000.0}, "contact": {"softening": 1.0}}
 
 

@@ -1,7 +1,8 @@
 """CPU seconds per orbit, ringlmp against REBOUND, side by side in one process from the same settled wake state.
 
-The patch of issue 18: tau_dyn 1.4, rho 500 kg m^-3, 2 x 2 Toomre wavelengths (7,493 particles of R = 1 m), no
-cohesion, constant normal restitution 0.5, no friction, self-gravity on. The state is settled once with ringlmp
+The patch of the performance target (benchmarks/RESULTS.md, "CPU seconds per orbit against REBOUND"): tau_dyn 1.4,
+rho 500 kg m^-3, 2 x 2 Toomre wavelengths (7,493 particles of R = 1 m), no cohesion, constant normal restitution
+0.5, no friction, self-gravity on. The state is settled once with ringlmp
 (softening 4, `--settle-orbits`, kept in `--state-dir` and reused) and handed to REBOUND through ringlmp.io.rebound.
 
 ringlmp: its defaults for that physics (fused contact kernel, PPPM gravity at 1e-3 under rRESPA with gravity.py's

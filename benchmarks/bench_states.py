@@ -10,9 +10,9 @@ Cases (--cases, comma-separated):
   granular        the same with `granular + cohesion/bridge` (run.contact_kernel = "granular")
   granular_nocoh  `granular` without cohesion/bridge: its Pair time minus granular's is the cost of cohesion/bridge
   novisc          fused without fix ring/stress (run.viscosity = false): the cost of the viscosity measurement
-  unbalanced      fused without fix balance: equal-volume subdomains (the decks before 2026-12-20); with --ranks 2
+  unbalanced      fused without fix balance: equal-volume subdomains (what fix balance gains); with --ranks 2
 With --ranks 1 2 every case also runs on 2 ranks ("<case>_2ranks"). With --old-plugin SO every case also runs with
-that build of ringlmpplugin.so ("<case>_old": the code before a change, side by side with today's).
+that build of ringlmpplugin.so ("<case>_old": the code before a change, side by side with the current build).
 
 Reports µs per particle per contact step (CPU time: wall × LAMMPS's %CPU, so time descheduled by other work is
 removed), LAMMPS's breakdown (Pair, Kspace, Neigh, Comm, Modify), neighbor builds and the contacts per particle of

@@ -1,7 +1,8 @@
-"""Cost of the crash-proof trajectory layout (issue 33): writing and reading frames with the Fletcher32 checksums
-and one chunk per frame (ringlmp's layout) against the same layout without checksums and against the previous
-layout (HDF5's earliest format, 64-frame chunks of step, time and scalar observables, no checksums). Interleaved
-rounds, best of each; CPU seconds (one process). Prints ms per frame and the file sizes.
+"""Cost of the crash-proof trajectory layout (benchmarks/RESULTS.md, "Trajectory checksums and one chunk per
+frame"): writing and reading frames with the Fletcher32 checksums and one chunk per frame (ringlmp's layout) against
+the same layout without checksums and against the layout without either ("before": HDF5's earliest format, 64-frame
+chunks of step, time and scalar observables, no checksums). Interleaved rounds, best of each; CPU seconds (one
+process). Prints ms per frame and the file sizes.
 
     python benchmarks/bench_trajectory_layout.py [--particles N] [--frames F] [--rounds R]
 """

@@ -164,7 +164,7 @@ class Particles:
     """Ring particles: identical spheres of `radius`, or a power-law size distribution dN/dR ~ R^-q between
     `radius_min` and `radius_max` (q = `size_index`, default 3). The two forms exclude each other; the fields of the
     one not used stay None and are left out of to_dict, so an identical-particle statepoint (and its campaign id)
-    is what it was before size distributions existed."""
+    hashes as a record without size fields does."""
 
     radius: float | None = None  # m, identical particles (1.0 if no distribution is given)
     density: float = 1000.0  # kg m^-3
@@ -726,7 +726,7 @@ def from_dict(data: dict[str, Any], base_dir: str | Path | None = None) -> Confi
 
 def from_record(data: dict[str, Any], base_dir: str | Path | None = None) -> Config:
     """`from_dict` for a config a run recorded: a field it lacks because it was written before the field existed
-    gets the value that reproduces its physics (RECORD_DEFAULTS), not today's default."""
+    gets the value that reproduces its physics (RECORD_DEFAULTS), not the field's default."""
     data = {name: dict(values) if isinstance(values, dict) else values for name, values in data.items()}
     for (section, key), value in RECORD_DEFAULTS.items():
         if isinstance(data.get(section, {}), dict):

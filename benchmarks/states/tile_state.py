@@ -1,5 +1,6 @@
 """Tile a saved patch state n_x x n_y times into a larger patch: the benchmark states of a 2 x 2 lambda_c clumped
-layer (issue 31's target run) from the 1 lambda_c frame in the repository.
+layer (the target run of benchmarks/RESULTS.md, "the target run, measured") from the 1 lambda_c frame in the
+repository.
 
 The config's start state (patch.initial_state: the last frame of an H5MD file, Hill frame) is periodic under its
 box's edge vectors e_x = (L_x, tilt, 0) and e_y = (0, L_y, 0); the copies sit at i e_x + j e_y (i, j centred on

@@ -1,4 +1,4 @@
-"""Shear viscosity of the patch, split by the source of the momentum flux (issue #14).
+"""Shear viscosity of the patch, split by the source of the momentum flux (docs/analysis.md, "Viscosity").
 
 Reads the per-frame observables viscosity_<part> (docs/h5md_layout.md): each is nu = P_xy / (1.5 Omega Sigma) of
 the pressure tensor part averaged over the output interval ending at that frame (translational and collisional:

@@ -30,17 +30,17 @@ LOOP_PATTERN = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) 
 RECENT_ORBITS = 0.5  # the recent cost: the chunks of the last half orbit (structure forms over the first orbits)
 
 # Measured structured / dilute cost per particle per contact step, 1 rank, with fix ring/stress, fused contact
-# kernel (benchmarks/RESULTS.md, "Clumpy and dense-wake states from real runs", 2026-12-15): each saved state
+# kernel (benchmarks/RESULTS.md, "Clumpy and dense-wake states from real runs"): each saved state
 # against the dilute measurement patch run side by side, carried to the state's PPPM and M by run_cost_us. Wakes:
 # the transition campaign's c = 0.32 Pa run after 2.6 orbits (29,973 particles, r_h 0.85): 4.0 (the run's own log
 # gives the same, 0.16-0.18 us). Clumps: 7 Pa after 0.22 orbit at softening 1 (7,493 particles) 4.8, after 0.35
-# orbit at softening 4 (16,860) 3.6: 4.2 with the granular law; pkdgrav's law (the default since 2026-12-23) on the
-# 30k clumped state at softening 1 (benchmarks/RESULTS.md, issue 31): 0.276-0.299 us against 0.064 carried from
-# the dilute measurement, 4.3-4.7: 4.5.
+# orbit at softening 4 (16,860) 3.6: 4.2 with the granular law; pkdgrav's law (contact.law's default) on the 30k
+# clumped state at softening 1 (benchmarks/RESULTS.md, "the target run, measured"): 0.276-0.299 us against 0.064
+# carried from the dilute measurement, 4.3-4.7: 4.5.
 STRUCTURE_FACTORS = {"dilute": 1.0, "wakes": 4.0, "clumps": 4.5}
 # Wakes grow with the Hill parameter: none below r_h ~ 0.55, strong at the paper's r_h = 0.85 (rho = 1000 at
 # a = 1e8 m; Salo et al. 2018); the factor is interpolated linearly in between (rho = 500, r_h = 0.67: 2.2;
-# issue 18 quotes ~1.7x the dilute cost for the settled tau 1.4, rho 500 wake state without cohesion).
+# the performance target puts the settled tau 1.4, rho 500 wake state without cohesion at ~1.7x the dilute cost).
 WAKE_HILL_RATIOS = (0.55, 0.85)
 WAKE_TAU_DYN = 0.5  # wakes need a dense layer
 # Cohesion holds clumps above the paper's ~2 Pa transition at k_n = 4.19e3 kg s^-2: v_esc / (Omega R) = 0.89 at

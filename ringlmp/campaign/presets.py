@@ -28,7 +28,7 @@ COST_KEY = "cost_per_particle_step_us"
 CACHE_PATH = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "ringlmp" / "cost_per_particle_step.json"
 MEASURE_ORBITS = 0.002  # ~870 contact steps of the measurement patch (1114 particles) with self-gravity: ~10 s
 # The measurement patch: the default patch's physics at the paper's rho = 1000 and unsoftened springs on 50 m x 50 m
-# (the built-in default patch until it was made to show wakes): the presets' cost per contact step, measured in ~10 s
+# (a dilute patch without wakes, fixed apart from the default): the presets' cost per contact step, measured in ~10 s
 MEASURE_PHYSICS = {"particles": {"density": 1000.0}, "patch": {"size_m": [50.0, 50.0]}, "contact": {"softening": 1.0}}
 
 

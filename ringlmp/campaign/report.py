@@ -104,7 +104,7 @@ def _analysis(run: run_states.RunState, campaign: Campaign, n_rays: int) -> dict
     trajectory = trajectory_in(run.directory)
     from ringlmp.analysis.pipeline import analyze, diagnostic_versions
     analysis = json.loads(path.read_text()) if path.is_file() else {}
-    # stale: older than the trajectory, or made by diagnostics of other versions (or before one existed)
+    # stale: older than the trajectory, or made by diagnostics of other versions (or recording none)
     if not analysis or path.stat().st_mtime < trajectory.stat().st_mtime \
             or analysis.get("diagnostic_versions") != diagnostic_versions():
         analyze(run.directory, out_dir=out_dir, n_rays=n_rays)

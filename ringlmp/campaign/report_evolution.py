@@ -8,8 +8,8 @@ fastest peculiar speed [m s-1], the strongest wave of the surface density (relat
 pitch [deg from +y, positive trailing] and the structure label, ringlmp.analysis.wakes) and the bodies of touching
 particles (ringlmp.analysis.aggregates): the largest's share of the particles, its radial width and azimuthal length
 [m] and the shear across it [Omega], and the count and particle share of the bodies of at least its MIN_MEMBERS
-particles, all of bodies "linked" within 1.02 (R_i + R_j) as every record's; then (BODY_COLUMNS, added later and
-absent from older records) of bodies of overlapping particles ("touching"): the kinetic energy per mass split into
+particles, all of bodies "linked" within 1.02 (R_i + R_j) as every record's; then (BODY_COLUMNS, which a record's
+evolution.csv may lack) of bodies of overlapping particles ("touching"): the kinetic energy per mass split into
 the bodies' translation and rotation, the motion inside them and the particles' spin (ringlmp.analysis.body_energy;
 the four add up to the kinetic energy), the largest body's share of the particles, the bodies of >= MIN_MEMBERS
 particles per lambda_c^2 and the largest body's radial width / L_x (ringlmp.analysis.body_mass). Written as

@@ -2,9 +2,9 @@
 the paper's sampling (three frames, t_end - 2/3, - 1/3 and t_end orbits: ringlmp.analysis.final_orbit) of the
 committed per-frame rows (a report's evolution.csv), with its standard deviation (ddof = 1) in a `_sd` column.
 
-A quantity the rows do not have (runs reported before the column existed: the bodies of touching particles, the
-energy split and tau_phys came with issue 30) is left empty; so is a run shorter than the final-orbit sampling
-needs. Units: energy per mass J/kg, sigma_z in Omega R, bodies per lambda_c^2.
+A quantity the rows do not have (rows of a report written without its column: the bodies of touching particles,
+the energy split, tau_phys) is left empty; so is a run shorter than the final-orbit sampling needs. Units:
+energy per mass J/kg, sigma_z in Omega R, bodies per lambda_c^2.
 """
 
 from __future__ import annotations

@@ -50,8 +50,8 @@ def mpi_finalize() -> None:
     """MPI_Finalize, once, at the end of an MPI worker's successful run (collective).
 
     A rank of mpich's mpiexec (hydra) that exits without it counts as aborted: hydra SIGKILLs the ranks still
-    running and may still exit 0. lmp.close() does not finalize. This killed rank 0 while it drew snapshot.png
-    (rank 1 exits first): the "empty snapshot" of earlier versions (docs/design.md, "MPI")."""
+    running and may still exit 0. lmp.close() does not finalize. Without it rank 1 exits first and hydra kills
+    rank 0 while it draws snapshot.png, which is left empty (docs/design.md, "MPI")."""
     library = ctypes.CDLL(str(mpi_library()), mode=ctypes.RTLD_GLOBAL)
     initialized, finalized = ctypes.c_int(0), ctypes.c_int(0)
     library.MPI_Initialized(ctypes.byref(initialized))

@@ -37,9 +37,10 @@ Error budget (all relative to F_ref, added in quadrature):
 The uniform part of the sheet is exact in every L_z once fix hill's ``background G_eff`` keyword removes the
 neutralising background's vertical field, f_z,i += -(4 pi G m_i M / V)(z_i - z_cm). The same linear term also
 restores the coherent vertical part of the real-space cut: the erfc pair forces a thin layer loses beyond rc pull
-every particle toward the layer's centre with 2 pi G m_i (M / A)(z_i - z_cm) erfc(g rc) / rc (for |dz| << rc), which
-measured against direct summation was the largest error of all (8e-4 of F_ref for a 6 R layer at g rc = 2). Both
-go into one coefficient: G_eff = G (1 + L_z erfc(g rc) / (2 rc)), see PPPMSettings.background_gravity.
+every particle toward the layer's centre with 2 pi G m_i (M / A)(z_i - z_cm) erfc(g rc) / rc (for |dz| << rc), the
+largest error of all against direct summation when left in (8e-4 of F_ref for a 6 R layer at g rc = 2;
+docs/gravity.md, "Error model"). Both go into one coefficient: G_eff = G (1 + L_z erfc(g rc) / (2 rc)), see
+PPPMSettings.background_gravity.
 """
 
 from __future__ import annotations

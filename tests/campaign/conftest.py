@@ -1,4 +1,5 @@
-"""Campaign test helpers: tiny campaign files, and a real single-node Slurm (DESIGN.md §7) for the session."""
+"""Campaign test helpers: tiny campaign files, and a real single-node Slurm (docs/campaign.md, "Executors") for the
+session."""
 
 from __future__ import annotations
 

@@ -19,7 +19,7 @@ def test_measured_cost_is_per_contact_step_and_independent_of_the_working_direct
     value, source = cost_per_particle_step()
     assert "RESULTS" not in source
     # full physics costs 0.05-0.5 core-us per particle per contact step on any recent core (benchmarks/RESULTS.md);
-    # the old estimate divided by LAMMPS steps (167 contact steps each) and gave ~10-15 us
+    # dividing by LAMMPS steps (167 contact steps each) instead would give ~10-15 us
     assert 0.01 < value < 1.0
     cached, cached_source = cost_per_particle_step()
     assert cached == value and "cached" in cached_source

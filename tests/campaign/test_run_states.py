@@ -134,7 +134,7 @@ def test_an_exited_unreaped_ringlmp_process_is_not_alive():
 
 def test_a_campaign_edited_between_its_runs_keeps_each_runs_physics(tmp_path):
     """Physics edited in the campaign file makes new statepoints (new run folders), the old runs stay as they were;
-    a run's config.toml edited by hand is put back to its statepoint's at the next sweep (issue 33)."""
+    a run's config.toml edited by hand is put back to its statepoint's at the next sweep."""
     from ringlmp.campaign import run_states
     data = {"campaign": {"name": "t"}, "base": {"patch": {"size_m": [30.0, 30.0]}, "gravity": {"enabled": False}},
             "sweep": {"particles.density": [900.0, 1000.0]}}

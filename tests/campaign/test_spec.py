@@ -49,12 +49,12 @@ def test_hash_is_stable_and_ignores_run_control_and_spelling():
     assert statepoint_id(config.replace(cohesion={"strength": 0.5})) != statepoint_id(config)
     assert len(statepoint_id(config)) == 12
     assert statepoint_id(config) == campaign({}).statepoints[0].id
-    # Pinned: the id hashes the whole statepoint since 0.1 (docs/campaign.md); a change of it (a new physics field
-    # or a changed default) gives new run directories, which is intended for changed physics.
+    # Pinned: the id hashes the whole statepoint (docs/campaign.md); a change of it (a new physics field or a
+    # changed default) gives new run directories, which is intended for changed physics.
     assert statepoint_id(config) == "9b2c6b541cfa"
-    # the granular contact law's statepoints keep the ids they had before contact.law existed
+    # the granular contact law's statepoints keep the ids of records without contact.law (config.RECORD_DEFAULTS)
     assert statepoint_id(from_dict({**BASE, "contact": {"law": "granular"}})) == "1071cea2e306"
-    # the id folders had before (non-default fields only) stays computable, for migrating those folders
+    # the legacy id (non-default fields only) stays computable, for migrating folders named by it
     assert legacy_statepoint_id(config) == "df89b7a42dc1"
 
 
@@ -62,9 +62,9 @@ def test_changing_a_default_changes_the_id():
     config = from_dict(BASE)
     changed_default = config.replace(contact={"mu_s": 0.9})
     assert statepoint_id(changed_default) != statepoint_id(config)
-    # the legacy id could not see a default's value: the same physics spelled with a default it lacked collides
-    old_default = config.replace(planet={"gm": 3.7931187e16})
-    assert statepoint_id(old_default) != statepoint_id(config)
+    # the legacy id cannot see a default's value: the same physics spelled with a default it lacked collides
+    other_default = config.replace(planet={"gm": 3.7931187e16})
+    assert statepoint_id(other_default) != statepoint_id(config)
 
 
 def test_legacy_run_directory_is_migrated_to_the_new_id(tmp_path):

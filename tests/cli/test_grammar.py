@@ -1,6 +1,6 @@
-"""One grammar (issue 34 item 5): "orbits" is a run's total length everywhere and `more_orbits` the one increment;
-one output option, -o/--out; --set SECTION.FIELD=VALUE and --ranks on every command that reads a config; old
-spellings refused naming the new one."""
+"""One grammar: "orbits" is a run's total length everywhere and `more_orbits` the one increment;
+one output option, -o/--out; --set SECTION.FIELD=VALUE and --ranks on every command that reads a config; a
+retired spelling refused naming the one in use."""
 
 from __future__ import annotations
 

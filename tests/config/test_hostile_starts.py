@@ -1,5 +1,5 @@
 """Hostile start files (patch.initial_state) get a one-line ConfigError naming the file and the problem before
-LAMMPS starts, or a documented recovery (issue 33): NaN and infinite values, wrong shapes and dtypes, overlapping
+LAMMPS starts, or a documented recovery: NaN and infinite values, wrong shapes and dtypes, overlapping
 particles, particles outside the patch."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """A fresh start's velocities and spins (patch.velocity_distribution, velocity_half_width, initial_spin): the uniform
-draw against the uniform law (bounds, rms, KS), the default Gaussian start pinned bit for bit to its output before
-these fields existed, spins in either frame, bad values named, and statepoint ids of older records unchanged."""
+draw against the uniform law (bounds, rms, KS), the default Gaussian start pinned bit for bit to the start of a
+record without these fields, spins in either frame, bad values named, and such records keeping their statepoint ids."""
 
 from __future__ import annotations
 
@@ -22,8 +22,8 @@ NEW_FIELDS = ("velocity_distribution", "velocity_half_width", "initial_spin")
 UNIFORM_PATCH = {"size_m": [224.0, 224.0], "tau_dyn": 0.5, "velocity_distribution": "uniform"}
 POLYDISPERSE = {"particles": {"radius_min": 0.5, "radius_max": 1.5, "size_index": 3.0},
                 "patch": {"size_m": [40.0, 40.0], "tau_dyn": 0.5}, "gravity": {"enabled": False}}
-# sha256 of positions, velocities, spins, radii, masses (little-endian float64), recorded from the code before the
-# three fields existed: the default start must not change
+# sha256 of positions, velocities, spins, radii, masses (little-endian float64) of a start made without the three
+# fields: the default start is that one, so a record without them (config.RECORD_DEFAULTS) starts the same
 DEFAULT_LATTICE_DIGEST = "7b7a57f0750b4dbe0b96bfaf2c2631a1d7a9fd8d7ea679fffcc95a897286f33c"
 POLYDISPERSE_DIGEST = "1d7ce6bf53009d1811b7f2ef54fdfc1f6e5951e8eb05fe18648eaf8e96b8ebc6"
 

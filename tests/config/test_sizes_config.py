@@ -41,19 +41,19 @@ def test_a_distribution_refuses_the_granular_kernel_and_jkr():
 
 
 def test_identical_particle_statepoints_are_unchanged():
-    """The ids of main (33ff522) before size distributions existed, and no size field in their TOML. Their contact
-    law was the granular one (contact.law, added later, keeps those ids at 'granular'; the pkdgrav law is new
-    physics with new ids)."""
+    """Identical-particle statepoints keep the ids pinned at commit 33ff522, whose records have no size field in
+    their TOML. Those records' contact law is the granular one (a record without contact.law reads as 'granular':
+    config.RECORD_DEFAULTS; the pkdgrav law is other physics, with other ids)."""
     granular = {"contact": {"law": "granular"}}
     assert statepoint_id(from_dict(granular)) == "857f4dec75e2"
     assert statepoint_id(Config()) != "857f4dec75e2"
-    # the built-in default patch of 33ff522 (50 m x 50 m, rho 1000; the default has changed since)
-    old_default = from_dict({**granular,
+    # the built-in default patch at 33ff522 (50 m x 50 m, rho 1000), not today's default
+    default_at_33ff522 = from_dict({**granular,
                              "patch": {"tau_dyn": 1.4, "size_m": [50.0, 50.0], "velocity_dispersion": 2.0, "seed": 1},
                              "gravity": {"enabled": True, "accuracy": 1e-3},
                              "run": {"orbits": 0.5, "output_interval": "0.01 orbits",
                                      "checkpoint_interval": "0.1 orbits"}})
-    assert statepoint_id(old_default) == "ace4a8d629ed"
+    assert statepoint_id(default_at_33ff522) == "ace4a8d629ed"
     bridge = from_dict({**granular, "particles": {"radius": 2.5}, "gravity": {"enabled": False},
                         "patch": {"size_m": [60.0, 60.0]}, "cohesion": {"model": "bridge", "strength": 0.5}})
     assert statepoint_id(bridge) == "c2ce00f5b09b"

@@ -1,5 +1,5 @@
-"""pair ring/contact (plugins/pair_ring_contact.cpp) against today's `granular + cohesion/bridge` and the independent
-two-body reference integrator.
+"""pair ring/contact (plugins/pair_ring_contact.cpp) against `granular + cohesion/bridge` (run.contact_kernel
+"granular") and the independent two-body reference integrator.
 
 The fused style follows pair granular's arithmetic operation by operation, so without cohesion its forces are the
 same to the last bit and trajectories agree to round-off; with cohesion only the order of the force sums differs

@@ -5,8 +5,8 @@ Lifted-cylinder test: ~1370 spheres (R = 1 m) settle inside a frictionless tube 
 aspect ratio ~1.3) standing on a rough floor of frozen, jittered spheres; the tube is lifted slowly (~0.01 m/s, a third
 of the grains' flow speed sqrt(g d)), the heap settles, and the flank slope is fitted. g = 5e-4 m s^-2 keeps flow
 speeds near 3 v_max and the static overlap at the bottom below 1% of R with k_n = "auto". docs/contact_model.md
-("Angle of repose") says what this one measures; docs/records/2026-12-14_angle_of_repose.md records why the earlier
-column-collapse version measured 9 degrees (a test artefact).
+("Angle of repose") says what this one measures; docs/records/2026-12-14_angle_of_repose.md records why a
+column-collapse version of the test measures 9 degrees (a test artefact).
 
 Both contact laws build the heap (contact.law "granular" and "pkdgrav"); without rotational resistance the granular
 law's rolling and twisting sub-models are dropped, the pkdgrav law gets mu_r = mu_t = 0 (no rolling or twisting torque).
@@ -88,7 +88,7 @@ def heap(law: str, rotational: bool = True, seed: int = 3) -> Heap:
     tube_top = fill_top + 8.0  # m
     lift_speed = (tube_top + 2.0) / (LIFT_STEPS * config.contact_timestep)  # m s^-1, tube clears the floor by the end
     lmp = new_lammps()
-    # every region in box units: LAMMPS's default is lattice units, which scaled the earlier column by 2 (see doc)
+    # every region in box units: LAMMPS's default, lattice units, would scale them by the lattice spacing (the record)
     lmp.commands_string(f"""
 units si
 atom_style sphere

@@ -1,4 +1,4 @@
-"""docs/records/science/runs_of_record/make_figures.py (issue 13's runs of record) reads the rows it says it reads: each
+"""docs/records/science/runs_of_record/make_figures.py (the runs of record) reads the rows it says it reads: each
 record's committed summary row is there, and its cohesion, softening and run id are those its label names; the
 figures and tables redraw from them, and docs/results.md holds the table they give."""
 

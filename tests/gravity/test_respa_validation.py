@@ -5,8 +5,8 @@ orbit through ringlmp's own driver with `[gravity] respa_inner = 1` (run_style v
 step) and with the automatic M, from SEEDS initial states each. Kinetic energy per unit mass (peculiar + spin) and
 the three velocity dispersions, averaged over the second half of each run, must agree between the two ensembles
 within their seed-to-seed scatter. One pair of runs is not enough: the two integrators give chaotic copies, and a
-half-orbit mean of one copy scatters by ~4 % (seed 1 alone once differed by 12 %, while copies of the same rRESPA
-run that differ only in round-off, newton on or a 1 R skin, came within 3 % of Verlet; docs/gravity.md).
+half-orbit mean of one copy scatters by ~4 % (seed 1 alone differs by 12 %, while copies of the same rRESPA run
+that differ only in round-off, newton on or a 1 R skin, come within 3 % of Verlet; docs/gravity.md).
 Run: python -m pytest -m slow tests/gravity/test_respa_validation.py (about 45 minutes on one core), or one
 integrator by hand: python tests/gravity/test_respa_validation.py verlet|respa [orbits] [out_dir] [seed]
 """

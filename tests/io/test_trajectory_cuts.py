@@ -1,5 +1,5 @@
 """A trajectory cut anywhere keeps every frame stored before the cut, bit for bit, readable through ringlmp's
-reader and plain h5py (on the salvaging view); damage inside the file is detected and named (issue 33)."""
+reader and plain h5py (on the salvaging view); damage inside the file is detected and named."""
 
 from __future__ import annotations
 

@@ -125,7 +125,7 @@ def test_two_ranks_give_the_same_physics_as_one(tmp_path, assert_same_run_on_two
     a, b = frames(one.trajectory_path), frames(two.trajectory_path)
     np.testing.assert_array_equal(a["edges"], b["edges"])
     assert (tmp_path / "two" / "snapshot.png").stat().st_size > 1000
-    # written by rank 0 of the workers (the parent no longer redraws it): a real picture, not a blank or cut file
+    # written by rank 0 of the workers (the parent does not redraw it): a real picture, not a blank or cut file
     pixels = plt_image.imread(tmp_path / "two" / "snapshot.png")[..., :3]
     assert pixels.std() > 0.05 and (pixels.mean(axis=-1) < 0.5).mean() > 0.01
 

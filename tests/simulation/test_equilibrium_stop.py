@@ -60,7 +60,7 @@ def test_a_heating_patch_never_stops():
 
 def test_a_start_that_cools_and_then_heats_never_stops():
     """The 0.32 Pa layer's first orbit: the settling bump decays by 0.4 orbit, then the wakes heat the layer. The
-    detector of version 1 called it equilibrated at 0 orbits and stopped the run at 1.1."""
+    detector's version 1 calls it equilibrated at 0 orbits and stops the run at 1.1."""
     times = np.arange(101) * FRAME
     assert first_stop(EquilibriumStop(1.0, OMEGA), times, cool_then_heat(times, 0.01, 7)) is None
 
@@ -175,7 +175,7 @@ def test_a_stopped_run_resumes_to_nothing_and_extends_past_its_orbits_without_st
     longer = cli("run", "--resume", str(out), "--orbits", "0.025")
     assert longer.returncode == 0, longer.stderr
     steps, *_ = energy_series(out / "trajectory.h5")
-    ran_on = reference["steps"][:-1]  # every frame of the reference but its end-of-run one: on past the old stop
+    ran_on = reference["steps"][:-1]  # every frame of the reference but its end-of-run one: on past the first stop
     np.testing.assert_array_equal(steps[: len(ran_on)], ran_on)
     assert json.loads((out / "status.json").read_text())["orbits_done"] == pytest.approx(0.025, abs=1e-3)
 
@@ -192,9 +192,9 @@ def test_a_stopped_run_resumed_without_the_early_stop_runs_to_its_orbits(tmp_pat
 
 
 def test_a_run_an_older_detector_stopped_goes_on_and_its_watch_decides_again(tmp_path, reference):
-    """status.json's record without a detector version (made before versions): the resumed run is not "nothing to
-    do"; its watch re-reads the kept frames and stops at the next frame past the old stop where the current rule
-    holds (found in numpy from the reference run's energies), recording its version."""
+    """status.json's record without a detector version (version 1's: ringlmp.compatibility): the resumed run is not
+    "nothing to do"; its watch re-reads the kept frames and stops at the next frame past the recorded stop where the
+    current rule holds (found in numpy from the reference run's energies), recording its version."""
     out = tmp_path / "run"
     with Simulation(patch(stop_after_equilibrium=MARGIN), out, progress=False) as sim:
         sim.run()

@@ -1,6 +1,6 @@
 """Faults injected at random moments — SIGKILL and SIGTERM to the driver and its MPI workers, kills in the middle
 of a frame write and of a checkpoint write — over many cycles on 1 and 2 ranks: the final trajectory has every
-frame once, in order, and equals an uninterrupted run's (issue 33). RINGLMP_FAULT_CYCLES sets the number of
+frame once, in order, and equals an uninterrupted run's. RINGLMP_FAULT_CYCLES sets the number of
 faulted cycles (default 8 on 1 rank, 5 on 2)."""
 
 from __future__ import annotations

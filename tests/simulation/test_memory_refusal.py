@@ -1,5 +1,5 @@
 """A run far beyond the machine's memory is refused up front with the estimate, before any LAMMPS process starts
-and before the run folder is touched (issue 33)."""
+and before the run folder is touched."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """A resume leaves no gap: frames a cut took away are recomputed from the newest kept checkpoint before them (or
 from the start), the frames that survived stay as written, and the trajectory records what was recomputed; frame
-times follow one rule (issue 33)."""
+times follow one rule."""
 
 from __future__ import annotations
 
@@ -107,7 +107,7 @@ def test_frames_fall_on_multiples_of_the_interval_and_the_end_once(tmp_path, orb
 
 
 def test_a_run_of_whole_output_intervals_ends_on_its_last_interval():
-    steps_per_orbit = 435687.3  # the issue's run: 0.05-orbit intervals of 21784 steps (not 21784.4)
+    steps_per_orbit = 435687.3  # a production run's: 0.05-orbit intervals of 21784 steps (not 21784.4)
     assert run_end_step(1.0, 0.05, steps_per_orbit) == 20 * 21784  # 7 steps short of the nearest: 1.6e-5 orbit
     assert run_end_step(1.01, 0.05, steps_per_orbit) == round(1.01 * steps_per_orbit)
     assert run_end_step(1.0, 5000, steps_per_orbit) == round(steps_per_orbit)  # an interval in steps: exact

@@ -1,5 +1,6 @@
 """The granular contact law (contact.law = "granular"): LAMMPS pair granular's sub-models with the paper's
-parameters, the law of ringlmp's runs before the pkdgrav law; its numbers, LAMMPS words and styles.
+parameters (the law a run record without contact.law reads as: config.RECORD_DEFAULTS); its numbers, LAMMPS words
+and styles.
 
 The paper's soft-sphere model (Lu et al. 2018 Eq. 4; Schwartz et al. 2012; Zhang et al. 2017) maps onto
 ``pair_style granular`` sub-models (hooke + coeff_restitution, linear_history, rolling sds, twisting sds), and its
