@@ -35,16 +35,6 @@ def contact_pairs(positions_hill: np.ndarray, radii: np.ndarray, lattice: ShearL
     return np.column_stack([np.minimum(i, j), np.maximum(i, j)])[first], overlap[first]
 
 
-def largest_overlap_per_particle(positions_hill, radii, lattice: ShearLattice) -> np.ndarray:
-    """For each particle the largest overlap with any neighbour, m (0 for a particle touching none)."""
-    pairs, overlap = contact_pairs(positions_hill, radii, lattice)
-    largest = np.zeros(len(radii))
-    if len(overlap):
-        np.maximum.at(largest, pairs[:, 0], overlap)
-        np.maximum.at(largest, pairs[:, 1], overlap)
-    return largest
-
-
 def overlap_statistics(positions_hill, radii, lattice: ShearLattice, thresholds=(0.01, 0.05)) -> dict:
     """Fractions of particles overlapping a neighbour by more than each threshold (in diameters 2 R_i of the
     particle), and the largest overlap in m and in diameters of the smaller sphere of its pair."""

@@ -25,17 +25,9 @@ def radius_moment(order: float, radius_min: float, radius_max: float, size_index
             / _integral(-size_index, radius_min, radius_max))
 
 
-def radius_cdf(radius, radius_min: float, radius_max: float, size_index: float):
-    """Fraction of particles (by number) with radius below `radius` (m, scalar or array)."""
-    r = np.clip(np.asarray(radius, dtype=float), radius_min, radius_max)
-    s = 1.0 - size_index
-    if abs(s) < 1e-12:
-        return np.log(r / radius_min) / math.log(radius_max / radius_min)
-    return (r**s - radius_min**s) / (radius_max**s - radius_min**s)
-
-
 def radius_quantile(fraction, radius_min: float, radius_max: float, size_index: float):
-    """Inverse of radius_cdf: the radius (m) below which `fraction` (in [0, 1]) of the particles lie."""
+    """The radius (m) below which `fraction` (in [0, 1]) of the particles lie: the inverse of the number fraction
+    below R, (R^s - R_min^s) / (R_max^s - R_min^s) with s = 1 - q (ln(R / R_min) / ln(R_max / R_min) at q = 1)."""
     u = np.asarray(fraction, dtype=float)
     s = 1.0 - size_index
     if abs(s) < 1e-12:
