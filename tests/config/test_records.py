@@ -30,7 +30,7 @@ def test_an_old_record_is_the_granular_law_with_its_old_id(tmp_path):
     recorded = load_record(path)
     assert recorded.physics.contact.law == "granular"
     assert statepoint_id(recorded) == statepoint_id(from_dict({**SECTIONS, "contact": {"law": "granular"}}))
-    assert load(path).physics.contact.law == "pkdgrav"  # the same text as a new config: today's default
+    assert load(path).physics.contact.law == "pkdgrav"  # the same text as a new config: the default law
     physics = {section: values for section, values in old_record().items() if section != "run"}
     assert same_physics(physics, {section: values for section, values in recorded.to_dict().items()
                                   if section != "run"})
