@@ -52,10 +52,10 @@ _SAFE_PATH = re.compile(r"^[A-Za-z0-9_./+@:=,~ -]+$")
 
 DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent / "presets" / "default.toml"  # `ringlmp run`'s built-in patch
 
-# Physics fields added after run records existed, with the value that reproduces the physics of the records written
-# before them: a record without the field (a run folder's config.toml, a trajectory's /parameters, a campaign's
+# Physics fields a run record may lack (one an earlier ringlmp wrote), each with the value that reproduces the physics
+# of a record without it: such a record (a run folder's config.toml, a trajectory's /parameters, a campaign's
 # statepoint.json) has that value (from_record), and the statepoint id omits the field at that value, so the ids of
-# those records stay (ringlmp.model.statepoint).
+# those records stay (ringlmp.model.statepoint; the compatibility code is listed in ringlmp.compatibility).
 RECORD_DEFAULTS: dict[tuple[str, str], Any] = {
     ("contact", "law"): "granular",
     ("contact", "pkdgrav_parts"): (),

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ringlmp.campaign.spec import Campaign, Statepoint
+from ringlmp.compatibility import migrate_legacy_directories
 from ringlmp.config import run_end_step
-from ringlmp.lifecycle.run_folder import FolderLock, RunFolder, RunFolderError, write_json_atomic
-from ringlmp.model.statepoint import legacy_statepoint_id, same_physics
+from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError, write_json_atomic
 from ringlmp.lifecycle.equilibrium_stop import still_stopped
 
 STATEPOINT_NAME = "statepoint.json"
@@ -161,29 +161,14 @@ def states(campaign: Campaign) -> list[RunState]:
     return [run_state(campaign, sp) for sp in campaign.statepoints]
 
 
-def migrate_legacy_directories(campaign: Campaign, log=print) -> None:
-    """Rename run directories named by legacy ids (non-default physics only) to the whole-statepoint ids, where
-    their statepoint.json holds exactly the statepoint's physics and no process holds the folder."""
-    for sp in campaign.statepoints:
-        new, old = campaign.run_directory(sp), campaign.runs_directory / legacy_statepoint_id(sp.config)
-        if new.exists() or not old.is_dir() or old == new:
-            continue
-        recorded = read_json(old / STATEPOINT_NAME).get("physics")
-        if recorded is None or not same_physics(recorded, sp.to_json()["physics"]):
-            continue
-        lock = FolderLock(old)
-        try:
-            if pid_alive(read_json(RunFolder(old).status_file).get("pid")):
-                raise RunFolderError(f"{old} is running")
-            lock.acquire()
-        except RunFolderError:
-            log(f"ringlmp sweep: {old.name} is in use; it keeps its legacy id until it stops")
-            continue
-        try:
-            os.rename(old, new)
-        finally:
-            lock.release()
-        log(f"ringlmp sweep: run directory {old.name} renamed to {new.name} (ids now hash the whole statepoint)")
+def _recorded_physics(directory: Path) -> dict | None:
+    """The physics the run directory's statepoint.json records (None without one)."""
+    return read_json(directory / STATEPOINT_NAME).get("physics")
+
+
+def _in_use(directory: Path) -> bool:
+    """Whether the process the run directory's status.json names is alive (a run in progress)."""
+    return pid_alive(read_json(RunFolder(directory).status_file).get("pid"))
 
 
 def prepare(campaign: Campaign, log=print) -> None:
@@ -192,7 +177,7 @@ def prepare(campaign: Campaign, log=print) -> None:
     A run that already started keeps its physics (the directory name is its hash); its config.toml is rewritten
     only to carry the campaign's current run control (e.g. more orbits)."""
     campaign.runs_directory.mkdir(parents=True, exist_ok=True)
-    migrate_legacy_directories(campaign, log)
+    migrate_legacy_directories(campaign, _recorded_physics, _in_use, log)
     write_json_atomic(campaign.directory / "campaign.json", {
         "name": campaign.name, "source": str(campaign.source) if campaign.source else None,
         "sweep_keys": list(campaign.sweep_keys),

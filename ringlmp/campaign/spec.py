@@ -23,10 +23,10 @@ A campaign file (TOML)::
 A statepoint is the physics of one run and its id a hash of the whole of it (ringlmp.model.statepoint), so the same
 physics always maps to the same run directory whatever order or spelling the campaign file used.
 
-Campaign folders made before this rule (ids that hashed only the non-default fields, `legacy_statepoint_id`) are
-migrated by `ringlmp sweep run`: a run directory under a legacy id whose statepoint.json holds exactly this
-statepoint's physics is renamed to the new id (ringlmp.campaign.run_states.prepare); one with other physics is left as
-it is.
+Campaign folders named by the legacy id (which hashed only the non-default fields) are migrated by `ringlmp sweep
+run`: a run directory under a legacy id whose statepoint.json holds exactly this statepoint's physics is renamed to
+the whole-statepoint id (ringlmp.compatibility.migrate_legacy_directories, from ringlmp.campaign.run_states.prepare);
+one with other physics is left as it is.
 """
 
 from __future__ import annotations

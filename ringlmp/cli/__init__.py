@@ -25,8 +25,8 @@ def subcommand(name: str, help: str):
 
 
 def add_renamed(parser, old: str, new: str) -> None:
-    """Refuse the option spelling `old` with a usage error naming `new` (one output option, one meaning of
-    orbits across the CLI)."""
+    """Refuse the retired option spelling `old` with a usage error naming `new` (one output option, one meaning of
+    orbits across the CLI; listed in ringlmp.compatibility)."""
     class Renamed(argparse.Action):
         def __call__(self, parser, namespace, values, option_string=None):
             parser.error(f"{old} is now {new}")

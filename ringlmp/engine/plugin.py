@@ -46,7 +46,7 @@ def plugin_file() -> Path:
 
 def built_for(path: Path) -> int | None:
     """The LAMMPS version (YYYYMMDD, as LAMMPS's own version()) the plugin file was compiled for; None for a
-    plugin built before ringlmp recorded it."""
+    plugin file without the version marker (one built before ringlmpplugin.cpp wrote it: ringlmp.compatibility)."""
     path = Path(path)
     stat = path.stat()
     return _built_for(path, stat.st_mtime_ns, stat.st_size)

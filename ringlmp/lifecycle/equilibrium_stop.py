@@ -46,7 +46,8 @@ class EquilibriumStop:
 
 def stale_stop(record: dict | None) -> bool:
     """Whether an early-stop record (status.json's stopped_at_equilibrium) was decided by another version of the
-    equilibrium detector than the current one (records before versions were kept: version 1)."""
+    equilibrium detector than the current one (a record without detector_version is version 1's; see
+    ringlmp.compatibility)."""
     if not record:
         return False
     from ringlmp.analysis.equilibrium import DETECTOR_VERSION  # here: only runs that stopped early pay for it
@@ -56,9 +57,9 @@ def stale_stop(record: dict | None) -> bool:
 def still_stopped(record: dict | None, run) -> bool:
     """Whether a run that stopped early (status.json's stopped_at_equilibrium record) has nothing left to do under
     the run control `run` (config.Run): the early stop is still asked for with no larger margin, no more orbits than
-    when it stopped, and it was decided by the current equilibrium detector (a stop an older detector made, such as
-    version 1's false equilibrium of a cooling-then-heating start, is re-examined: the run goes on, its watch
-    re-reading the kept frames)."""
+    when it stopped, and it was decided by the current equilibrium detector. A stop another detector version made
+    is re-examined (version 1 tests no drift over the retained window's last half, so it calls a cooling-then-heating
+    start equilibrated): the run goes on, its watch re-reading the kept frames."""
     if not record or run.stop_after_equilibrium is False or stale_stop(record):
         return False
     return (run.stop_after_equilibrium <= float(record.get("margin_orbits", -1.0))

@@ -7,27 +7,26 @@ resume can tell edited physics even when the trajectory is gone (docs/campaign.m
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 from typing import Any
 
-from ringlmp.config import PHYSICS_SECTIONS, RECORD_DEFAULTS, Config
+from ringlmp.config import RECORD_DEFAULTS, Config
 
 RUN_CONTROL = "run"
 HASH_LENGTH = 12
 
 
-def _canonical(value: Any) -> Any:
+def canonical(value: Any) -> Any:
     """Numbers as floats (1000 and 1000.0 are the same physics), lists and dicts recursively, keys sorted."""
     if isinstance(value, bool) or value is None or isinstance(value, str):
         return value
     if isinstance(value, (int, float)):
         return float(value)
     if isinstance(value, (list, tuple)):
-        return [_canonical(item) for item in value]
+        return [canonical(item) for item in value]
     if isinstance(value, dict):
-        return {key: _canonical(value[key]) for key in sorted(value)}
+        return {key: canonical(value[key]) for key in sorted(value)}
     raise TypeError(f"cannot hash {type(value).__name__}")
 
 
@@ -40,43 +39,24 @@ def physics_dict(config: Config) -> dict[str, dict[str, Any]]:
     return data
 
 
-def _hashed(physics: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """The canonical physics without the fields added after records existed where they hold the records' value
-    (config.RECORD_DEFAULTS): the physics the records had hashes as it did before those fields existed."""
-    data = _canonical(physics)
+def hashed_physics(physics: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """What a statepoint id hashes: the canonical physics without each field of config.RECORD_DEFAULTS that holds
+    its RECORD_DEFAULTS value, so a record written without the field keeps its id (ringlmp.compatibility)."""
+    data = canonical(physics)
     for (section, key), value in RECORD_DEFAULTS.items():
         values = data.get(section)
-        if isinstance(values, dict) and key in values and values[key] == _canonical(value):
+        if isinstance(values, dict) and key in values and values[key] == canonical(value):
             del values[key]
     return data
 
 
 def statepoint_id(config: Config) -> str:
     """Stable hash (sha256, first 12 hex digits) of the config's whole physics in canonical JSON."""
-    text = json.dumps(_hashed(physics_dict(config)), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
-
-
-def _defaults() -> dict[str, dict[str, Any]]:
-    """Each physics field's declared default, in to_dict form (for the legacy ids only)."""
-    # from a default instance, not the field defaults: particles.radius is None until __post_init__ makes it 1.0
-    return {name: {key: _canonical(value) for key, value in dataclasses.asdict(cls()).items()}
-            for name, cls in PHYSICS_SECTIONS.items()}
-
-
-def legacy_statepoint_id(config: Config) -> str:
-    """The id campaign folders had before ringlmp hashed the whole statepoint: the non-default fields only."""
-    defaults = _defaults()
-    hashed = {}
-    for name, values in _hashed(physics_dict(config)).items():
-        changed = {key: value for key, value in values.items() if defaults.get(name, {}).get(key, object()) != value}
-        if changed:
-            hashed[name] = changed
-    text = json.dumps(hashed, sort_keys=True, separators=(",", ":"))
+    text = json.dumps(hashed_physics(physics_dict(config)), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
 
 
 def same_physics(a: dict, b: dict) -> bool:
-    """Whether two physics dicts (to_dict form, e.g. from statepoint.json) describe the same statepoint (a field
-    one lacks because it was recorded before the field existed counts at its records' value)."""
-    return _hashed(a) == _hashed(b)
+    """Whether two physics dicts (to_dict form, e.g. from statepoint.json) describe the same statepoint (a field of
+    config.RECORD_DEFAULTS that one lacks counts at its RECORD_DEFAULTS value)."""
+    return hashed_physics(a) == hashed_physics(b)

@@ -10,7 +10,7 @@ import pytest
 from ringlmp.campaign import from_mapping, load_campaign, statepoint_id
 from ringlmp.campaign.spec import CampaignError, expand
 from ringlmp.config import from_dict
-from ringlmp.model.statepoint import legacy_statepoint_id
+from ringlmp.compatibility import legacy_statepoint_id
 
 BASE = {"patch": {"size_m": [30.0, 30.0], "tau_dyn": 0.5}, "gravity": {"enabled": False},
         "cohesion": {"model": "bridge"}, "run": {"orbits": 0.002}}
