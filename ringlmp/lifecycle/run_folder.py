@@ -19,11 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from ringlmp.config import Config, ConfigError, from_record, load_record
-from ringlmp.engine import deck
 from ringlmp.io import folder_layout as layout
 from ringlmp.io import h5md
 from ringlmp.io.h5md import TrajectoryError, recorded_config_toml
-from ringlmp.model.initial_state import initial_particles
 from ringlmp.model.statepoint import statepoint_id
 
 CHECKPOINT_POSITION_TOLERANCE = 1e-6  # m, a checkpoint's positions against the frame written at its step
@@ -173,6 +171,8 @@ class RunFolder:
     def write_inputs(self, plan) -> Path:
         """config.toml, initial.data and the standalone deck in.lmp of `plan` (a model.plan.RunPlan); the deck's
         path."""
+        from ringlmp.engine import deck  # the deck's templates and the start's readers: not for `sweep status`
+        from ringlmp.model.initial_state import initial_particles
         self.path.mkdir(parents=True, exist_ok=True)
         self.config_file.write_text(plan.config.to_toml())
         deck.write_data_file(self.data_file, plan, initial_particles(plan.config))
