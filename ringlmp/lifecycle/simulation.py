@@ -390,12 +390,13 @@ class Simulation:
             del self.status["stopped_at_equilibrium"]  # watch re-examines: it no longer holds
         self._write_status()
         progress = ProgressReport(steps.orbits(target_step), steps.orbits(step), self.show_progress and self.rank == 0)
-        operations = [DiskGuard(SimulationError), *self._frame_operations(),
-                      CheckpointKeeper(steps.checkpoint_every, steps.retained_checkpoint_every), progress,
-                      SnapshotWriter()]
+        at_frames = [DiskGuard(SimulationError), *self._frame_operations()]
+        closing = [CheckpointKeeper(steps.checkpoint_every, steps.retained_checkpoint_every), progress,
+                   SnapshotWriter()]
+        operations = at_frames + closing
         for operation in operations:
             operation.start(self)
-        equilibrated = False
+        equilibrated = stopped = False
         try:
             while step < target_step:
                 for operation in operations:
@@ -407,12 +408,12 @@ class Simulation:
                     options = f" start {self._segment_start} stop {stop} pre no post no"
                 self.command(f"run {chunk_end - step}{options}")
                 step = chunk_end
-                equilibrated = self._after_chunk(step, target_step, operations)
-                if equilibrated or self._stop_reason is not None:
+                equilibrated, stopped = self._after_chunk(step, target_step, at_frames, closing)
+                if equilibrated or stopped:
                     break
         finally:
             progress.finish(self)
-        if self._stop_reason is not None and not equilibrated:
+        if (stopped or self._stop_reason is not None) and not equilibrated:
             raise Stopped(self._stop_reason)
         self.status.update(state="done" if step >= steps.n_lammps_steps or equilibrated else "paused")
         self._write_status()
@@ -420,16 +421,22 @@ class Simulation:
             if operation is not progress:
                 operation.finish(self)
 
-    def _after_chunk(self, step: int, target_step: int, operations: list[Operation]) -> bool:
-        """Let the due operations act on the moment after the chunk ending at `step`; write status. True if the
-        run stopped at equilibrium here."""
+    def _after_chunk(self, step: int, target_step: int, at_frames: list[Operation], closing: list[Operation]):
+        """Let the due operations act on the moment after the chunk ending at `step`, the frame's first, then the
+        closing ones (checkpoint, progress); write status. A stop asked for until the frame's operations are done
+        ends the segment here (its checkpoint is kept). (stopped at equilibrium, stopped on request)."""
         steps = self.plan.schedule
         at_frame = step % steps.output_every == 0 or step == target_step
         moment = Moment(step=step, time=steps.time(step), orbits=steps.orbits(step), frame=at_frame,
-                        ending=step == target_step or self._stop_reason is not None,
-                        state=self.state() if at_frame else None)
+                        ending=step == target_step, state=self.state() if at_frame else None)
+        requested = False
         try:
-            for operation in operations:
+            for operation in at_frames:
+                if operation.trigger(moment):
+                    operation.act(self, moment)
+            requested = self._stop_reason is not None  # sampled once: the checkpoint below and the loop agree
+            moment.ending = moment.ending or requested
+            for operation in closing:
                 if operation.trigger(moment):
                     operation.act(self, moment)
         except BlowUp as err:
@@ -451,7 +458,7 @@ class Simulation:
                       f"stopped at {steps.orbits(step):.4g} orbits (run.stop_after_equilibrium = "
                       f"{record['margin_orbits']:g})", file=sys.stderr)
             self._equilibrium = None
-        return record is not None
+        return record is not None, requested
 
     def _write_status(self) -> None:
         if self.rank == 0:
