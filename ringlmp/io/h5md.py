@@ -29,10 +29,9 @@ import numpy as np
 
 from ringlmp.io.salvage import SalvagedFile, needs_salvage
 from ringlmp.physics.constants import G
-from ringlmp.physics.hill import image_velocity_shift, lammps_to_hill_tensor, peculiar_velocities
+from ringlmp.physics.hill import image_velocity_shift
 from ringlmp.physics.lattice import ShearLattice
-from ringlmp.physics.ring import kinetic_energy_per_mass
-from ringlmp.physics.viscosity import viscosity_from_pressure
+from ringlmp.physics.observables import frame_observables
 
 H5MD_VERSION = (1, 1)
 LIBVER = "latest"  # HDF5 file format of new trajectories: append-only chunk indexes (the module docstring)
@@ -450,31 +449,6 @@ def _intact_rows(dataset: h5py.Dataset, rows: int, intact_bytes: int) -> int:
         if info.byte_offset is None or info.byte_offset + info.size > intact_bytes:
             return start
     return rows
-
-
-def frame_observables(positions_hill, velocities_hill, angular_velocities_hill, mass, radius, omega_orbit):
-    """The /observables of one frame: energies per unit mass (J kg^-1) and rms peculiar velocity per axis (m s^-1)."""
-    translational, rotational = kinetic_energy_per_mass(positions_hill, velocities_hill, angular_velocities_hill,
-                                                        mass, radius, omega_orbit)
-    v_peculiar = peculiar_velocities(positions_hill, velocities_hill, omega_orbit)
-    rms = np.sqrt(np.average(v_peculiar**2, axis=0, weights=mass))
-    return {"kinetic_energy_per_mass": translational + rotational, "translational_energy_per_mass": translational,
-            "rotational_energy_per_mass": rotational, "velocity_dispersion": rms}
-
-
-def interval_observables(means_lammps: dict[str, np.ndarray], area: float, omega_orbit: float,
-                         surface_density: float) -> dict[str, np.ndarray]:
-    """The interval observables of a frame from fix ring/stress's interval means.
-
-    means_lammps: {"translational" | "collisional" | "gravitational": (3, 3) sum (N m, LAMMPS axes)}; area in m^2
-    (the patch's L_x L_y), omega_orbit in s^-1, surface_density in kg m^-2. Returns pressure_<part> (3, 3) in Hill
-    axes (kg s^-2) and viscosity_<part> (m^2 s^-1)."""
-    observables = {}
-    for part, tensor in means_lammps.items():
-        pressure = lammps_to_hill_tensor(tensor) / area
-        observables[f"pressure_{part}"] = pressure
-        observables[f"viscosity_{part}"] = viscosity_from_pressure(pressure, omega_orbit, surface_density)
-    return observables
 
 
 class H5MDWriter:

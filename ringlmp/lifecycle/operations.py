@@ -36,6 +36,7 @@ from ringlmp.lifecycle.guards import check_frame
 from ringlmp.lifecycle.progress import Progress
 from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError, write_json_atomic
 from ringlmp.io import h5md
+from ringlmp.physics.observables import frame_observables, interval_observables
 from ringlmp.physics.ring import particles_surface_density
 
 FRAME_BYTES_PER_PARTICLE = 92  # a frame's position, velocity, angular velocity, id (float64/int64), image (int32)
@@ -164,7 +165,7 @@ class FrameWriter(Operation):
 
     def act(self, sim, moment: Moment) -> None:
         state = moment.state
-        moment.observables = h5md.frame_observables(state.positions, state.velocities, state.spins, state.masses,
+        moment.observables = frame_observables(state.positions, state.velocities, state.spins, state.masses,
                                                state.radii, sim.config.physics.omega_orbit)
         if sim.rank != 0 or (self.intact_through is not None and state.step <= self.intact_through):
             return
@@ -181,7 +182,7 @@ class FrameWriter(Operation):
             return {}
         vector = [sim.lmp.extract_fix(deck.STRESS_FIX_ID, 0, 1, index) for index in range(deck.STRESS_VECTOR_LENGTH)]
         area = float(np.prod(sim.config.physics.patch_size))
-        return h5md.interval_observables(deck.stress_means(vector), area, sim.config.physics.omega_orbit,
+        return interval_observables(deck.stress_means(vector), area, sim.config.physics.omega_orbit,
                                     particles_surface_density(state.masses, area))
 
 
