@@ -18,7 +18,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ringlmp.io import h5md
+from ringlmp.io.h5md import writer as h5md
 
 
 def _series_without_checksums(group, shape, dtype, unit):

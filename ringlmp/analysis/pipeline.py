@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from ringlmp.io.folder_layout import trajectory_in
-from ringlmp.io.h5md import Trajectory, TrajectoryError, damaged_frames
+from ringlmp.io.h5md.reader import Trajectory, TrajectoryError
+from ringlmp.io.h5md.repair import damaged_frames
 
 from .base import REGISTRY
 from .equilibrium import DETECTOR_VERSION

@@ -70,7 +70,8 @@ def _convert_rebound(args) -> int:
     """A REBOUND .bin (every snapshot of an archive) -> H5MD, or an H5MD trajectory (its --frames) -> a REBOUND
     Simulationarchive .bin with its spins in the side file beside it."""
     from ringlmp.io import rebound
-    from ringlmp.io.h5md import H5MDWriter, Trajectory
+    from ringlmp.io.h5md.reader import Trajectory
+    from ringlmp.io.h5md.writer import H5MDWriter
     from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
     if rebound.is_rebound_file(args.dump):
         frames = rebound.read_archive(args.dump)

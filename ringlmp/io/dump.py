@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 from MDAnalysis.coordinates.LAMMPS import DumpReader
 
-from ringlmp.io.h5md import H5MDWriter, TrajectoryError
+from ringlmp.io.h5md.reader import TrajectoryError
+from ringlmp.io.h5md.writer import H5MDWriter
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import hill_box_edges, image_velocity_shift, lammps_to_hill
 from ringlmp.physics.lattice import ShearLattice

@@ -123,7 +123,7 @@ def test_foreign_diagonal_box_gets_shear_from_time(tmp_path):
 
 def flaky_open(monkeypatch, failures):
     """Make the reader's first `failures` opens fail as HDF5 does on metadata in flux; return the call log."""
-    from ringlmp.io import h5md
+    from ringlmp.io.h5md import access as h5md
     real_open, calls = h5md.open_file, []
 
     def open_file(path, mode="r"):

@@ -19,7 +19,7 @@ if _FAULT:
             os.kill(os.getpid(), signal.SIGKILL)
 
     if _where == "frame":
-        from ringlmp.io import h5md
+        from ringlmp.io.h5md import writer as h5md
 
         _append = h5md._append
 
