@@ -24,7 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the source check
 from ringlmp import load  # noqa: E402
 from ringlmp.physics.constants import G  # noqa: E402
 from ringlmp.model.initial_state import initial_particles  # noqa: E402
-from ringlmp.io.h5md import H5MDWriter  # noqa: E402
+from ringlmp.io.h5md.writer import H5MDWriter  # noqa: E402
+from ringlmp.physics.observables import frame_observables  # noqa: E402
 from ringlmp.model.plan import make_plan  # noqa: E402
 
 
@@ -56,9 +57,11 @@ def main() -> None:
     copies = args.tiles[0] * args.tiles[1]
     args.out_dir.mkdir(parents=True, exist_ok=True)
     out_state = (args.out_dir / f"tiled_{args.tiles[0]}x{args.tiles[1]}.h5").resolve()
-    with H5MDWriter(out_state, np.tile(state.radii, copies), np.tile(state.masses, copies),
-                    {"omega_orbit": config.physics.omega_orbit, "G": G}) as writer:
-        writer.append(0, 0.0, positions, velocities, spins, tiled_edges)
+    radii, masses = np.tile(state.radii, copies), np.tile(state.masses, copies)
+    with H5MDWriter(out_state, radii, masses, {"omega_orbit": config.physics.omega_orbit, "G": G}) as writer:
+        writer.append(0, 0.0, positions, velocities, spins, tiled_edges,
+                      observables=frame_observables(positions, velocities, spins, masses, radii,
+                                                    config.physics.omega_orbit))
     size = config.physics.patch.size_lambda
     tiled = config.replace(patch={"size_lambda": [size[0] * args.tiles[0], size[1] * args.tiles[1]],
                                   "initial_state": str(out_state)})

@@ -72,6 +72,7 @@ def _convert_rebound(args) -> int:
     from ringlmp.io import rebound
     from ringlmp.io.h5md.reader import Trajectory
     from ringlmp.io.h5md.writer import H5MDWriter
+    from ringlmp.physics.observables import frame_observables
     from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
     if rebound.is_rebound_file(args.dump):
         frames = rebound.read_archive(args.dump)
@@ -85,7 +86,10 @@ def _convert_rebound(args) -> int:
             sigma, first.omega_orbit, first.gravitational_constant))
         with H5MDWriter(args.out, frames[0].radii, frames[0].masses, parameters) as writer:
             for step, frame in enumerate(frames):
-                writer.append(step, frame.time, frame.positions, frame.velocities, frame.spins, frame.box_edges)
+                observables = frame_observables(frame.positions, frame.velocities, frame.spins, first.masses,
+                                                first.radii, first.omega_orbit)
+                writer.append(step, frame.time, frame.positions, frame.velocities, frame.spins, frame.box_edges,
+                              observables=observables)
         print(args.out)
         return 0
     trajectory = Trajectory(args.dump, frames=args.frames, omega_orbit=args.omega)

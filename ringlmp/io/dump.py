@@ -23,6 +23,7 @@ from ringlmp.io.h5md.writer import H5MDWriter
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import hill_box_edges, image_velocity_shift, lammps_to_hill
 from ringlmp.physics.lattice import ShearLattice
+from ringlmp.physics.observables import frame_observables
 from ringlmp.physics.ring import particles_surface_density, toomre_wavelength
 
 # the per-atom columns the deck's dump writes (ringlmp.engine.deck) and this reader needs, in LAMMPS axes and SI units
@@ -92,6 +93,7 @@ def convert_dump(dump_path, out_path, omega_orbit: float, timestep: float, param
             velocities[:, 1] += image_velocity_shift(omega_orbit, lattice.length_radial) * n_radial
             step = int(data["step"])
             writer.append(step, step * timestep, positions, velocities, spins, edges,
-                          np.asarray(data["id"], dtype=np.int64))
+                          np.asarray(data["id"], dtype=np.int64),
+                          observables=frame_observables(positions, velocities, spins, mass, radius, omega_orbit))
     reader.close()
     return Path(out_path)

@@ -1,4 +1,6 @@
-"""The writer of ringlmp's trajectories: `create` makes the file, `append_frame` appends and publishes one frame."""
+"""The one writer of ringlmp's trajectories: `create` makes the file, `append_frame` appends and publishes one frame
+(a run's frames; a converter's through :class:`H5MDWriter`, a context manager over the two). It stores the numbers
+it is given: the observables are the caller's (ringlmp.physics.observables)."""
 from __future__ import annotations
 
 import os
@@ -10,7 +12,6 @@ import numpy as np
 from ringlmp.io.h5md.access import published_frames
 from ringlmp.io.h5md.layout import (H5MD_VERSION, LIBVER, LINKED_TO_POSITION, OBSERVABLES, PARTICLE_GROUP,
                                     PUBLISHED_FRAMES, TIME_SERIES, UNITS_MODULE_VERSION, open_file)
-from ringlmp.physics.observables import frame_observables
 
 
 def _set_unit(dataset: h5py.Dataset, unit: str | None) -> None:
@@ -126,40 +127,37 @@ def append_frame(path: Path, step: int, time: float, fields: dict[str, np.ndarra
 
 
 class H5MDWriter:
-    """Append frames to a new Hill-frame H5MD file (converted dumps, synthetic data).
+    """A new trajectory written frame by frame through `create` and `append_frame`, the writer of a run's frames, as
+    a context manager (converted dumps and REBOUND archives, synthetic data).
 
-    path: output file (replaced); radius (N,) m; mass (N,) kg; parameters: attrs for /parameters (``omega_orbit``
-    in s^-1 is needed for the observables; ``config_toml`` goes to its own attr); images: whether frames carry
-    periodic image counts (a source without them, e.g. a LAMMPS dump of positions only, writes none).
+    path: output file (replaced); radius (N,) m; mass (N,) kg; parameters: attrs for /parameters (``config_toml``
+    goes to its own attr); images: whether frames carry periodic image counts (a source without them, e.g. a LAMMPS
+    dump of positions only, writes none).
     """
 
     def __init__(self, path, radius, mass, parameters=None, images: bool = False):
         self.path = Path(path)
-        self.radius = np.asarray(radius, dtype=float)
-        self.mass = np.asarray(mass, dtype=float)
-        self.parameters = dict(parameters or {})
+        self.n_particles = len(radius)
         self.images = images
-        config_toml = self.parameters.pop("config_toml", "")
+        parameters = dict(parameters or {})
+        config_toml = parameters.pop("config_toml", "")
         self.path.unlink(missing_ok=True)
-        create(self.path, self.radius, self.mass, self.parameters, config_toml, images=images)
+        create(self.path, np.asarray(radius, dtype=float), np.asarray(mass, dtype=float), parameters, config_toml,
+               images=images)
 
     def append(self, step, time, positions_hill, velocities_hill, angular_velocities_hill, box_edges_hill, ids=None,
-               images_hill=None):
-        """Write one frame: (N, 3) arrays in m, m s^-1, rad s^-1; (3, 3) edges in m; time in s; images_hill (N, 3)
-        integer image counts, required by a writer made with images=True and ignored otherwise."""
-        ids = np.arange(1, len(self.radius) + 1) if ids is None else ids
+               images_hill=None, observables=None):
+        """Write one frame: (N, 3) arrays in m, m s^-1, rad s^-1; (3, 3) edges in m; time in s; ids (N,) (default
+        1..N); images_hill (N, 3) integer image counts, required by a writer made with images=True and ignored
+        otherwise; observables: the frame's /observables by name, units as OBSERVABLES
+        (ringlmp.physics.observables.frame_observables gives the energies and dispersions), NaN where not given."""
+        ids = np.arange(1, self.n_particles + 1) if ids is None else ids
         if self.images and images_hill is None:
             raise ValueError(f"{self.path}: this writer stores image counts (images=True): pass images_hill")
         fields = {"position": positions_hill, "velocity": velocities_hill,
                   "angular_velocity": angular_velocities_hill, "id": ids, "image": images_hill,
                   "box/edges": box_edges_hill}
-        omega = self.parameters.get("omega_orbit")
-        if omega is None:
-            observables = {name: np.full(shape, np.nan) for name, (shape, _unit) in OBSERVABLES.items()}
-        else:
-            observables = frame_observables(positions_hill, velocities_hill, angular_velocities_hill, self.mass,
-                                            self.radius, omega)
-        append_frame(self.path, step, time, fields, observables)
+        append_frame(self.path, step, time, fields, {} if observables is None else observables)
 
     def __enter__(self):
         return self
