@@ -10,7 +10,7 @@ import numpy as np
 
 from ringlmp.io.h5md.access import published_frames, read_retrying
 from ringlmp.io.h5md.layout import OBSERVABLES, PARTICLE_GROUP, PUBLISHED_FRAMES
-from ringlmp.io.h5md.repair import _rows_readable, damaged_dataset
+from ringlmp.io.h5md.repair import damaged_dataset, readable_rows
 from ringlmp.physics.constants import G
 from ringlmp.physics.hill import image_velocity_shift
 from ringlmp.physics.lattice import ShearLattice
@@ -248,7 +248,7 @@ class Trajectory:
         try:
             values = np.asarray(group[name][:n] if self._live else group[name], dtype=dtype)
         except OSError:
-            bad = np.flatnonzero(np.isnan(_rows_readable(group[name], n, fill=np.nan).astype(float)))
+            bad = np.flatnonzero(np.isnan(readable_rows(group[name], n, fill=np.nan).astype(float)))
             raise TrajectoryError(f"{self.path}: '{group.name}/{name}' is damaged at frames {bad.tolist()} "
                                   "(fails its checksum)") from None
         if self._live:

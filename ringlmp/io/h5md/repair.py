@@ -141,7 +141,7 @@ def damaged_dataset(path, group_name: str, names, file_index: int) -> str:
         return f"'/{group_name}'"
 
 
-def _rows_readable(dataset: h5py.Dataset, count: int, fill) -> np.ndarray:
+def readable_rows(dataset: h5py.Dataset, count: int, fill) -> np.ndarray:
     """The first `count` rows of a 1-D dataset, row by row if a whole read fails, `fill` where a row cannot be read."""
     try:
         return np.asarray(dataset[:count])
@@ -163,7 +163,7 @@ def damaged_frames(path) -> dict[int, str]:
         if PARTICLE_GROUP not in h5file:
             return {}
         count = published_frames(h5file)
-        steps = _rows_readable(h5file[f"{PARTICLE_GROUP}/position/step"], count, fill=-1)
+        steps = readable_rows(h5file[f"{PARTICLE_GROUP}/position/step"], count, fill=-1)
         found = {}
         for dataset in series_datasets(h5file):
             for index in range(min(count, dataset.shape[0])):
