@@ -74,12 +74,14 @@ def create(path: Path, radii: np.ndarray, masses: np.ndarray, parameters: dict, 
 
 
 def _rows(group: h5py.Group, step: int, time: float, value) -> dict[h5py.Dataset, object]:
+    """One frame's rows of the series `group`, keyed by its step, time and value datasets (for `_append`)."""
     return {group["step"]: step, group["time"]: time, group["value"]: value}
 
 
 def _append(rows: dict[h5py.Dataset, object], index: int) -> None:
     """Write row `index` of each dataset: one frame's rows of every series, a hard-linked dataset once (a dict
-    keyed by dataset holds it once), so no chunk is written twice."""
+    keyed by dataset holds it once), so no chunk is written twice. Every frame is appended here (append_frame's
+    and repair.rebuild's copies)."""
     for dataset, row in rows.items():
         dataset.resize(index + 1, axis=0)
         dataset[index] = row
