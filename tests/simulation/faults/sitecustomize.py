@@ -19,16 +19,17 @@ if _FAULT:
             os.kill(os.getpid(), signal.SIGKILL)
 
     if _where == "frame":
-        from ringlmp.io.h5md import writer as h5md
+        from ringlmp.io.h5md import writer
 
-        _append = h5md._append
+        def _append_then_die(rows, index):
+            """The writer's row appender, dying right after the K-th frame's positions are written."""
+            for dataset, row in rows.items():
+                dataset.resize(index + 1, axis=0)
+                dataset[index] = row
+                if dataset.name.endswith("/position/value"):
+                    _die_at_count()
 
-        def _append_then_die(group, index, *values):
-            _append(group, index, *values)
-            if group.name.endswith("/position"):
-                _die_at_count()
-
-        h5md._append = _append_then_die
+        writer._append = _append_then_die
     elif _where == "checkpoint":
         from ringlmp.lifecycle.run_folder import RunFolder
 
