@@ -44,14 +44,11 @@ import hashlib
 import json
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Any, Callable
 
 from ringlmp.config import PHYSICS_SECTIONS, Config
 from ringlmp.lifecycle.run_folder import FolderLock, RunFolderError
 from ringlmp.model.statepoint import HASH_LENGTH, canonical, hashed_physics, physics_dict, same_physics
-
-if TYPE_CHECKING:
-    from ringlmp.campaign.spec import Campaign
 
 
 def _defaults() -> dict[str, dict[str, Any]]:
@@ -74,9 +71,10 @@ def legacy_statepoint_id(config: Config) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
 
 
-def migrate_legacy_directories(campaign: Campaign, recorded_physics: Callable[[Path], dict | None],
+def migrate_legacy_directories(campaign, recorded_physics: Callable[[Path], dict | None],
                                in_use: Callable[[Path], bool], log=print) -> None:
-    """Rename run directories named by legacy ids to the whole-statepoint ids, where their statepoint.json holds
+    """Rename the run directories of `campaign` (a ringlmp.campaign.Campaign) named by legacy ids to the
+    whole-statepoint ids, where their statepoint.json holds
     exactly the statepoint's physics and no process holds the folder. The campaign's readers of a run directory
     come from ringlmp.campaign.run_states, which calls this (so this module does not import it):
     recorded_physics(folder), the physics its statepoint.json records (None without one); in_use(folder), whether

@@ -98,6 +98,19 @@ def test_no_import_cycle_among_ringlmp_modules():
     assert cycles(graph()) == []
 
 
+def wing_of(module: str) -> str:
+    """The package (wing) a module belongs to: ringlmp.<first name>."""
+    return ".".join(module.split(".")[:2])
+
+
+def test_no_cycle_among_the_wings():
+    """Packages, not only modules, import one way: no wing imports one that imports it back."""
+    wings: dict[str, set[str]] = {}
+    for name, targets in graph().items():
+        wings.setdefault(wing_of(name), set()).update(wing_of(t) for t in targets if wing_of(t) != wing_of(name))
+    assert cycles(wings) == []
+
+
 def test_layers_import_only_what_they_may():
     violations = []
     for name, targets in graph().items():
