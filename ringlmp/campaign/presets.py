@@ -21,6 +21,7 @@ from pathlib import Path
 from ringlmp.campaign import cost as cost_model
 from ringlmp.campaign.spec import Campaign, CampaignError
 from ringlmp.config import DEFAULT_CONFIG_PATH, load
+from ringlmp.lifecycle.run_folder import RunFolder
 from ringlmp.model.plan import make_plan
 
 PRESET_DIRECTORY = Path(__file__).resolve().parent / "presets"
@@ -57,10 +58,11 @@ def measure_cost_per_particle_step(orbits: float = MEASURE_ORBITS) -> float:
     config = measurement_config().replace(run={"orbits": orbits, "output_interval": "0.001 orbits",
                                                "checkpoint_interval": "0.002 orbits", "ranks": 1})
     with tempfile.TemporaryDirectory() as tmp:
-        (Path(tmp) / "config.toml").write_text(config.to_toml())
-        subprocess.run([sys.executable, "-m", "ringlmp.cli", "run", str(Path(tmp) / "config.toml"), "--out",
-                        str(Path(tmp) / "run")], check=True, capture_output=True)
-        log = (Path(tmp) / "run" / "log.lammps").read_text()
+        given, run = Path(tmp) / "measure.toml", RunFolder(Path(tmp) / "run")
+        given.write_text(config.to_toml())
+        subprocess.run([sys.executable, "-m", "ringlmp.cli", "run", str(given), "--out", str(run.path)], check=True,
+                       capture_output=True)
+        log = run.log_file.read_text()
     seconds, particle_steps = 0.0, 0
     for match in re.finditer(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log):
         seconds += float(match.group(1)) * int(match.group(2))
