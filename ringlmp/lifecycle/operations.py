@@ -20,6 +20,7 @@ which cannot receive it: Simulation refuses it there).
 
 from __future__ import annotations
 
+import abc
 import os
 import socket
 import sys
@@ -63,11 +64,12 @@ class Moment:
     observables: dict = field(default_factory=dict)
 
 
-class Trigger:
-    """When an operation acts: called with the Moment, true to act."""
+class Trigger(abc.ABC):
+    """When an operation acts: called with the Moment, true to act (a subclass says when)."""
 
+    @abc.abstractmethod
     def __call__(self, moment: Moment) -> bool:
-        raise NotImplementedError
+        """Whether to act on `moment`."""
 
 
 class AtFrames(Trigger):

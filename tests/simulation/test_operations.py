@@ -12,7 +12,7 @@ import pytest
 from ringlmp import Simulation, from_dict
 from ringlmp.config import ConfigError
 from ringlmp.io.h5md import Trajectory
-from ringlmp.lifecycle.operations import AfterChunks, AtCheckpoints, AtFrames, Moment, Operation
+from ringlmp.lifecycle.operations import AfterChunks, AtCheckpoints, AtFrames, Moment, Operation, Trigger
 from ringlmp.lifecycle.run_folder import RunFolder
 from ringlmp.lifecycle.simulation import SimulationError
 
@@ -38,6 +38,8 @@ def test_triggers_select_the_moments_they_name():
     assert [s for s in range(10, 100, 10) if checkpoints(moment(s))] == [40, 80]
     assert checkpoints(moment(50, ending=True)) and not checkpoints(moment(0, first=True))
     assert AfterChunks()(moment(10)) and not AfterChunks()(moment(0, first=True))
+    with pytest.raises(TypeError):
+        Trigger()  # a trigger says when: the base class alone cannot
     with pytest.raises(ValueError, match="every"):
         AtFrames(every=0)
 
