@@ -64,8 +64,10 @@ add_library(ringlmpplugin MODULE ${PLUGIN_SOURCES})
 set_target_properties(ringlmpplugin PROPERTIES PREFIX "" SUFFIX ".so" CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
 target_include_directories(ringlmpplugin PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/plugins" ${RINGLMP_INCLUDE_DIRS})
 target_compile_definitions(ringlmpplugin PRIVATE ${RINGLMP_DEFINITIONS})
-# -fno-math-errno: sqrt is one instruction (the plugin never reads errno)
-target_compile_options(ringlmpplugin PRIVATE -O3 -Wall -fno-math-errno ${RINGLMP_COMPILE_OPTIONS})
+# -fno-math-errno: sqrt is one instruction (the plugin never reads errno); -fno-trapping-math: arithmetic may be
+# done before the branch that uses it (the plugin traps no floating-point exception), which lets the pkdgrav law's
+# batch loops (plugins/pkdgrav_batch.h) be vectorised. Neither changes a value.
+target_compile_options(ringlmpplugin PRIVATE -O3 -Wall -fno-math-errno -fno-trapping-math ${RINGLMP_COMPILE_OPTIONS})
 # Symbols of liblammps and libmpi resolve at load time, from the process that loads the plugin (so the plugin
 # uses the MPI library of the lmp that loads it, never a second one).
 target_link_options(ringlmpplugin PRIVATE -Wl,--allow-shlib-undefined)

@@ -10,6 +10,7 @@
 ------------------------------------------------------------------------- */
 
 #include "pair_ring_contact.h"
+#include "pkdgrav_batch.h"
 #include "ringlmp_physics.h"
 
 #include "atom.h"
@@ -50,7 +51,6 @@ const char *const HISTORY_ID = "NEIGH_HISTORY_GRANULAR";    // pair granular's I
 const char *const PKDGRAV_HISTORY_ID = "NEIGH_HISTORY_RING_PKDGRAV";    // never read as the granular law's history
 const char *const DUMMY_ID = "NEIGH_HISTORY_RING_CONTACT_DUMMY";
 constexpr int SIZE_HISTORY = 9;    // tangential 0-2, rolling 3-5, twisting 6 (7, 8 unused), as pair granular
-constexpr int SIZE_HISTORY_PKDGRAV = 10;    // tangential 0-2, rolling angle 3-5, twist 6, last normal 7-9
 constexpr int NPARAMS_PKDGRAV = 9;
 constexpr double EPSILON = 1e-10;      // pair granular's threshold for re-projecting a history vector
 constexpr double MY_PI = 3.14159265358979323846;
@@ -92,27 +92,6 @@ inline void rotate_rescale(double *v, const double *n)
   v[1] *= scale;
   v[2] *= scale;
 }
-
-// rotate v about the unit vector a by the angle whose sine and cosine are given (Rodrigues, right-handed)
-inline void rotate_about(double *v, const double *a, double sine, double cosine)
-{
-  const double along = dot3(v, a);
-  double across[3];
-  cross3(a, v, across);
-  for (int k = 0; k < 3; k++) v[k] = a[k] * along + (v[k] - a[k] * along) * cosine + across[k] * sine;
-}
-
-// rotate v by the rotation that takes the unit vector a onto the unit vector b, given turn = a x b,
-// cosine = a . b (not antiparallel) and inv = 1 / (1 + cosine): v' = cosine v + turn x v + (turn . v) inv turn
-inline void turn_with(double *v, const double *turn, double cosine, double inv)
-{
-  double across[3];
-  cross3(turn, v, across);
-  const double along = dot3(turn, v) * inv;
-  for (int k = 0; k < 3; k++) v[k] = cosine * v[k] + across[k] + along * turn[k];
-}
-
-constexpr double SMALL_ANGLE_SQ = 1e-6;    // below (1e-3 rad)^2 the spin turn's sine and cosine are series
 
 // what a spring-dashpot-slider does when its force passes the limit
 enum AtLimit {
@@ -183,8 +162,8 @@ inline bool slide(double *h, const double *vel, double k, double gamma, double c
 
 PairRingContact::PairRingContact(LAMMPS *lmp) :
     Pair(lmp), params(nullptr), law(GRANULAR), slide_reset(false), limits_hold(false), symmetric_transfer(false),
-    inner(1), root_mass_of(-1.0), root_mass(0.0), size_history(SIZE_HISTORY), max_radius(0.0), fix_history(nullptr), freeze_group_bit(0),
-    stress_tally(false), stress_sample(1)
+    inner(1), size_history(SIZE_HISTORY), max_radius(0.0), fix_history(nullptr), freeze_group_bit(0),
+    stress_tally(false), stress_sample(1), batch(new RingLMP::PkdgravBatch), counted_step(-1), calls_of_step(0)
 {
   for (double &value : stress_sum) value = 0.0;
   single_enable = 0;
@@ -214,6 +193,7 @@ PairRingContact::PairRingContact(LAMMPS *lmp) :
 PairRingContact::~PairRingContact()
 {
   if (copymode) return;
+  delete batch;
   delete[] pvector;
   if (fix_history) modify->delete_fix(fix_history->id);
   else if (modify->get_fix_by_id(DUMMY_ID)) modify->delete_fix(DUMMY_ID);
@@ -294,7 +274,7 @@ void PairRingContact::settings(int narg, char **arg)
   if (law == PKDGRAV && granular_keyword)
     error->all(FLERR, "pair_style ring/contact pkdgrav: the keywords sliding, limits and transfer apply to the "
                "granular law only (the pkdgrav law has pkdgrav's rules)");
-  size_history = law == PKDGRAV ? SIZE_HISTORY_PKDGRAV : SIZE_HISTORY;
+  size_history = law == PKDGRAV ? RingLMP::PKDGRAV_HISTORY : SIZE_HISTORY;
   nondefault_history_transfer = (law == PKDGRAV || symmetric_transfer) ? 1 : 0;
 }
 
@@ -459,6 +439,9 @@ void PairRingContact::init_style()
     error->all(FLERR, "Pair style ring/contact requires ghost atoms store velocity (comm_modify vel yes)");
   for (const auto &ifix : modify->get_fix_list())
     if (ifix->rigid_flag) error->all(FLERR, "Pair style ring/contact does not support fix {}", ifix->style);
+  // the contact step is the LAMMPS step / inner, and the energy is tallied on a step's inner-th call
+  if (inner > 1 && !utils::strmatch(update->integrate_style, "^respa"))
+    error->all(FLERR, "Pair style ring/contact: inner {} needs run_style respa with {} inner steps", inner, inner);
 
   neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_HISTORY);
 
@@ -541,18 +524,18 @@ double PairRingContact::init_one(int i, int j)
 
 void PairRingContact::compute(int eflag, int vflag)
 {
-  if (law == PKDGRAV) compute_law<PKDGRAV>(eflag, vflag);
-  else compute_law<GRANULAR>(eflag, vflag);
+  if (law == PKDGRAV) compute_pkdgrav(eflag, vflag);
+  else compute_granular(eflag, vflag);
 }
 
 /* ---------------------------------------------------------------------- */
 
-template <PairRingContact::Law LAW> void PairRingContact::compute_law(int eflag, int vflag)
+void PairRingContact::compute_granular(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
 
   const bool history_update = update->setupflag == 0;
-  const double dt = law == PKDGRAV ? update->dt / inner : update->dt;
+  const double dt = update->dt;
 
   double **x = atom->x;
   double **f = atom->f;
@@ -639,9 +622,7 @@ template <PairRingContact::Law LAW> void PairRingContact::compute_law(int eflag,
         c.frozen_i = (mask[i] & freeze_bit) != 0;
         c.frozen_j = (mask[j] & freeze_bit) != 0;
       }
-      const Params &p = prow[type[j]];
-      if constexpr (LAW == PKDGRAV) contact_pkdgrav(p, c);
-      else contact_granular(p, c);
+      contact_granular(prow[type[j]], c);
       if (tally) {
         if (c.sliding) nslide += weight;
         if (c.rolling) nroll += weight;
@@ -866,165 +847,223 @@ void PairRingContact::contact_granular(const Params &p, Contact &c)
 }
 
 /* ----------------------------------------------------------------------
-   one contact of the pkdgrav law (DoDEM, smoothfcn.c; p = i, pn = j)
+   whether this call's energy and virial are the ones LAMMPS reads: in
+   setup and under Verlet every call; under rRESPA (inner M) the M-th call
+   of a LAMMPS step (update->ntimestep is advanced before a step's calls)
 ------------------------------------------------------------------------- */
 
-void PairRingContact::contact_pkdgrav(const Params &p, Contact &c)
+bool PairRingContact::last_call_of_step()
 {
-  const int i = c.i, j = c.j;
-  const double ri = c.radi, rj = c.radj;
-  double *history = c.history;
-  double *shear = &history[0], *roll = &history[3], *twist = &history[6], *normal_old = &history[7];
-  const double *vi = atom->v[i];
-  const double *vj = atom->v[j];
-  const double *wi = atom->omega[i];
-  const double *wj = atom->omega[j];
-  const double dt = c.dt;
-
-  double m_red = c.mi == c.mj ? 0.5 * c.mi : c.mi * c.mj / (c.mi + c.mj);
-  if (c.frozen_i) m_red = c.mj;
-  if (c.frozen_j) m_red = c.mi;
-  if (m_red != root_mass_of) {    // one sqrt per mass, not per contact, for identical particles
-    root_mass_of = m_red;
-    root_mass = sqrt(m_red);
+  if (update->setupflag || inner == 1) return true;
+  if (update->ntimestep != counted_step) {
+    counted_step = update->ntimestep;
+    calls_of_step = 0;
   }
-  const double d = sqrt(c.rsq);
-  const double inv_d = 1.0 / d;
-  const bool equal = ri == rj;
-  double li, lj, reduced_radius;
-  if (equal) {
-    li = lj = 0.5 * d;
-    reduced_radius = 0.5 * ri;
-  } else {
-    li = (ri * ri - rj * rj + c.rsq) * (0.5 * inv_d);
-    lj = d - li;
-    reduced_radius = ri * rj / (ri + rj);
-  }
-  const double overlap = ri + rj - d;
-  const double n[3] = {-c.dx[0] * inv_d, -c.dx[1] * inv_d, -c.dx[2] * inv_d};    // from i towards j
+  return ++calls_of_step == inner;
+}
 
-  // contact-point velocity of j relative to i: v_j - v_i - (l_i w_i + l_j w_j) x n
-  const double lw[3] = {li * wi[0] + lj * wj[0], li * wi[1] + lj * wj[1], li * wi[2] + lj * wj[2]};
-  double lw_cross_n[3];
-  cross3(lw, n, lw_cross_n);
-  double u[3];
-  for (int k = 0; k < 3; k++) u[k] = vj[k] - vi[k] - lw_cross_n[k];
-  const double un_mag = dot3(u, n);
-  const double un[3] = {un_mag * n[0], un_mag * n[1], un_mag * n[2]};
-  const double ut[3] = {u[0] - un[0], u[1] - un[1], u[2] - un[2]};
+/* ----------------------------------------------------------------------
+   the pkdgrav law (DoDEM, smoothfcn.c; p = i, pn = j): the neighbour loop
+   gathers the contacts into batches (pkdgrav_batch.h computes them), and
+   each batch is scattered back in the list's order, so the sums of forces,
+   torques and stress are those of one contact at a time
+------------------------------------------------------------------------- */
 
-  const double cn = p.cn_per_root_mass * root_mass;
-  const double ct = p.ct_per_root_mass * root_mass;
-  const double lever = p.beta * reduced_radius;
-  const double lever_sq = lever * lever;
-  const double kr = p.kn * lever_sq, cr = cn * lever_sq;
-  const double kq = p.kt * (2.0 * lever_sq), cq = ct * (2.0 * lever_sq);
-  const double w_rel[3] = {wj[0] - wi[0], wj[1] - wi[1], wj[2] - wi[2]};
-  const double twist_rate = dot3(n, w_rel);
-  double w_roll[3];
-  for (int k = 0; k < 3; k++) w_roll[k] = w_rel[k] - twist_rate * n[k];
-  if (!equal) {    // unequal spheres: the rolling rate's (l_j - l_i)/(2 l_i l_j) n x u
-    double n_cross_u[3];
-    cross3(n, u, n_cross_u);
-    const double unequal = 0.5 * (lj - li) / (li * lj);
-    for (int k = 0; k < 3; k++) w_roll[k] += unequal * n_cross_u[k];
-  }
+void PairRingContact::compute_pkdgrav(int eflag, int vflag)
+{
+  using RingLMP::PKDGRAV_BATCH;
+  using RingLMP::PKDGRAV_HISTORY;
+  ev_init(eflag, vflag);
+  // energy, virial and the limit counts only where they are read: under rRESPA a LAMMPS step makes `inner` calls,
+  // and each call's ev_init zeroes what the call before it tallied
+  const bool read_call = last_call_of_step();
+  const bool ev_tally_now = evflag && read_call;
 
-  if (c.advance) {
-    // carry the springs with the pair: about the mean normal by the mean spin, then from the last normal to n
-    if (dot3(normal_old, normal_old) != 0.0) {
-      const double cosine = dot3(n, normal_old);    // of the turn of the normal
-      const double inv_one_plus = 1.0 / (1.0 + cosine);
-      double axis[3] = {normal_old[0] + n[0], normal_old[1] + n[1], normal_old[2] + n[2]};
-      const double inv = sqrt(0.5 * inv_one_plus);    // 1 / |last normal + n| = 1 / sqrt(2 (1 + cosine))
-      for (double &a : axis) a *= inv;
-      const double w_sum[3] = {wi[0] + wj[0], wi[1] + wj[1], wi[2] + wj[2]};
-      const double angle = 0.5 * dt * dot3(w_sum, axis);
-      if (angle != 0.0) {
-        double sine, cos_angle;
-        const double angle_sq = angle * angle;
-        if (angle_sq < SMALL_ANGLE_SQ) {    // the series to round-off (the next terms are below 1e-18)
-          sine = angle * (1.0 - angle_sq * (1.0 / 6.0));
-          cos_angle = 1.0 - angle_sq * (0.5 - angle_sq * (1.0 / 24.0));
-        } else {
-          sine = sin(angle);
-          cos_angle = cos(angle);
+  const bool history_update = update->setupflag == 0;
+  const double dt = update->dt / inner;
+
+  double **x = atom->x;
+  double **v = atom->v;
+  double **omega = atom->omega;
+  double **f = atom->f;
+  double **torque = atom->torque;
+  const double *radius = atom->radius;
+  const double *rmass = atom->rmass;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const int newton_pair = force->newton_pair;
+  const double *special_lj = force->special_lj;
+  const int freeze_bit = freeze_group_bit;
+
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  NeighHistoryLayout *hist = history_of(fix_history);
+  int **firsttouch = hist->firstflag;
+  double **firsthistory = hist->firstvalue;
+
+  const bool tally = eflag_global && read_call;
+  double ncontact = 0.0, nslide = 0.0, nroll = 0.0, ntwist = 0.0;
+  // not in setup (its forces repeat the last step's), and only on the contact steps fix ring/stress samples
+  const bool stress = stress_tally && history_update && stress_sample;
+  double stress_local[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+
+  RingLMP::PkdgravBatch &b = *batch;
+  int pair_i[PKDGRAV_BATCH], pair_j[PKDGRAV_BATCH];
+  double factor[PKDGRAV_BATCH];
+  double *pair_history[PKDGRAV_BATCH];
+  int count = 0;
+  const Params *batch_params = nullptr;
+
+  // compute the gathered contacts and add their forces, torques, stress and tallies in the gathered order
+  auto flush = [&]() {
+    RingLMP::pkdgrav_batch(b, count, dt, history_update);
+
+    for (int k = 0; k < count; k++) {
+      const int i = pair_i[k], j = pair_j[k];
+      const bool j_here = newton_pair || j < nlocal;    // newton off: a pair across ranks is on both
+      if (history_update) {
+        double *history = pair_history[k];
+        for (int h = 0; h < PKDGRAV_HISTORY; h++) history[h] = b.history[h][k];
+      }
+      if (tally) {
+        const double weight = j_here ? 1.0 : 0.5;
+        ncontact += weight;
+        if (b.sliding[k] != 0.0) nslide += weight;
+        if (b.rolling[k] != 0.0) nroll += weight;
+        if (b.twisting[k] != 0.0) ntwist += weight;
+      }
+      double forces[3], torquesi[3], torquesj[3];
+      for (int a = 0; a < 3; a++) {
+        forces[a] = b.force[a][k];
+        torquesi[a] = b.torque_i[a][k];
+        torquesj[a] = b.torque_j[a][k];
+      }
+      const double factor_lj = factor[k];
+      if (factor_lj != 1.0) {
+        for (int a = 0; a < 3; a++) {
+          forces[a] *= factor_lj;
+          torquesi[a] *= factor_lj;
+          torquesj[a] *= factor_lj;
         }
-        rotate_about(shear, axis, sine, cos_angle);
-        rotate_about(roll, axis, sine, cos_angle);
       }
-      double turn[3];    // (last normal x n): the rotation that takes the last normal onto n, without angles
-      cross3(normal_old, n, turn);
-      if (dot3(turn, turn) != 0.0) {
-        turn_with(shear, turn, cosine, inv_one_plus);
-        turn_with(roll, turn, cosine, inv_one_plus);
+      double *fi = f[i], *ti = torque[i];
+      for (int a = 0; a < 3; a++) {
+        fi[a] = fi[a] + forces[a];
+        ti[a] = ti[a] + torquesi[a];
+      }
+      if (j_here) {
+        double *fj = f[j], *tj = torque[j];
+        for (int a = 0; a < 3; a++) {
+          fj[a] = fj[a] - forces[a];
+          tj[a] = tj[a] + torquesj[a];
+        }
+      }
+      const double dx[3] = {b.dx[0][k], b.dx[1][k], b.dx[2][k]};
+      if (stress) {
+        const double share = j_here ? 1.0 : 0.5;
+        for (int a = 0; a < 3; a++) {
+          const double da = share * dx[a];
+          stress_local[3 * a] += da * forces[0];
+          stress_local[3 * a + 1] += da * forces[1];
+          stress_local[3 * a + 2] += da * forces[2];
+        }
+      }
+      if (ev_tally_now) {
+        const double evdwl = eflag ? -b.cohesion_energy[k] * factor_lj : 0.0;
+        ev_tally_xyz(i, j, nlocal, newton_pair, evdwl, 0.0, forces[0], forces[1], forces[2], dx[0], dx[1], dx[2]);
       }
     }
-    normal_old[0] = n[0];
-    normal_old[1] = n[1];
-    normal_old[2] = n[2];
-    for (int k = 0; k < 3; k++) {
-      shear[k] += ut[k] * dt;
-      roll[k] += w_roll[k] * dt;
+    count = 0;
+  };
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const double *xi = x[i];
+    const double radi = radius[i];
+    int *touch = firsttouch[i];
+    double *allhistory = firsthistory[i];
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    const Params *prow = params[type[i]];
+
+    for (int jj = 0; jj < jnum; jj++) {
+      int j = jlist[jj];
+      const double factor_lj = special_lj[sbmask(j)];
+      j &= NEIGHMASK;
+      if (factor_lj == 0) continue;
+
+      const double *xj = x[j];
+      const double dx[3] = {xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]};
+      const double rsq = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+      const double radj = radius[j];
+      const double radsum = radi + radj;
+      double *history = &allhistory[PKDGRAV_HISTORY * jj];
+
+      if (!(rsq < radsum * radsum)) {
+        // not in contact: forget the history (it is already zero if the pair was not touching)
+        if (touch[jj]) {
+          touch[jj] = 0;
+          for (int k = 0; k < PKDGRAV_HISTORY; k++) history[k] = 0.0;
+        }
+        continue;
+      }
+      touch[jj] = 1;
+
+      const Params *p = &prow[type[j]];
+      if (p != batch_params) {    // a batch holds pairs of one pair_coeff
+        if (count > 0) flush();
+        batch_params = p;
+        b.kn = p->kn;
+        b.kt = p->kt;
+        b.cn_per_root_mass = p->cn_per_root_mass;
+        b.ct_per_root_mass = p->ct_per_root_mass;
+        b.mu = p->mu;
+        b.mu_roll = p->mu_roll;
+        b.mu_twist = p->mu_twist;
+        b.beta = p->beta;
+        b.strength = p->strength;
+      }
+      const int k = count++;
+      pair_i[k] = i;
+      pair_j[k] = j;
+      factor[k] = factor_lj;
+      pair_history[k] = history;
+      for (int a = 0; a < 3; a++) {
+        b.dx[a][k] = dx[a];
+        b.vi[a][k] = v[i][a];
+        b.vj[a][k] = v[j][a];
+        b.wi[a][k] = omega[i][a];
+        b.wj[a][k] = omega[j][a];
+      }
+      b.rsq[k] = rsq;
+      b.ri[k] = radi;
+      b.rj[k] = radj;
+      {
+        const double mi = rmass[i], mj = rmass[j];
+        double m_red = mi == mj ? 0.5 * mi : mi * mj / (mi + mj);
+        if (mask[i] & freeze_bit) m_red = mj;
+        if (mask[j] & freeze_bit) m_red = mi;
+        b.m_red[k] = m_red;
+      }
+      for (int h = 0; h < PKDGRAV_HISTORY; h++) b.history[h][k] = history[h];
+      if (count == PKDGRAV_BATCH) flush();
     }
-    twist[0] += twist_rate * dt;
+  }
+  if (count > 0) flush();
+
+  if (stress) {
+    for (int k = 0; k < 9; k++) stress_sum[k] += stress_local[k];
+    stress_sum[9] += 1.0;
   }
 
-  double fn[3], ft[3];
-  for (int k = 0; k < 3; k++) {
-    fn[k] = -(p.kn * overlap) * n[k] + cn * un[k];
-    ft[k] = p.kt * shear[k] + ct * ut[k];
-  }
-  const double normal_sq = dot3(fn, fn);    // N^2: the limits compare squares, N itself is taken at a limit
-
-  // sliding: the spring is zeroed and the friction is the dashpot, at most mu_s N, along the slip
-  c.sliding = normal_sq * p.mu * p.mu < dot3(ft, ft);
-  if (c.sliding) {
-    if (c.advance) shear[0] = shear[1] = shear[2] = 0.0;
-    const double ut_mag = len3(ut);
-    const double friction = MIN(sqrt(normal_sq) * p.mu, ct * ut_mag);
-    const double scale = ut_mag != 0.0 ? friction / ut_mag : 0.0;
-    for (int k = 0; k < 3; k++) ft[k] = ut[k] * scale;
-  }
-
-  // rolling: past mu_r beta R N the torque is the limit along the spring, which keeps last step's angle
-  const double roll_limit_per_n = p.mu_roll * lever;
-  double m_roll[3] = {kr * roll[0], kr * roll[1], kr * roll[2]};
-  const double m_roll_sq = dot3(m_roll, m_roll);
-  c.rolling = m_roll_sq > roll_limit_per_n * roll_limit_per_n * normal_sq;
-  if (c.rolling) {
-    const double scale = roll_limit_per_n * sqrt(normal_sq) / sqrt(m_roll_sq);
-    for (int k = 0; k < 3; k++) {
-      m_roll[k] *= scale;
-      if (c.advance) roll[k] -= w_roll[k] * dt;
-    }
-  } else {
-    for (int k = 0; k < 3; k++) m_roll[k] += cr * w_roll[k];
-  }
-
-  // twisting: the same with the limit mu_t beta R mu_s N
-  const double twist_limit_per_n = p.mu_twist * lever * p.mu;
-  double m_twist = kq * twist[0];
-  c.twisting = m_twist * m_twist > twist_limit_per_n * twist_limit_per_n * normal_sq;
-  if (c.twisting) {
-    const double limit = twist_limit_per_n * sqrt(normal_sq);
-    m_twist = m_twist > 0.0 ? limit : -limit;
-    if (c.advance) twist[0] -= twist_rate * dt;
-  } else {
-    m_twist += cq * twist_rate;
-  }
-
-  // cohesion, after the limits: c 4 (beta R)^2 towards j
-  const double fcohesion = RingLMP::bridge_force(p.strength, lever);
-  for (int k = 0; k < 3; k++) c.forces[k] = fn[k] + fcohesion * n[k] + ft[k];
-  c.cohesion_energy = fcohesion * overlap;
-
-  double n_cross_ft[3];
-  cross3(n, ft, n_cross_ft);
-  for (int k = 0; k < 3; k++) {
-    const double spin_torque = m_roll[k] + m_twist * n[k];
-    c.torquesi[k] = li * n_cross_ft[k] + spin_torque;
-    c.torquesj[k] = lj * n_cross_ft[k] - spin_torque;
+  if (tally) {
+    pvector[0] = ncontact;
+    pvector[1] = nslide;
+    pvector[2] = nroll;
+    pvector[3] = ntwist;
   }
 }
 

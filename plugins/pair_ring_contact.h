@@ -137,6 +137,10 @@
 
 #include "pair.h"
 
+namespace RingLMP {
+struct PkdgravBatch;
+}
+
 namespace LAMMPS_NS {
 
 class PairRingContact : public Pair {
@@ -175,7 +179,6 @@ class PairRingContact : public Pair {
   bool limits_hold;          // granular law: rolling/twisting limits as pkdgrav (spring held, no dashpot)
   bool symmetric_transfer;   // granular law: rolling/twisting springs keep their sign when the pair is handed over
   int inner;                 // pkdgrav law: contact steps per LAMMPS step (rRESPA inner level)
-  double root_mass_of, root_mass;    // pkdgrav law: the last reduced mass and its square root
   int size_history;
   double max_radius;         // largest radius of any atom at init
   class Fix *fix_history;    // the fix NEIGH_HISTORY holding the contact history
@@ -198,10 +201,14 @@ class PairRingContact : public Pair {
     double cohesion_energy;                        // F_C x overlap, J
     bool sliding, rolling, twisting;               // at the limits
   };
-  template <Law LAW> void compute_law(int, int);
-  // inlined into compute_law's loop (the Contact stays in registers)
+  void compute_granular(int, int);
+  // inlined into compute_granular's loop (the Contact stays in registers)
   __attribute__((always_inline)) inline void contact_granular(const Params &, Contact &);
-  __attribute__((always_inline)) inline void contact_pkdgrav(const Params &, Contact &);
+  void compute_pkdgrav(int, int);
+  RingLMP::PkdgravBatch *batch;    // the pkdgrav law's contacts, a batch at a time (pkdgrav_batch.h)
+  bool last_call_of_step();
+  bigint counted_step;    // the LAMMPS step whose calls are counted, and how many there were
+  int calls_of_step;
 };
 
 }    // namespace LAMMPS_NS

@@ -332,3 +332,54 @@ if __name__ == "__main__":
     for mode in ("half_step", "predicted"):
         for s in (1e-3, 1e-2):
             print(f"{mode:9s} speed {s:g} m/s: restitution {head_on_restitution(law, m, 1.0, s, step, mode):.6f}")
+
+
+def integrate_many(laws, types, masses, radii, x0, v0, w0, dt: float, steps: int):
+    """N spheres in open space under the DoDEM law, every touching pair with its own history, stepped as
+    `integrate` steps two. laws: {(type_a, type_b): DoDEMLaw} with type_a <= type_b; types (int), masses (kg),
+    radii (m): (N,); x0 (m), v0 (m/s), w0 (rad/s): (N, 3). Pair (a, b) is evaluated with a < b as pkdgrav's p = a.
+    Returns (x, v, w) after `steps` steps and the number of contact evaluations at each limit
+    {"contacts", "sliding", "rolling", "twisting"} over the run."""
+    types = np.asarray(types)
+    masses = np.asarray(masses, dtype=float)
+    radii = np.asarray(radii, dtype=float)
+    x = np.array(x0, dtype=float)
+    v = np.array(v0, dtype=float)
+    w = np.array(w0, dtype=float)
+    n = len(masses)
+    dtf = 0.5 * dt
+    dtfm = (dtf / masses)[:, None]
+    dtirot = ((dtf / 0.4) / (radii * radii * masses))[:, None]
+    histories: dict[tuple[int, int], _History] = {}
+    counts = {"contacts": 0, "sliding": 0, "rolling": 0, "twisting": 0}
+
+    def forces(update: bool):
+        f = np.zeros((n, 3))
+        tq = np.zeros((n, 3))
+        gap = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2) - (radii[:, None] + radii[None, :])
+        near = set(zip(*np.nonzero(np.triu(gap < 0.0, 1)))) | set(histories)
+        for a, b in sorted(near):
+            pair = [a, b]
+            hist = histories.setdefault((a, b), _History())
+            law = laws[tuple(sorted((int(types[a]), int(types[b]))))]
+            fp, tp, flags = _contact(law, masses[pair], radii[pair], x[pair], v[pair], w[pair], w[pair], hist, dt,
+                                     update)
+            f[pair] += fp
+            tq[pair] += tp
+            if not np.any(hist.n_old) and not np.any(fp):
+                histories.pop((a, b))
+            elif update:
+                counts["contacts"] += 1
+                for key, flag in zip(("sliding", "rolling", "twisting"), flags):
+                    counts[key] += int(flag)
+        return f, tq
+
+    f, tq = forces(update=False)
+    for _ in range(steps):
+        v += dtfm * f
+        w += dtirot * tq
+        x += dt * v
+        f, tq = forces(update=True)
+        v += dtfm * f
+        w += dtirot * tq
+    return x, v, w, counts

@@ -1,7 +1,7 @@
-"""pair ring/contact's pkdgrav law (plugins/pair_ring_contact.cpp, contact_pkdgrav) against the independent numpy
-transcription of pkdgrav's DoDEM (pkdgrav_reference.py), two bodies over >= 1000 steps with phases of sticking,
-sliding, rolling at its limit and twisting at its limit; with and without cohesion, equal and unequal radii, Verlet
-and rRESPA. pkdgrav statements each scenario exercises (smoothfcn.c, DoDEM):
+"""pair ring/contact's pkdgrav law (plugins/pkdgrav_batch.h) against the independent numpy transcription of
+pkdgrav's DoDEM (pkdgrav_reference.py), two bodies over >= 1000 steps with phases of sticking, sliding, rolling at
+its limit and twisting at its limit; with and without cohesion, equal and unequal radii, Verlet and rRESPA
+(test_pkdgrav_batch.py: a crowd). pkdgrav statements each scenario exercises (smoothfcn.c, DoDEM):
 
 * sticking / sliding: ``pe->vShear[i] += ut[i]*dDelta``, ``Ft[i] = kt*pe->vShear[i] + Ct*ut[i]``, ``if (F2 < T)``
   then ``vectorZero(pe->vShear); vectorScale(t,min(F,Ct*Ut),Ft)``;
