@@ -3,15 +3,20 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
 from gravity_patch import lammps_gravity, patch_config, random_layer
 from gravity_reference import G_NEWTON, sheet_forces, two_body_force
+from ringlmp import load
+from ringlmp.physics.hill import hill_to_lammps
 from ringlmp.model import gravity
 
 ACCURACY = 1e-3
+STATES = Path(__file__).resolve().parents[2] / "benchmarks" / "states"
 
 
 @pytest.fixture(scope="module")
@@ -137,3 +142,26 @@ def test_background_correction_only_changes_vertical_forces(sheet_case):
                    * math.erfc(settings.g_ewald * settings.cutoff) / settings.cutoff)
     expected = -coefficient * mass * (x[:, 2] - x[:, 2].mean())
     np.testing.assert_allclose(with_fix[:, 2] - without[:, 2], expected, rtol=1e-9, atol=1e-12 * scale)
+
+
+
+def test_forces_in_a_clumped_state_of_the_science_runs_meet_the_accuracy():
+    """Issue 31: a 7 Pa clump state at paper stiffness (benchmarks/states/clump7_s1.h5: 7,493 particles, 1 lambda_c,
+    2.7 contacts per particle, 2x the uniform layer's neighbours within the gravity cutoff). gravity.py picks its PPPM
+    for a uniform layer; on this state its forces meet the accuracy, and its estimate predicts their error within
+    10 %, against PPPM at 1e-5 (100x finer: a larger cutoff, a finer mesh and higher order, so what is left is the
+    1e-3 choice's own error). Measured: 0.969e-3 against the estimate 0.964e-3."""
+    config = load(STATES / "clump7_s1.toml")
+    with h5py.File(STATES / "clump7_s1.h5") as frames:
+        positions = hill_to_lammps(np.array(frames["particles/ring/position/value"][-1]))
+    length_x, length_y, _ = gravity.box_lammps(config)
+    positions[:, 0] -= np.round(positions[:, 0] / length_x) * length_x  # the state in the untilted cell
+    positions[:, 1] -= np.round(positions[:, 1] / length_y) * length_y
+    chosen = gravity.choose_pppm(config)
+    forces, _, _ = lammps_gravity(config, positions, 0.0, settings=chosen)
+    reference, _, _ = lammps_gravity(config, positions, 0.0,
+                                     settings=gravity.choose_pppm(config.replace(gravity={"accuracy": 1e-5})))
+    error = _rms_error(forces, reference, gravity.reference_force(config))
+    print(f"clumped state: rms error {error:.4g} of F_ref, estimate {chosen.error_total:.4g}")
+    assert error < config.physics.gravity.accuracy
+    assert error == pytest.approx(chosen.error_total, rel=0.1)
