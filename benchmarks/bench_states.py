@@ -7,6 +7,9 @@ of its two files: see benchmarks/RESULTS.md for the states measured and how to r
 
 Cases (--cases, comma-separated):
   fused           the production deck (run.contact_kernel "auto": ring/contact), as the run itself ran
+  turn1           the turn-1 code on the same state: the granular law through LAMMPS's pair granular +
+                  cohesion/bridge (contact.law "granular", run.contact_kernel "granular")
+  granular_law    the granular law through ring/contact (contact.law "granular")
   granular        the same with `granular + cohesion/bridge` (run.contact_kernel = "granular")
   granular_nocoh  `granular` without cohesion/bridge: its Pair time minus granular's is the cost of cohesion/bridge
   novisc          fused without fix ring/stress (run.viscosity = false): the cost of the viscosity measurement
@@ -47,6 +50,8 @@ from ringlmp.lifecycle.run_folder import RunFolder  # noqa: E402
 
 # config overrides of each case (applied to the state's own config)
 CASES = {"fused": {},
+         "turn1": {"contact": {"law": "granular"}, "run": {"contact_kernel": "granular"}},
+         "granular_law": {"contact": {"law": "granular"}},
          "granular": {"run": {"contact_kernel": "granular"}},
          "granular_nocoh": {"run": {"contact_kernel": "granular"}, "cohesion": {"model": "none", "strength": 0.0}},
          "novisc": {"run": {"viscosity": False}},
@@ -162,11 +167,13 @@ def markdown(results: list[dict], host: dict) -> str:
                          f"{r['contacts_per_particle']:.2f} | {name} | {case['us_cpu']:.3f} | {case['us_wall']:.3f} | "
                          + " | ".join(f"{s.get(k, 0.0):.3f}" for k in SECTIONS)
                          + f" | {builds:.1f} | {case['core_seconds_per_orbit']:.3g} |")
-    lines += ["", "| state | granular / fused (all, Pair) | cohesion/bridge in Pair (granular − granular_nocoh) "
+    lines += ["", "| state | turn-1 code / fused (all, Pair) | granular / fused (all, Pair) | cohesion/bridge in Pair (granular − granular_nocoh) "
               "| viscosity (fused / novisc) | 2 ranks vs 1 (wall, cpu) | unbalanced / fused, 2 ranks (wall) |",
-              "|---|---|---|---|---|---|"]
+              "|---|---|---|---|---|---|---|"]
     for r in results:
         c = r["cases"]
+        t1 = (f"{_ratio(c, 'turn1', 'fused'):.2f}, {_ratio(c, 'turn1', 'fused', lambda x: x['sections_us']['Pair']):.2f}"
+              if "turn1" in c and "fused" in c else "–")
         g = (f"{_ratio(c, 'granular', 'fused'):.2f}, {_ratio(c, 'granular', 'fused', lambda x: x['sections_us']['Pair']):.2f}"
              if "granular" in c and "fused" in c else "–")
         coh = (f"{c['granular']['sections_us']['Pair'] - c['granular_nocoh']['sections_us']['Pair']:.3f} µs"
@@ -177,7 +184,7 @@ def markdown(results: list[dict], host: dict) -> str:
                if "fused_2ranks" in c and "fused" in c else "–")
         balance = (f"{_ratio(c, 'unbalanced_2ranks', 'fused_2ranks', lambda x: x['us_wall']):.2f}"
                    if "unbalanced_2ranks" in c and "fused_2ranks" in c else "–")
-        lines.append(f"| {r['label']} | {g} | {coh} | {visc} | {two} | {balance} |")
+        lines.append(f"| {r['label']} | {t1} | {g} | {coh} | {visc} | {two} | {balance} |")
     olds = [(r, name) for r in results for name in r["cases"] if name.endswith("_old")]
     if olds:
         lines += ["", "| state | case | old / new (CPU) | Pair | Neigh | Comm | Modify | Kspace |", "|---|---|---|---|---|---|---|---|"]

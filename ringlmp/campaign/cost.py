@@ -35,9 +35,10 @@ RECENT_ORBITS = 0.5  # the recent cost: the chunks of the last half orbit (struc
 # the transition campaign's c = 0.32 Pa run after 2.6 orbits (29,973 particles, r_h 0.85): 4.0 (the run's own log
 # gives the same, 0.16-0.18 us). Clumps: 7 Pa after 0.22 orbit at softening 1 (7,493 particles) 4.8, after 0.35
 # orbit at softening 4 (16,860) 3.6: 4.2 with the granular law; pkdgrav's law (contact.law's default) on the 30k
-# clumped state at softening 1 (benchmarks/RESULTS.md, "the target run, measured"): 0.276-0.299 us against 0.064
-# carried from the dilute measurement, 4.3-4.7: 4.5.
-STRUCTURE_FACTORS = {"dilute": 1.0, "wakes": 4.0, "clumps": 4.5}
+# clumped state at softening 1 with its contacts computed in batches (benchmarks/RESULTS.md, "Issue 31: the
+# pkdgrav law a batch of contacts at a time"): 0.200 us against 0.064 carried from the dilute measurement: 3.1
+# (0.27-0.30 before the batches: 4.5).
+STRUCTURE_FACTORS = {"dilute": 1.0, "wakes": 4.0, "clumps": 3.1}
 # Wakes grow with the Hill parameter: none below r_h ~ 0.55, strong at the paper's r_h = 0.85 (rho = 1000 at
 # a = 1e8 m; Salo et al. 2018); the factor is interpolated linearly in between (rho = 500, r_h = 0.67: 2.2;
 # the performance target puts the settled tau 1.4, rho 500 wake state without cohesion at ~1.7x the dilute cost).
