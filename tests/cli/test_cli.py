@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 
@@ -10,6 +11,7 @@ import pytest
 
 from ringlmp import Simulation, from_dict
 from ringlmp.lifecycle.simulation import SimulationError
+from ringlmp.model import gravity
 
 
 def ringlmp_cli(*args, cwd=None):
@@ -79,4 +81,19 @@ def test_lost_atoms_stop_the_run_with_a_clear_error(tmp_path, state_file):
     config = from_dict({"patch": {"size_m": [30.0, 30.0], "initial_state": str(start), "tau_dyn": 0.01},
                         "gravity": {"enabled": False}, "run": {"orbits": 0.001, "output_interval": 10}})
     with pytest.raises(SimulationError, match="atoms lost"):
+        Simulation(config, tmp_path / "run", progress=False).run()
+
+
+def test_a_particle_outrunning_the_lists_stops_the_run_with_the_reason(tmp_path, state_file):
+    """A particle faster than half the neighbour skin per gravity step, crossing the box's top between two list
+    builds, stops PPPM ('Out of range atoms'); the error says what happened in the run's terms (as the 4 x 4 lambda_c
+    candidate ended: docs/results.md)."""
+    # tau_dyn of two spheres of R = 1 m on 30 m x 30 m: 2 pi R^2 / A
+    config = from_dict({"patch": {"size_m": [30.0, 30.0], "tau_dyn": 2.0 * math.pi / 900.0}, "run": {"orbits": 0.002}})
+    top = 0.5 * gravity.box_lammps(config)[2]
+    edges = np.diag([30.0, 30.0, 2.0 * top])
+    start = state_file(np.array([[0.0, 0.0, 0.0], [5.0, 5.0, top - 0.3]]),
+                       np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]), edges)  # 0.5 m/s: metres per gravity step
+    config = config.replace(patch={"initial_state": str(start)})
+    with pytest.raises(SimulationError, match=r"(?s)outran the neighbour lists.*faster than .* m/s off the shear flow"):
         Simulation(config, tmp_path / "run", progress=False).run()
