@@ -68,7 +68,7 @@ def stop_runs(campaign: Campaign, timeout: float, log=print) -> None:
 
 def park(campaign: Campaign, into: Path | None = None, timeout: float = 3600.0, log=print) -> list[ParkedRun]:
     """Stop the campaign's live runs and park every run that has a checkpoint and is not done into
-    `into`/<id>/ (default_directory); a finished run leaves its record there instead (parked_run.park_done, so a
+    `into`/<id>/ (default_directory; a failed one stays failed); a finished run leaves its record there instead (parked_run.park_done, so a
     fresh clone does not run it again). Return what was parked."""
     into = Path(into) if into is not None else default_directory(campaign)
     stop_runs(campaign, timeout, log)
@@ -83,8 +83,10 @@ def park(campaign: Campaign, into: Path | None = None, timeout: float = 3600.0, 
             continue
         checkpoint = parked_run.park(run.directory, into / run.statepoint.id)
         parked.append(ParkedRun(run.statepoint.id, checkpoint, checkpoint.stat().st_size))
+        failed = " — failed, and parked as failed: a sweep resumes it only with --retry-failed" \
+            if run.state == "failed" else ""
         log(f"ringlmp sweep park: {run.statepoint.id} at {run.orbits_done:.3g} of {run.orbits_total:g} orbits -> "
-            f"{checkpoint} ({checkpoint.stat().st_size / 1e6:.1f} MB)")
+            f"{checkpoint} ({checkpoint.stat().st_size / 1e6:.1f} MB){failed}")
     total = sum(run.size for run in parked)
     log(f"ringlmp sweep park: {len(parked)} runs parked in {into}, {total / 1e6:.1f} MB")
     return parked

@@ -69,8 +69,11 @@ def park(run_dir: Path, into: Path) -> Path:
         target = into / (checkpoint.name + PARKED_SUFFIX)
         if not target.is_file():
             _copy_compressed(checkpoint, target)
+        # a failed run stays failed (with its error): a fresh clone's sweep skips it as this machine's does, unless
+        # asked to retry (--retry-failed); every other stopped run resumes there
+        state = status.get("state") if status.get("state") in ("done", "failed") else "killed"
         _write_record(run, into, {**status, "checkpoint": checkpoint.name, "step": checkpoint_step(checkpoint),
-                                      "state": "killed" if status.get("state") != "done" else "done"}, keep=target)
+                                      "state": state}, keep=target)
         return target
     finally:
         run.lock.release()

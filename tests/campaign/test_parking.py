@@ -116,3 +116,42 @@ def test_run_resume_goes_on_from_a_parked_folder(tiny_campaign, tmp_path):
         steps = list(h5["particles/ring/position/step"][:])
     assert step < steps[0] <= step + (steps[1] - steps[0])
     assert json.loads((folder / "status.json").read_text())["state"] == "done"
+
+
+def test_a_failed_run_parks_as_failed_and_comes_back_failed(tmp_path):
+    """A run that failed (here: an operation of its own refusing at step 600, after the checkpoint at 400) parks its
+    last state with its failure: on a fresh machine it is back as failed, with the error, so the sweep skips it as the
+    machine it failed on does (local.runs_to_do: failed runs only with retry_failed), and resuming it deliberately
+    goes on from the parked step."""
+    from ringlmp import Simulation, from_dict
+    from ringlmp.lifecycle.operations import Operation
+    from ringlmp.lifecycle.run_folder import RunFolder
+    from ringlmp.lifecycle.simulation import SimulationError
+
+    class Refuses(Operation):
+        def act(self, sim, moment):
+            if moment.step >= 600:
+                raise SimulationError(f"refused at step {moment.step}")
+
+    config = from_dict({"patch": {"size_m": [30.0, 30.0], "tau_dyn": 0.5, "seed": 3}, "gravity": {"enabled": False},
+                        "run": {"orbits": 0.03, "output_interval": 200, "checkpoint_interval": 400}})
+    with Simulation(config, tmp_path / "run", progress=False) as sim:
+        sim.add_operation(Refuses())
+        try:
+            sim.run()
+        except SimulationError:
+            pass
+    assert RunFolder(tmp_path / "run").read_status()["state"] == "failed"
+
+    parked_run.park(tmp_path / "run", tmp_path / "parked")
+    record = json.loads((tmp_path / "parked" / "status.json").read_text())
+    assert record["state"] == "failed" and "refused at step 600" in record["error"]
+    assert parked_run.parked_step(tmp_path / "parked") == record["step"] > 0
+
+    assert parked_run.unpark(tmp_path / "parked", tmp_path / "fresh")  # a fresh machine's run folder
+    assert RunFolder(tmp_path / "fresh").read_status()["state"] == "failed"
+    with Simulation(None, tmp_path / "fresh", resume=True, progress=False) as sim:  # resumed on purpose
+        sim.run()
+    with h5py.File(tmp_path / "fresh" / "trajectory.h5") as h5:
+        assert h5["particles/ring/position/step"][0] > record["step"]
+    assert RunFolder(tmp_path / "fresh").read_status()["state"] == "done"
