@@ -81,7 +81,8 @@ def park(campaign: Campaign, into: Path | None = None, timeout: float = 3600.0, 
             continue
         if not run.has_checkpoint:
             continue
-        checkpoint = parked_run.park(run.directory, into / run.statepoint.id)
+        checkpoint = parked_run.park(run.directory, into / run.statepoint.id,
+                                     failure=run.error if run.state == "failed" else None)
         parked.append(ParkedRun(run.statepoint.id, checkpoint, checkpoint.stat().st_size))
         failed = " — failed, and parked as failed: a sweep resumes it only with --retry-failed" \
             if run.state == "failed" else ""

@@ -51,10 +51,11 @@ def _copy_expanded(source: Path, target: Path) -> None:
     os.replace(partial, target)
 
 
-def park(run_dir: Path, into: Path) -> Path:
+def park(run_dir: Path, into: Path, failure: str | None = None) -> Path:
     """Write the resume state of the stopped run in `run_dir` into the folder `into` (created; its older parked
-    checkpoints removed); return the compressed checkpoint. RunFolderError if a process holds the run or it has no
-    checkpoint."""
+    checkpoints removed); return the compressed checkpoint. failure: the run failed, for this reason (what the
+    campaign's launch record says when the run's own status could not record it, e.g. an MPI rank that died).
+    RunFolderError if a process holds the run or it has no checkpoint."""
     run, into = RunFolder(run_dir), Path(into)
     run.lock.acquire()  # refuses a run that is still going: park a stopped run (ringlmp sweep park stops it first)
     try:
@@ -72,6 +73,8 @@ def park(run_dir: Path, into: Path) -> Path:
         # a failed run stays failed (with its error): a fresh clone's sweep skips it as this machine's does, unless
         # asked to retry (--retry-failed); every other stopped run resumes there
         state = status.get("state") if status.get("state") in ("done", "failed") else "killed"
+        if failure is not None:
+            status, state = {**status, "error": failure}, "failed"
         _write_record(run, into, {**status, "checkpoint": checkpoint.name, "step": checkpoint_step(checkpoint),
                                       "state": state}, keep=target)
         return target

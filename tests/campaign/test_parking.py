@@ -155,3 +155,9 @@ def test_a_failed_run_parks_as_failed_and_comes_back_failed(tmp_path):
     with h5py.File(tmp_path / "fresh" / "trajectory.h5") as h5:
         assert h5["particles/ring/position/step"][0] > record["step"]
     assert RunFolder(tmp_path / "fresh").read_status()["state"] == "done"
+
+    # a run whose ranks died before its status could say so (the campaign's launch record has the exit code): the
+    # sweep passes the failure, and the parked record is failed with it
+    parked_run.park(tmp_path / "fresh", tmp_path / "parked_again", failure="exit code 1: Out of range atoms")
+    again = json.loads((tmp_path / "parked_again" / "status.json").read_text())
+    assert again["state"] == "failed" and again["error"] == "exit code 1: Out of range atoms"
