@@ -41,8 +41,10 @@ struct PkdgravBatch {
   double force[3][PKDGRAV_BATCH], torque_i[3][PKDGRAV_BATCH], torque_j[3][PKDGRAV_BATCH];
   double cohesion_energy[PKDGRAV_BATCH];
   double sliding[PKDGRAV_BATCH], rolling[PKDGRAV_BATCH], twisting[PKDGRAV_BATCH];
-  // between the two passes: the unit normal, the spin turn's angle, sine and cosine
-  double n[3][PKDGRAV_BATCH], angle[PKDGRAV_BATCH], sine[PKDGRAV_BATCH], cosine[PKDGRAV_BATCH];
+  // between the two passes: the distance [m], its inverse and the unit normal, the turn from the last normal (its cosine and
+  // 1 / (1 + cosine)), the mean normal (the spin turn's axis), the spin turn's angle, sine and cosine
+  double d[PKDGRAV_BATCH], inv_d[PKDGRAV_BATCH], n[3][PKDGRAV_BATCH], turn_cosine[PKDGRAV_BATCH], inv_one_plus[PKDGRAV_BATCH];
+  double axis[3][PKDGRAV_BATCH], angle[PKDGRAV_BATCH], sine[PKDGRAV_BATCH], cosine[PKDGRAV_BATCH];
 };
 
 namespace batch_detail {
@@ -80,15 +82,16 @@ inline void turn_with(double &v0, double &v1, double &v2, const double turn[3], 
 
 }    // namespace batch_detail
 
-// The normal and the angle by which the springs turn with the pair's mean spin about the mean normal, with its
-// sine and cosine as series below PKDGRAV_SMALL_ANGLE_SQ; the caller takes sin and cos of the larger angles.
-// Returns the number of contacts whose angle is not small.
+// Each contact's geometry (distance, normal, the turn from the last normal, the mean normal) and the angle by
+// which the springs turn with the pair's mean spin about the mean normal, with its sine and cosine as series below
+// PKDGRAV_SMALL_ANGLE_SQ; the caller takes sin and cos of the larger angles. Returns how many are not small.
 __attribute__((always_inline)) inline int pkdgrav_spin_turn(PkdgravBatch &b, int count, double dt)
 {
   double large = 0.0;
 #pragma GCC ivdep
   for (int k = 0; k < count; k++) {
-    const double inv_d = 1.0 / std::sqrt(b.rsq[k]);
+    const double d = std::sqrt(b.rsq[k]);
+    const double inv_d = 1.0 / d;
     const double n[3] = {-b.dx[0][k] * inv_d, -b.dx[1][k] * inv_d, -b.dx[2][k] * inv_d};    // i towards j
     const double last[3] = {b.history[7][k], b.history[8][k], b.history[9][k]};
     const double cosine = n[0] * last[0] + n[1] * last[1] + n[2] * last[2];
@@ -98,7 +101,14 @@ __attribute__((always_inline)) inline int pkdgrav_spin_turn(PkdgravBatch &b, int
     const double w_sum[3] = {b.wi[0][k] + b.wj[0][k], b.wi[1][k] + b.wj[1][k], b.wi[2][k] + b.wj[2][k]};
     const double angle = 0.5 * dt * (w_sum[0] * axis[0] + w_sum[1] * axis[1] + w_sum[2] * axis[2]);
     const double angle_sq = angle * angle;
-    for (int a = 0; a < 3; a++) b.n[a][k] = n[a];
+    b.d[k] = d;
+    b.inv_d[k] = inv_d;
+    for (int a = 0; a < 3; a++) {
+      b.n[a][k] = n[a];
+      b.axis[a][k] = axis[a];
+    }
+    b.turn_cosine[k] = cosine;
+    b.inv_one_plus[k] = inv_one_plus;
     b.angle[k] = angle;
     b.sine[k] = angle * (1.0 - angle_sq * (1.0 / 6.0));
     b.cosine[k] = 1.0 - angle_sq * (0.5 - angle_sq * (1.0 / 24.0));
@@ -116,8 +126,7 @@ __attribute__((always_inline)) inline void pkdgrav_contacts(PkdgravBatch &b, int
 #pragma GCC ivdep
   for (int k = 0; k < count; k++) {
     const double ri = b.ri[k], rj = b.rj[k], rsq = b.rsq[k];
-    const double d = std::sqrt(rsq);
-    const double inv_d = 1.0 / d;
+    const double d = b.d[k], inv_d = b.inv_d[k];
     const bool equal = ri == rj;
     const double li_unequal = (ri * ri - rj * rj + rsq) * (0.5 * inv_d);
     const double li = choose(equal, 0.5 * d, li_unequal);
@@ -165,10 +174,8 @@ __attribute__((always_inline)) inline void pkdgrav_contacts(PkdgravBatch &b, int
       // carry the springs with the pair: about the mean normal by the mean spin, then from the last normal to n
       const double last[3] = {b.history[7][k], b.history[8][k], b.history[9][k]};
       const bool carried = last[0] * last[0] + last[1] * last[1] + last[2] * last[2] != 0.0;
-      const double cosine = n[0] * last[0] + n[1] * last[1] + n[2] * last[2];
-      const double inv_one_plus = 1.0 / (1.0 + cosine);
-      const double inv = std::sqrt(0.5 * inv_one_plus);
-      const double axis[3] = {(last[0] + n[0]) * inv, (last[1] + n[1]) * inv, (last[2] + n[2]) * inv};
+      const double cosine = b.turn_cosine[k], inv_one_plus = b.inv_one_plus[k];
+      const double axis[3] = {b.axis[0][k], b.axis[1][k], b.axis[2][k]};
       const bool spun = b.angle[k] != 0.0;
       double s[3] = {shear[0], shear[1], shear[2]}, r[3] = {roll[0], roll[1], roll[2]};
       batch_detail::rotate_about(s[0], s[1], s[2], axis, b.sine[k], b.cosine[k]);
