@@ -528,24 +528,103 @@ void PairRingContact::compute(int eflag, int vflag)
   else compute_granular(eflag, vflag);
 }
 
+/* ----------------------------------------------------------------------
+   what a compute() adds up, for either law: energy, virial and the limit
+   counts only where LAMMPS reads them (under rRESPA a LAMMPS step makes
+   `inner` calls, and each call's ev_init zeroes what the call before it
+   tallied); the collisional stress not in setup (its forces repeat the
+   last step's) and only on the contact steps fix ring/stress samples
+------------------------------------------------------------------------- */
+
+PairRingContact::Sums PairRingContact::begin_sums(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  Sums sums;
+  const bool read_call = last_call_of_step();
+  sums.energy = evflag && read_call;
+  sums.limits = eflag_global && read_call;
+  sums.stress = stress_tally && update->setupflag == 0 && stress_sample;
+  return sums;
+}
+
+// one contact's force on i (forces) and torques on i and j, scaled by the special-bond factor, added to i and, if
+// j is here (newton on, or j local; newton off computes a pair across ranks on both), to j; its stress, energy and
+// virial, and its limits
+inline void PairRingContact::add_contact(Sums &sums, int i, int j, const double *dx, double *forces,
+                                         double *torquesi, double *torquesj, double factor_lj,
+                                         double cohesion_energy, bool sliding, bool rolling, bool twisting)
+{
+  const int nlocal = atom->nlocal;
+  const bool j_here = force->newton_pair || j < nlocal;
+  if (sums.limits) {
+    const double weight = j_here ? 1.0 : 0.5;
+    sums.ncontact += weight;
+    if (sliding) sums.nslide += weight;
+    if (rolling) sums.nroll += weight;
+    if (twisting) sums.ntwist += weight;
+  }
+  if (factor_lj != 1.0) {
+    for (int a = 0; a < 3; a++) {
+      forces[a] *= factor_lj;
+      torquesi[a] *= factor_lj;
+      torquesj[a] *= factor_lj;
+    }
+  }
+  double *fi = atom->f[i], *ti = atom->torque[i];
+  for (int a = 0; a < 3; a++) {
+    fi[a] = fi[a] + forces[a];
+    ti[a] = ti[a] + torquesi[a];
+  }
+  if (j_here) {
+    double *fj = atom->f[j], *tj = atom->torque[j];
+    for (int a = 0; a < 3; a++) {
+      fj[a] = fj[a] - forces[a];
+      tj[a] = tj[a] + torquesj[a];
+    }
+  }
+  if (sums.stress) {
+    const double share = j_here ? 1.0 : 0.5;
+    for (int a = 0; a < 3; a++) {
+      const double da = share * dx[a];
+      sums.stress_local[3 * a] += da * forces[0];
+      sums.stress_local[3 * a + 1] += da * forces[1];
+      sums.stress_local[3 * a + 2] += da * forces[2];
+    }
+  }
+  if (sums.energy) {
+    const double evdwl = eflag_either ? -cohesion_energy * factor_lj : 0.0;
+    ev_tally_xyz(i, j, nlocal, force->newton_pair, evdwl, 0.0, forces[0], forces[1], forces[2], dx[0], dx[1], dx[2]);
+  }
+}
+
+void PairRingContact::end_sums(const Sums &sums)
+{
+  if (sums.stress) {
+    for (int k = 0; k < 9; k++) stress_sum[k] += sums.stress_local[k];
+    stress_sum[9] += 1.0;
+  }
+  if (sums.limits) {
+    pvector[0] = sums.ncontact;
+    pvector[1] = sums.nslide;
+    pvector[2] = sums.nroll;
+    pvector[3] = sums.ntwist;
+  }
+}
+
 /* ---------------------------------------------------------------------- */
 
 void PairRingContact::compute_granular(int eflag, int vflag)
 {
-  ev_init(eflag, vflag);
+  Sums sums = begin_sums(eflag, vflag);
 
   const bool history_update = update->setupflag == 0;
   const double dt = update->dt;
 
   double **x = atom->x;
-  double **f = atom->f;
-  double **torque = atom->torque;
   const double *radius = atom->radius;
   const double *rmass = atom->rmass;
   const int *type = atom->type;
   const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  const int newton_pair = force->newton_pair;
   const double *special_lj = force->special_lj;
   const int freeze_bit = freeze_group_bit;
 
@@ -558,12 +637,6 @@ void PairRingContact::compute_granular(int eflag, int vflag)
   double **firsthistory = hist->firstvalue;
   const int nhistory = size_history;
 
-  const bool tally = eflag_global;
-  double ncontact = 0.0, nslide = 0.0, nroll = 0.0, ntwist = 0.0;
-  double weight = 1.0;
-  // not in setup (its forces repeat the last step's), and only on the contact steps fix ring/stress samples
-  const bool stress = stress_tally && history_update && stress_sample;
-  double stress_local[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   Contact c;
   c.advance = history_update;
   c.dt = dt;
@@ -604,10 +677,6 @@ void PairRingContact::compute_granular(int eflag, int vflag)
         continue;
       }
       touch[jj] = 1;
-      if (tally) {
-        weight = (newton_pair || j < nlocal) ? 1.0 : 0.5;    // newton off: a pair across ranks is on both
-        ncontact += weight;
-      }
 
       c.i = i;
       c.j = j;
@@ -623,69 +692,11 @@ void PairRingContact::compute_granular(int eflag, int vflag)
         c.frozen_j = (mask[j] & freeze_bit) != 0;
       }
       contact_granular(prow[type[j]], c);
-      if (tally) {
-        if (c.sliding) nslide += weight;
-        if (c.rolling) nroll += weight;
-        if (c.twisting) ntwist += weight;
-      }
-
-      double *forces = c.forces, *torquesi = c.torquesi, *torquesj = c.torquesj;
-      if (factor_lj != 1.0) {
-        for (int k = 0; k < 3; k++) {
-          forces[k] *= factor_lj;
-          torquesi[k] *= factor_lj;
-          torquesj[k] *= factor_lj;
-        }
-      }
-
-      double *fi = f[i];
-      fi[0] = fi[0] + forces[0];
-      fi[1] = fi[1] + forces[1];
-      fi[2] = fi[2] + forces[2];
-      double *ti = torque[i];
-      ti[0] = ti[0] + torquesi[0];
-      ti[1] = ti[1] + torquesi[1];
-      ti[2] = ti[2] + torquesi[2];
-      if (newton_pair || j < nlocal) {
-        double *fj = f[j];
-        fj[0] = fj[0] - forces[0];
-        fj[1] = fj[1] - forces[1];
-        fj[2] = fj[2] - forces[2];
-        double *tj = torque[j];
-        tj[0] = tj[0] + torquesj[0];
-        tj[1] = tj[1] + torquesj[1];
-        tj[2] = tj[2] + torquesj[2];
-      }
-
-      if (stress) {
-        const double share = (newton_pair || j < nlocal) ? 1.0 : 0.5;
-        for (int a = 0; a < 3; a++) {
-          const double da = share * dx[a];
-          stress_local[3 * a] += da * forces[0];
-          stress_local[3 * a + 1] += da * forces[1];
-          stress_local[3 * a + 2] += da * forces[2];
-        }
-      }
-
-      if (evflag) {
-        const double evdwl = eflag ? -c.cohesion_energy * factor_lj : 0.0;
-        ev_tally_xyz(i, j, nlocal, newton_pair, evdwl, 0.0, forces[0], forces[1], forces[2], dx[0], dx[1],
-                     dx[2]);
-      }
+      add_contact(sums, i, j, c.dx, c.forces, c.torquesi, c.torquesj, factor_lj, c.cohesion_energy, c.sliding,
+                  c.rolling, c.twisting);
     }
   }
-
-  if (stress) {
-    for (int k = 0; k < 9; k++) stress_sum[k] += stress_local[k];
-    stress_sum[9] += 1.0;
-  }
-
-  if (tally) {
-    pvector[0] = ncontact;
-    pvector[1] = nslide;
-    pvector[2] = nroll;
-    pvector[3] = ntwist;
-  }
+  end_sums(sums);
 }
 
 /* ----------------------------------------------------------------------
@@ -873,11 +884,7 @@ void PairRingContact::compute_pkdgrav(int eflag, int vflag)
 {
   using RingLMP::PKDGRAV_BATCH;
   using RingLMP::PKDGRAV_HISTORY;
-  ev_init(eflag, vflag);
-  // energy, virial and the limit counts only where they are read: under rRESPA a LAMMPS step makes `inner` calls,
-  // and each call's ev_init zeroes what the call before it tallied
-  const bool read_call = last_call_of_step();
-  const bool ev_tally_now = evflag && read_call;
+  Sums sums = begin_sums(eflag, vflag);
 
   const bool history_update = update->setupflag == 0;
   const double dt = update->dt / inner;
@@ -885,14 +892,10 @@ void PairRingContact::compute_pkdgrav(int eflag, int vflag)
   double **x = atom->x;
   double **v = atom->v;
   double **omega = atom->omega;
-  double **f = atom->f;
-  double **torque = atom->torque;
   const double *radius = atom->radius;
   const double *rmass = atom->rmass;
   const int *type = atom->type;
   const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  const int newton_pair = force->newton_pair;
   const double *special_lj = force->special_lj;
   const int freeze_bit = freeze_group_bit;
 
@@ -903,12 +906,6 @@ void PairRingContact::compute_pkdgrav(int eflag, int vflag)
   NeighHistoryLayout *hist = history_of(fix_history);
   int **firsttouch = hist->firstflag;
   double **firsthistory = hist->firstvalue;
-
-  const bool tally = eflag_global && read_call;
-  double ncontact = 0.0, nslide = 0.0, nroll = 0.0, ntwist = 0.0;
-  // not in setup (its forces repeat the last step's), and only on the contact steps fix ring/stress samples
-  const bool stress = stress_tally && history_update && stress_sample;
-  double stress_local[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
 
   RingLMP::PkdgravBatch &b = *batch;
   int pair_i[PKDGRAV_BATCH], pair_j[PKDGRAV_BATCH];
@@ -922,59 +919,19 @@ void PairRingContact::compute_pkdgrav(int eflag, int vflag)
     RingLMP::pkdgrav_batch(b, count, dt, history_update);
 
     for (int k = 0; k < count; k++) {
-      const int i = pair_i[k], j = pair_j[k];
-      const bool j_here = newton_pair || j < nlocal;    // newton off: a pair across ranks is on both
       if (history_update) {
         double *history = pair_history[k];
         for (int h = 0; h < PKDGRAV_HISTORY; h++) history[h] = b.history[h][k];
       }
-      if (tally) {
-        const double weight = j_here ? 1.0 : 0.5;
-        ncontact += weight;
-        if (b.sliding[k] != 0.0) nslide += weight;
-        if (b.rolling[k] != 0.0) nroll += weight;
-        if (b.twisting[k] != 0.0) ntwist += weight;
-      }
-      double forces[3], torquesi[3], torquesj[3];
+      double dx[3], forces[3], torquesi[3], torquesj[3];
       for (int a = 0; a < 3; a++) {
+        dx[a] = b.dx[a][k];
         forces[a] = b.force[a][k];
         torquesi[a] = b.torque_i[a][k];
         torquesj[a] = b.torque_j[a][k];
       }
-      const double factor_lj = factor[k];
-      if (factor_lj != 1.0) {
-        for (int a = 0; a < 3; a++) {
-          forces[a] *= factor_lj;
-          torquesi[a] *= factor_lj;
-          torquesj[a] *= factor_lj;
-        }
-      }
-      double *fi = f[i], *ti = torque[i];
-      for (int a = 0; a < 3; a++) {
-        fi[a] = fi[a] + forces[a];
-        ti[a] = ti[a] + torquesi[a];
-      }
-      if (j_here) {
-        double *fj = f[j], *tj = torque[j];
-        for (int a = 0; a < 3; a++) {
-          fj[a] = fj[a] - forces[a];
-          tj[a] = tj[a] + torquesj[a];
-        }
-      }
-      const double dx[3] = {b.dx[0][k], b.dx[1][k], b.dx[2][k]};
-      if (stress) {
-        const double share = j_here ? 1.0 : 0.5;
-        for (int a = 0; a < 3; a++) {
-          const double da = share * dx[a];
-          stress_local[3 * a] += da * forces[0];
-          stress_local[3 * a + 1] += da * forces[1];
-          stress_local[3 * a + 2] += da * forces[2];
-        }
-      }
-      if (ev_tally_now) {
-        const double evdwl = eflag ? -b.cohesion_energy[k] * factor_lj : 0.0;
-        ev_tally_xyz(i, j, nlocal, newton_pair, evdwl, 0.0, forces[0], forces[1], forces[2], dx[0], dx[1], dx[2]);
-      }
+      add_contact(sums, pair_i[k], pair_j[k], dx, forces, torquesi, torquesj, factor[k], b.cohesion_energy[k],
+                  b.sliding[k] != 0.0, b.rolling[k] != 0.0, b.twisting[k] != 0.0);
     }
     count = 0;
   };
@@ -1053,18 +1010,7 @@ void PairRingContact::compute_pkdgrav(int eflag, int vflag)
     }
   }
   if (count > 0) flush();
-
-  if (stress) {
-    for (int k = 0; k < 9; k++) stress_sum[k] += stress_local[k];
-    stress_sum[9] += 1.0;
-  }
-
-  if (tally) {
-    pvector[0] = ncontact;
-    pvector[1] = nslide;
-    pvector[2] = nroll;
-    pvector[3] = ntwist;
-  }
+  end_sums(sums);
 }
 
 /* ----------------------------------------------------------------------

@@ -201,6 +201,17 @@ class PairRingContact : public Pair {
     double cohesion_energy;                        // F_C x overlap, J
     bool sliding, rolling, twisting;               // at the limits
   };
+  // what a compute() adds up over its contacts (begin_sums: which sums this call makes)
+  struct Sums {
+    bool energy = false, limits = false, stress = false;
+    double stress_local[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    double ncontact = 0.0, nslide = 0.0, nroll = 0.0, ntwist = 0.0;
+  };
+  Sums begin_sums(int, int);
+  inline void add_contact(Sums &, int i, int j, const double *dx, double *forces, double *torquesi,
+                          double *torquesj, double factor_lj, double cohesion_energy, bool sliding, bool rolling,
+                          bool twisting);
+  void end_sums(const Sums &);
   void compute_granular(int, int);
   // inlined into compute_granular's loop (the Contact stays in registers)
   __attribute__((always_inline)) inline void contact_granular(const Params &, Contact &);
