@@ -138,7 +138,6 @@ def test_energy_and_contacts_under_respa_are_those_of_the_last_contact_step():
 
 def test_inner_steps_need_respa():
     """``inner M`` under Verlet would take a contact step of dt / M: refused at init with the reason."""
-    types, radii, x, v, w = cluster()
     with pytest.raises(Exception, match="inner 4 needs run_style respa"):
         lmp = new_lammps()
         try:
