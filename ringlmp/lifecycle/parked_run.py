@@ -72,9 +72,9 @@ def park(run_dir: Path, into: Path, failure: str | None = None) -> Path:
             _copy_compressed(checkpoint, target)
         # a failed run stays failed (with its error): a fresh clone's sweep skips it as this machine's does, unless
         # asked to retry (--retry-failed); every other stopped run resumes there
-        state = status.get("state") if status.get("state") in ("done", "failed") else "killed"
         if failure is not None:
-            status, state = {**status, "error": failure}, "failed"
+            status = {**status, "state": "failed", "error": failure}
+        state = status.get("state") if status.get("state") in ("done", "failed") else "killed"
         _write_record(run, into, {**status, "checkpoint": checkpoint.name, "step": checkpoint_step(checkpoint),
                                       "state": state}, keep=target)
         return target
