@@ -35,23 +35,26 @@ def _far_sheet_factor(dz, r_mid, width):
     return np.sign(dz) * np.interp(np.abs(dz), dz_grid, values)
 
 
-def _windowed_images(positions, masses, length_x, length_y, tilt_xy, r_mid_sides, width_sides):
-    """Every in-plane image shift: yields (dx, dy, dz, coeff) (N, N) with (dx, dy, dz) = x_j + shift - x_i and
-    coeff = G m_i m_j w / r^3, so the force on i from that image of j is coeff (dx, dy, dz); then the window."""
+def _windowed_images(positions, masses, length_x, length_y, tilt_xy, r_mid_sides, width_sides, targets=None):
+    """Every in-plane image shift: yields (dx, dy, dz, coeff) (T, N) with (dx, dy, dz) = x_j + shift - x_i and
+    coeff = G m_i m_j w / r^3, so the force on i from that image of j is coeff (dx, dy, dz); then the window.
+    The receiving particles i are those indexed by `targets` (default: all N)."""
     positions = np.asarray(positions, dtype=float)
     masses = np.asarray(masses, dtype=float)
+    targets = np.arange(len(positions)) if targets is None else np.asarray(targets)
     side = max(length_x, length_y)
     r_mid, width = r_mid_sides * side, width_sides * side
     rho_max = r_mid + 6.0 * width
     a = np.array([length_x, 0.0])
     b = np.array([tilt_xy, length_y])
     # displacement j - i with the in-plane part reduced to the basic cell so |n| bounds are simple
-    delta = positions[None, :, :] - positions[:, None, :]
+    delta = positions[None, :, :] - positions[targets, None, :]
     frac_b = np.round(delta[..., 1] / length_y)
     delta[..., 0] -= frac_b * tilt_xy
     delta[..., 1] -= frac_b * length_y
     delta[..., 0] -= np.round(delta[..., 0] / length_x) * length_x
-    mass_pair = G_NEWTON * masses[:, None] * masses[None, :]
+    mass_pair = G_NEWTON * masses[targets, None] * masses[None, :]
+    itself = targets[:, None] == np.arange(len(positions))[None, :]
     n_b_max = int(np.ceil(rho_max / length_y)) + 2
     for k in range(-n_b_max, n_b_max + 1):
         shift_b = k * b
@@ -67,29 +70,31 @@ def _windowed_images(positions, masses, length_x, length_y, tilt_xy, r_mid_sides
             r2 = rho2 + dz * dz
             weight = _window(np.sqrt(rho2), r_mid, width)
             if j == 0 and k == 0:
-                np.fill_diagonal(r2, np.inf)
+                r2[itself] = np.inf
             yield dx, dy, dz, mass_pair * weight / (r2 * np.sqrt(r2))
     return r_mid, width
 
 
-def sheet_forces(positions, masses, length_x, length_y, tilt_xy, r_mid_sides=7.0, width_sides=1.5):
-    """Gravitational forces (N, shape (N, 3)) on point masses in a shear-periodic, z-free sheet.
+def sheet_forces(positions, masses, length_x, length_y, tilt_xy, r_mid_sides=7.0, width_sides=1.5, targets=None):
+    """Gravitational forces (N, shape (T, 3)) on point masses in a shear-periodic, z-free sheet.
 
     positions (N, 3) in m (LAMMPS axes: lattice vectors (L_X, 0, 0) and (xy, L_Y, 0)), masses (N,) in kg;
-    the window's centre and width are given in units of the larger side.
+    the window's centre and width are given in units of the larger side; the forces are those on the particles
+    indexed by `targets` (default: all N), pulled by all N.
     """
     positions = np.asarray(positions, dtype=float)
     masses = np.asarray(masses, dtype=float)
-    forces = np.zeros((len(positions), 3))
+    targets = np.arange(len(positions)) if targets is None else np.asarray(targets)
+    forces = np.zeros((len(targets), 3))
     for dx, dy, dz, coeff in _windowed_images(positions, masses, length_x, length_y, tilt_xy, r_mid_sides,
-                                               width_sides):
+                                               width_sides, targets):
         forces[:, 0] += np.sum(coeff * dx, axis=1)
         forces[:, 1] += np.sum(coeff * dy, axis=1)
         forces[:, 2] += np.sum(coeff * dz, axis=1)
     side = max(length_x, length_y)
     r_mid, width = r_mid_sides * side, width_sides * side
-    mass_pair = G_NEWTON * masses[:, None] * masses[None, :]
-    dz_pairs = positions[:, None, 2] - positions[None, :, 2]
+    mass_pair = G_NEWTON * masses[targets, None] * masses[None, :]
+    dz_pairs = positions[targets, None, 2] - positions[None, :, 2]
     far = _far_sheet_factor(dz_pairs.ravel(), r_mid, width).reshape(dz_pairs.shape)
     forces[:, 2] -= np.sum(mass_pair / (length_x * length_y) * far, axis=1)
     return forces

@@ -149,8 +149,9 @@ def test_forces_in_a_clumped_state_of_the_science_runs_meet_the_accuracy():
     """Issue 31: a 7 Pa clump state at paper stiffness (benchmarks/states/clump7_s1.h5: 7,493 particles, 1 lambda_c,
     2.7 contacts per particle, 2x the uniform layer's neighbours within the gravity cutoff). gravity.py picks its PPPM
     for a uniform layer; on this state its forces meet the accuracy, and its estimate predicts their error within
-    10 %, against PPPM at 1e-5 (100x finer: a larger cutoff, a finer mesh and higher order, so what is left is the
-    1e-3 choice's own error). Measured: 0.969e-3 against the estimate 0.964e-3."""
+    10 %, measured on all particles against PPPM at 1e-5. That reference is itself checked against direct summation
+    over the sheared images on 50 particles (within 0.1 of the accuracy, so it measures the 1e-3 choice's error to
+    10 %). Measured: 0.969e-3 against the estimate 0.964e-3; the 1e-5 reference 2.0e-5 from direct summation."""
     config = load(STATES / "clump7_s1.toml")
     with h5py.File(STATES / "clump7_s1.h5") as frames:
         positions = hill_to_lammps(np.array(frames["particles/ring/position/value"][-1]))
@@ -159,9 +160,16 @@ def test_forces_in_a_clumped_state_of_the_science_runs_meet_the_accuracy():
     positions[:, 1] -= np.round(positions[:, 1] / length_y) * length_y
     chosen = gravity.choose_pppm(config)
     forces, _, _ = lammps_gravity(config, positions, 0.0, settings=chosen)
-    reference, _, _ = lammps_gravity(config, positions, 0.0,
-                                     settings=gravity.choose_pppm(config.replace(gravity={"accuracy": 1e-5})))
-    error = _rms_error(forces, reference, gravity.reference_force(config))
-    print(f"clumped state: rms error {error:.4g} of F_ref, estimate {chosen.error_total:.4g}")
+    reference, x_after, _ = lammps_gravity(config, positions, 0.0,
+                                           settings=gravity.choose_pppm(config.replace(gravity={"accuracy": 1e-5})))
+    scale = gravity.reference_force(config)
+    targets = np.random.default_rng(31).choice(len(x_after), 50, replace=False)
+    direct = sheet_forces(x_after, np.full(len(x_after), config.physics.particle_mass), length_x, length_y, 0.0,
+                          r_mid_sides=4.0, width_sides=1.0, targets=targets)
+    reference_error = _rms_error(reference[targets], direct, scale)
+    error = _rms_error(forces, reference, scale)
+    print(f"clumped state: rms error {error:.4g} of F_ref, estimate {chosen.error_total:.4g}; "
+          f"the 1e-5 reference {reference_error:.3g} from direct summation")
+    assert reference_error < 0.1 * config.physics.gravity.accuracy
     assert error < config.physics.gravity.accuracy
     assert error == pytest.approx(chosen.error_total, rel=0.1)
