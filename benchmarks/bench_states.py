@@ -14,6 +14,9 @@ Cases (--cases, comma-separated):
   granular_nocoh  `granular` without cohesion/bridge: its Pair time minus granular's is the cost of cohesion/bridge
   novisc          fused without fix ring/stress (run.viscosity = false): the cost of the viscosity measurement
   unbalanced      fused without fix balance: equal-volume subdomains (what fix balance gains); with --ranks 2
+  mesh_gravity    fused with gravity's real-space cutoff cut to 0.1 m (k-space as chosen): no real-space pairs,
+                  no gravity list, a ghost shell of the contact cutoff only. Its forces are wrong; its cost is the
+                  ceiling of any change to gravity's real-space part, its list and its ghosts
 With --ranks 1 2 every case also runs on 2 ranks ("<case>_2ranks"). With --old-plugin SO every case also runs with
 that build of ringlmpplugin.so ("<case>_old": the code before a change, side by side with the current build).
 
@@ -55,10 +58,12 @@ CASES = {"fused": {},
          "granular": {"run": {"contact_kernel": "granular"}},
          "granular_nocoh": {"run": {"contact_kernel": "granular"}, "cohesion": {"model": "none", "strength": 0.0}},
          "novisc": {"run": {"viscosity": False}},
-         "unbalanced": {}}
+         "unbalanced": {},
+         "mesh_gravity": {}}
 # deck edits of each case after rendering
 DECK_EDITS = {"unbalanced": lambda text: re.sub(r" f_balance\[3\] f_balance$", "",
-                                                re.sub(r"^fix\s+balance\s.*$", "", text, flags=re.M), flags=re.M)}
+                                                re.sub(r"^fix\s+balance\s.*$", "", text, flags=re.M), flags=re.M),
+              "mesh_gravity": lambda text: re.sub(r"^(pair_style\s.*coul/long) \S+", r"\1 0.1", text, flags=re.M)}
 SECTIONS = ("Pair", "Kspace", "Neigh", "Comm", "Modify", "Other")
 # touching neighbours per particle (r < R_i + R_j) at the start of the timed run, by a `run 0` before it
 CONTACT_PROBE = ("compute         probe_contacts all contact/atom",
