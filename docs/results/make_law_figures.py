@@ -1,0 +1,98 @@
+"""The paper's Figs. 5, 6 and 8 with the old contact law beside the new (issue 30 item 6): issue 13's runs of
+record (the granular law, Gaussian start; docs/records/science/runs_of_record) and issue 30's runs of pkdgrav's law
+and start in the 2 x 2 lambda_c box (the softening-4 screens and the softening-1 runs of paper_stiffness.toml), from
+the rows their reports committed: summary.csv (second-half means, as the runs of record's figures) for Figs. 5 and
+6, evolution.csv (the frames) for Fig. 8 and the other quantities against time.
+
+Writes, next to this file: fig5_laws.png, fig6_laws.png and laws_evolution/ (evolution.png: E/M, sigma_z, wakes and
+the largest aggregate against time; equal_time.md; evolution.csv). A run of NEW_RUNS that no report has rows of yet
+is left out. Run from the repository root: python docs/results/make_law_figures.py
+"""
+from __future__ import annotations
+
+import csv
+import importlib.util
+from pathlib import Path
+
+from ringlmp.campaign import report_figures
+from ringlmp.campaign.report_evolution import RunEvolution, read_evolution, write_evolution
+
+HERE = Path(__file__).resolve().parent
+SCIENCE = HERE.parent / "records" / "science"
+_spec = importlib.util.spec_from_file_location("runs_of_record", SCIENCE / "runs_of_record" / "make_figures.py")
+runs_of_record = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(runs_of_record)
+
+# issue 30's runs of pkdgrav's law and start, 2 x 2 lambda_c, gravity on, eps 0.8, with cohesion: id -> what it is
+NEW_RUNS = {"290f308cfecf": "7 Pa, s 4 (screen)", "9d34f00929c1": "3.82 Pa, s 4 (screen)",
+            "b0f4a1b83f47": "2.05 Pa, s 4 (screen)",
+            "2b7cb1365a2a": "7 Pa, s 1", "313cabc9889a": "3.82 Pa, s 1", "528db7b679d9": "2.05 Pa, s 1",
+            "25a660c27747": "0.32 Pa, s 1"}
+# the old law's runs drawn against time: its softening-1 runs at the cohesions the new law has (its s 2 and s 4
+# runs are in the runs of record's own figures)
+OLD_EVOLUTIONS = ("e5d85a06445c", "7668a42076f9", "690be7eb6463")
+EQUAL_TIMES_ORBITS = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
+
+
+def _reports() -> list[Path]:
+    """Issue 30's report folders, the oldest first (a later one, issue30_<date>, holds rows furthest in time)."""
+    return [SCIENCE / "issue30", *sorted(SCIENCE.glob("issue30_*"))]
+
+
+def new_summary_rows() -> list[dict]:
+    """The summary.csv row of each NEW_RUNS run (from the latest report that has it), numbers parsed, labelled."""
+    found = {}
+    for report in _reports():
+        with open(report / "summary.csv", newline="") as handle:
+            for row in csv.DictReader(handle):
+                if row["id"] in NEW_RUNS:
+                    found[row["id"]] = row
+    rows = []
+    for run_id, row in found.items():
+        numbers = {key: float(row[key]) if row.get(key) not in (None, "") else None
+                   for key in runs_of_record.NUMBERS}
+        rows.append({**row, **numbers, "spans_patch": row.get("spans_patch") == "True",
+                     "label": f"pkdgrav law, {NEW_RUNS[run_id]} ({run_id})"})
+    return rows
+
+
+def old_summary_rows() -> list[dict]:
+    """The runs of record's rows, with the law they ran (the granular law: before issue 30 it was the only one)."""
+    return [{**row, "contact.law": "granular"} for row in runs_of_record.record_rows()]
+
+
+def evolutions() -> list[RunEvolution]:
+    """OLD_EVOLUTIONS' and NEW_RUNS' frames, labelled by law, cohesion and softening."""
+    runs = []
+    sources = {run_id: path for path, run_id in runs_of_record.EVOLUTIONS}
+    for run_id in OLD_EVOLUTIONS:
+        rows = read_evolution(SCIENCE / sources[run_id], run_id)
+        label = next(label for _, rid, label in runs_of_record.RECORDS if rid == run_id)
+        runs.append(RunEvolution(f"granular law, {label}", {"id": run_id}, rows, runs_of_record.OMEGA_R))
+    for run_id, label in NEW_RUNS.items():
+        rows = []
+        for report in _reports():
+            rows = read_evolution(report / "evolution.csv", run_id) or rows
+        if rows:
+            runs.append(RunEvolution(f"pkdgrav law, {label} ({run_id})", {"id": run_id}, rows,
+                                     runs_of_record.OMEGA_R))
+    return runs
+
+
+def main() -> None:
+    rows = old_summary_rows() + new_summary_rows()
+    columns = ("patch.tau_dyn", *report_figures.GROUP_KEYS, "contact.law", "contact.softening")
+    report_figures.versus_cohesion(
+        rows, columns, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
+                        ("clump_max_number_density_m2", "max number density [m$^{-2}$]")],
+        HERE / "fig5_laws.png", "Fig. 5: the granular law (issue 13) and pkdgrav's (issue 30)")
+    report_figures.versus_cohesion(
+        rows, columns, [("tau_phys", "photometric optical depth tau_phys")], HERE / "fig6_laws.png",
+        "Fig. 6: the granular law (issue 13) and pkdgrav's (issue 30)", tau_plateau=True)
+    out_dir = HERE / "laws_evolution"
+    out_dir.mkdir(exist_ok=True)
+    write_evolution(evolutions(), out_dir, EQUAL_TIMES_ORBITS)
+
+
+if __name__ == "__main__":
+    main()
