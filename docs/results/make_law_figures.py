@@ -14,6 +14,8 @@ import csv
 import importlib.util
 from pathlib import Path
 
+from matplotlib import colormaps
+
 from ringlmp.campaign import report_figures
 from ringlmp.campaign.report_evolution import RunEvolution, read_evolution, write_evolution
 
@@ -23,11 +25,10 @@ _spec = importlib.util.spec_from_file_location("runs_of_record", SCIENCE / "runs
 runs_of_record = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(runs_of_record)
 
-# issue 30's runs of pkdgrav's law and start, 2 x 2 lambda_c, gravity on, eps 0.8, with cohesion: id -> what it is
-NEW_RUNS = {"290f308cfecf": "7 Pa, s 4 (screen)", "9d34f00929c1": "3.82 Pa, s 4 (screen)",
-            "b0f4a1b83f47": "2.05 Pa, s 4 (screen)",
-            "2b7cb1365a2a": "7 Pa, s 1", "313cabc9889a": "3.82 Pa, s 1", "528db7b679d9": "2.05 Pa, s 1",
-            "25a660c27747": "0.32 Pa, s 1"}
+# issue 30's runs of pkdgrav's law and start, 2 x 2 lambda_c, gravity on, eps 0.8: id -> (cohesion [Pa], softening)
+NEW_RUNS = {"290f308cfecf": (7.0, 4.0), "9d34f00929c1": (3.82, 4.0), "b0f4a1b83f47": (2.05, 4.0),  # the screens
+            "2b7cb1365a2a": (7.0, 1.0), "313cabc9889a": (3.82, 1.0), "528db7b679d9": (2.05, 1.0),  # paper_stiffness
+            "25a660c27747": (0.32, 1.0)}
 # the old law's runs drawn against time: its softening-1 runs at the cohesions the new law has (its s 2 and s 4
 # runs are in the runs of record's own figures)
 OLD_EVOLUTIONS = ("e5d85a06445c", "7668a42076f9", "690be7eb6463")
@@ -52,7 +53,7 @@ def new_summary_rows() -> list[dict]:
         numbers = {key: float(row[key]) if row.get(key) not in (None, "") else None
                    for key in runs_of_record.NUMBERS}
         rows.append({**row, **numbers, "spans_patch": row.get("spans_patch") == "True",
-                     "label": f"pkdgrav law, {NEW_RUNS[run_id]} ({run_id})"})
+                     "label": f"pkdgrav law, {new_label(run_id)}"})
     return rows
 
 
@@ -61,21 +62,23 @@ def old_summary_rows() -> list[dict]:
     return [{**row, "contact.law": "granular"} for row in runs_of_record.record_rows()]
 
 
+def new_label(run_id: str) -> str:
+    """A new-law run's cohesion, softening and id, for legends."""
+    cohesion, softening = NEW_RUNS[run_id]
+    return f"{cohesion:g} Pa, s {softening:g} ({run_id})"
+
+
 def evolutions() -> list[RunEvolution]:
-    """OLD_EVOLUTIONS' and NEW_RUNS' frames, labelled by law, cohesion and softening."""
-    runs = []
-    sources = {run_id: path for path, run_id in runs_of_record.EVOLUTIONS}
-    for run_id in OLD_EVOLUTIONS:
-        rows = read_evolution(SCIENCE / sources[run_id], run_id)
-        label = next(label for _, rid, label in runs_of_record.RECORDS if rid == run_id)
-        runs.append(RunEvolution(f"granular law, {label}", {"id": run_id}, rows, runs_of_record.OMEGA_R))
-    for run_id, label in NEW_RUNS.items():
+    """OLD_EVOLUTIONS' and NEW_RUNS' frames (those a report has), labelled by law, cohesion and softening."""
+    runs = [RunEvolution(f"granular law, {run.label}", run.columns, run.rows, run.omega_r)
+            for run in runs_of_record.evolution_runs() if run.columns["id"] in OLD_EVOLUTIONS]
+    for run_id, (cohesion, softening) in NEW_RUNS.items():
         rows = []
         for report in _reports():
             rows = read_evolution(report / "evolution.csv", run_id) or rows
         if rows:
-            runs.append(RunEvolution(f"pkdgrav law, {label} ({run_id})", {"id": run_id}, rows,
-                                     runs_of_record.OMEGA_R))
+            columns = {"id": run_id, "cohesion.strength": cohesion, "contact.softening": softening}
+            runs.append(RunEvolution(f"pkdgrav law, {new_label(run_id)}", columns, rows, runs_of_record.OMEGA_R))
     return runs
 
 
@@ -91,7 +94,19 @@ def main() -> None:
         "Fig. 6: the granular law (issue 13) and pkdgrav's (issue 30)", tau_plateau=True)
     out_dir = HERE / "laws_evolution"
     out_dir.mkdir(exist_ok=True)
-    write_evolution(evolutions(), out_dir, EQUAL_TIMES_ORBITS)
+    runs = evolutions()
+    write_evolution(runs, out_dir, EQUAL_TIMES_ORBITS, law_colors(runs))
+
+
+def law_colors(runs: list[RunEvolution]) -> dict:
+    """Run id -> colour: the granular law's runs in blues, pkdgrav's in reds, darker with higher cohesion."""
+    colors = {}
+    for law, cmap in (("granular", "Blues"), ("pkdgrav", "Reds")):
+        chosen = sorted((run for run in runs if run.label.startswith(law)),
+                        key=lambda run: (run.columns["cohesion.strength"], -run.columns["contact.softening"]))
+        for k, run in enumerate(chosen):
+            colors[run.columns["id"]] = colormaps[cmap](0.35 + 0.65 * k / max(len(chosen) - 1, 1))
+    return colors
 
 
 if __name__ == "__main__":

@@ -1,11 +1,10 @@
-"""docs/results/make_law_figures.py draws, as the new law, the runs its labels name: pkdgrav's law and start in the
-2 x 2 lambda_c box at the cohesion and softening of each label (checked against the campaign files that define
-the runs)."""
+"""docs/results/make_law_figures.py draws, as the new law, the runs it names: pkdgrav's law and start in the
+2 x 2 lambda_c box at the cohesion and softening it gives each (checked against the campaign files that define the
+runs)."""
 
 from __future__ import annotations
 
 import importlib.util
-import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -18,12 +17,11 @@ def _script(name: str):
     return module
 
 
-def test_the_new_law_runs_are_the_runs_their_labels_name():
+def test_the_new_law_runs_are_the_runs_it_names():
     figures, runs = _script("make_law_figures"), _script("make_runs")
     configs = runs.configs()
-    for run_id, label in figures.NEW_RUNS.items():
+    for run_id, (cohesion, softening) in figures.NEW_RUNS.items():
         physics = configs[run_id].physics
-        cohesion, softening = map(float, re.match(r"([\d.]+) Pa, s (\d+)", label).groups())
         lx, ly = physics.patch_size
         assert (physics.contact.law, physics.patch.velocity_distribution) == ("pkdgrav", "uniform"), run_id
         assert (physics.cohesion.strength, physics.contact.softening) == (cohesion, softening), run_id
