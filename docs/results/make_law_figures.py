@@ -52,8 +52,8 @@ def new_summary_rows() -> list[dict]:
     for run_id, row in found.items():
         numbers = {key: float(row[key]) if row.get(key) not in (None, "") else None
                    for key in runs_of_record.NUMBERS}
-        rows.append({**row, **numbers, "spans_patch": row.get("spans_patch") == "True",
-                     "label": f"pkdgrav law, {new_label(run_id)}"})
+        rows.append({**row, **numbers, "contact.law": "pkdgrav",  # a campaign that does not sweep it has no column
+                     "spans_patch": row.get("spans_patch") == "True", "label": f"pkdgrav law, {new_label(run_id)}"})
     return rows
 
 
