@@ -20,7 +20,7 @@ from ringlmp.campaign import run_states
 from ringlmp.campaign.spec import Campaign, CampaignError
 
 TO_DO_STATES = {"pending", "killed"}
-POLL_SECONDS = 1.0  # s between checks of the running processes (each check reads every run's status.json)
+POLL_SECONDS = 0.1  # s between checks of the running processes (a waitpid each: a finished run frees its cores at once)
 
 
 def core_budget(max_cores: int | None) -> int:
