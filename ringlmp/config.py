@@ -353,6 +353,8 @@ class Run:
     viscosity: bool = True  # interval-averaged pressure tensor parts and viscosities in every frame (fix ring/stress)
     # orbits after the kinetic energy's detected equilibrium start at which the run ends early; false: run.orbits
     stop_after_equilibrium: float | bool = False
+    # neighbour skin, m, or "auto" (0.5 R); under rRESPA a particle may move at most skin / (2 dt_outer) off the flow
+    neighbor_skin: float | str = "auto"
 
     def __post_init__(self):
         _number("run.orbits", self.orbits, 0.0, 1.0e4, low_open=True)
@@ -373,6 +375,8 @@ class Run:
                 raise ConfigError("run.stop_after_equilibrium = true: must be false or a number of orbits in [0, 1e4]")
             object.__setattr__(self, "stop_after_equilibrium",
                                _number("run.stop_after_equilibrium", self.stop_after_equilibrium, 0.0, 1.0e4))
+        object.__setattr__(self, "neighbor_skin",
+                           _auto_or_number("run.neighbor_skin", self.neighbor_skin, low=0.0, high=50.0, low_open=True))
 
 
 PHYSICS_SECTIONS = {"planet": Planet, "particles": Particles, "patch": Patch, "contact": Contact,

@@ -103,11 +103,14 @@ def stress_means(vector) -> dict[str, np.ndarray]:
 
 # ---- the deck ----------------------------------------------------------------------------------------------------
 def neighbor_skin(config: Config) -> float:
-    """Neighbor skin, m: NEIGHBOR_SKIN_RADII R.
+    """Neighbor skin, m: run.neighbor_skin, or NEIGHBOR_SKIN_RADII R for "auto".
 
     fix hill (reneighbor flow) rebuilds the lists only when particles have moved off the shear flow, or the flow
-    has sheared pairs, by about a skin; the skin therefore need not grow with the patch or with the rRESPA outer
-    step (docs/performance.md)."""
+    has sheared pairs, by about a skin, so it need not grow with the patch (docs/performance.md). Under rRESPA the
+    lists are built at the start of an outer step and PPPM runs at its end: no particle may move more than half the
+    skin off the flow within one outer step (a hot layer's fastest ones can: benchmarks/RESULTS.md, issue 30)."""
+    if config.run.neighbor_skin != "auto":
+        return float(config.run.neighbor_skin)
     return NEIGHBOR_SKIN_RADII * config.physics.reference_radius
 
 

@@ -36,9 +36,10 @@ class RunFolderError(RuntimeError):
 STATUS_FIELD_TYPES = {"step": (int, float), "checkpoint": (str,), "state": (str,), "orbits_done": (int, float),
                       "statepoint": (str,)}
 # what a resume may change: run control (the ranks and their launcher too), the contact kernel (the same forces;
-# its history carries over), the viscosity measurement (it changes no force) and the early stop at equilibrium
+# its history carries over), the viscosity measurement (it changes no force), the early stop at equilibrium and the
+# neighbour skin (the same pairs interact; a hot layer's resume needs a larger one)
 RUN_CONTROL_FIELDS = ("orbits", "output_interval", "checkpoint_interval", "ranks", "launcher", "contact_kernel",
-                      "viscosity", "stop_after_equilibrium")
+                      "viscosity", "stop_after_equilibrium", "neighbor_skin")
 PHYSICS_CHANGE_HINT = "a resume continues the same physics; start a new run folder for new physics"
 
 

@@ -191,8 +191,10 @@ class Simulation:
                 raise SimulationError(
                     f"a particle outran the neighbour lists in {self.out_dir}: {message} — within one gravity step "
                     f"({step:.3g} s) it moved more than half the neighbour skin ({reach:.3g} m) past its subdomain or "
-                    f"the box's top or bottom, i.e. faster than {reach / step:.2g} m/s off the shear flow: typically "
-                    "a particle splashed far above the layer by colliding aggregates; see log.lammps") from None
+                    f"the box's top or bottom, i.e. faster than {reach / step:.2g} m/s off the shear flow (a hot "
+                    "layer's fastest particles, or one splashed far above the layer by colliding aggregates); resume "
+                    f"with a larger run.neighbor_skin (now {2.0 * reach:.3g} m; it allows skin / (2 x {step:.3g} s)); "
+                    "see log.lammps") from None
             raise SimulationError(f"LAMMPS failed in {self.out_dir}: {message}") from None
 
     def state(self) -> State:

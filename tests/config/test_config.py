@@ -80,6 +80,8 @@ BAD_CONFIGS = [
     ({"run": {"output_interval": 0.05}}, "run.output_interval"),
     ({"run": {"output_interval": "often"}}, "run.output_interval"),
     ({"run": {"ranks": 0}}, "run.ranks"),
+    ({"run": {"neighbor_skin": 0.0}}, "run.neighbor_skin = 0: allowed range"),
+    ({"run": {"neighbor_skin": "wide"}}, "run.neighbor_skin"),
     ({"run": {"speed": 3}}, "run.speed"),
     ({"wakes": {}}, "wakes"),
 ]

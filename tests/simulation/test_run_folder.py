@@ -149,6 +149,25 @@ def test_resume_accepts_new_run_control(tmp_path):
     assert steps_of(tmp_path / "r" / "trajectory.h5")[-1] == patch(orbits=0.006).n_contact_steps
 
 
+def test_a_resume_with_a_larger_neighbor_skin_follows_the_same_physics(tmp_path):
+    """run.neighbor_skin is run control (a hot layer's resume needs a larger one, benchmarks/RESULTS.md issue 30):
+    the resumed segment's LAMMPS has the new skin, and the run ends where an uninterrupted one with the default skin
+    does (the same pairs interact: round-off only)."""
+    with Simulation(patch(orbits=0.008), tmp_path / "straight", progress=False) as sim:
+        sim.run()
+    with Simulation(patch(), tmp_path / "r", progress=False) as sim:
+        sim.run()
+    result = cli("run", "--resume", str(tmp_path / "r"), "--orbits", "0.008", "--set", "run.neighbor_skin=0.8")
+    assert result.returncode == 0, result.stderr
+    skins = [line.split()[1] for line in (tmp_path / "r" / "log.lammps").read_text().splitlines()
+             if line.startswith("neighbor ")]
+    assert skins[0] == "0.5" and skins[-1] == "0.8"  # the first segment's, then the resumed one's
+    with h5py.File(tmp_path / "straight" / "trajectory.h5", "r") as a, h5py.File(tmp_path / "r" / "trajectory.h5") as b:
+        assert a["particles/ring/position/step"][-1] == b["particles/ring/position/step"][-1]
+        np.testing.assert_allclose(b["particles/ring/position/value"][-1], a["particles/ring/position/value"][-1],
+                                   rtol=0, atol=1e-9)
+
+
 def test_resume_below_progress_or_of_a_finished_run_changes_nothing(tmp_path):
     with Simulation(patch(), tmp_path / "r", progress=False) as sim:
         sim.run()
