@@ -71,7 +71,7 @@ def run_local(campaign: Campaign, max_cores: int | None = None, retry_failed: bo
                     if run.state not in wanted:
                         log(f"ringlmp sweep: {run.statepoint.id} is {run.state} now, skipped")
                         continue
-                    verb = "resuming" if run.state == "killed" else "starting"
+                    verb = {"killed": "resuming", "failed": "retrying"}.get(run.state, "starting")
                     log(f"ringlmp sweep: {verb} {run.statepoint.id} ({run.statepoint.values}, {ranks} ranks)")
                     running[run_states.launch(run, python, "local", executor_pid=os.getpid())] = run
                     used += ranks
