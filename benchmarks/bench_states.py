@@ -17,6 +17,7 @@ Cases (--cases, comma-separated):
   mesh_gravity    fused with gravity's real-space cutoff cut to 0.1 m (k-space as chosen): no real-space pairs,
                   no gravity list, a ghost shell of the contact cutoff only. Its forces are wrong; its cost is the
                   ceiling of any change to gravity's real-space part, its list and its ghosts
+  skin_1m         fused with run.neighbor_skin = 1.0 m (the skin a hot layer's fastest particles need under rRESPA)
 With --ranks 1 2 every case also runs on 2 ranks ("<case>_2ranks"). With --old-plugin SO every case also runs with
 that build of ringlmpplugin.so ("<case>_old": the code before a change, side by side with the current build).
 
@@ -59,7 +60,8 @@ CASES = {"fused": {},
          "granular_nocoh": {"run": {"contact_kernel": "granular"}, "cohesion": {"model": "none", "strength": 0.0}},
          "novisc": {"run": {"viscosity": False}},
          "unbalanced": {},
-         "mesh_gravity": {}}
+         "mesh_gravity": {},
+         "skin_1m": {"run": {"neighbor_skin": 1.0}}}
 # deck edits of each case after rendering
 DECK_EDITS = {"unbalanced": lambda text: re.sub(r" f_balance\[3\] f_balance$", "",
                                                 re.sub(r"^fix\s+balance\s.*$", "", text, flags=re.M), flags=re.M),

@@ -187,13 +187,13 @@ class Simulation:
                 raise SimulationError(f"atoms lost in {self.out_dir}: {message} — particles left the box "
                                       "(vertical escape or too large a timestep); see log.lammps") from None
             if "out of range atoms" in message.lower():
-                step, reach = self.plan.schedule.lammps_dt, 0.5 * deck.neighbor_skin(self.config)
+                step, skin = self.plan.schedule.lammps_dt, deck.neighbor_skin(self.config)
                 raise SimulationError(
                     f"a particle outran the neighbour lists in {self.out_dir}: {message} — within one gravity step "
-                    f"({step:.3g} s) it moved more than half the neighbour skin ({reach:.3g} m) past its subdomain or "
-                    f"the box's top or bottom, i.e. faster than {reach / step:.2g} m/s off the shear flow (a hot "
+                    f"({step:.3g} s) it moved more than half the neighbour skin ({skin / 2:.3g} m) past its subdomain or "
+                    f"the box's top or bottom, i.e. faster than {skin / (2 * step):.2g} m/s off the shear flow (a hot "
                     "layer's fastest particles, or one splashed far above the layer by colliding aggregates); resume "
-                    f"with a larger run.neighbor_skin (now {2.0 * reach:.3g} m; it allows skin / (2 x {step:.3g} s)); "
+                    f"with a larger run.neighbor_skin (now {skin:.3g} m; it allows skin / (2 x {step:.3g} s)); "
                     "see log.lammps") from None
             raise SimulationError(f"LAMMPS failed in {self.out_dir}: {message}") from None
 
