@@ -21,9 +21,18 @@ from ringlmp.campaign.report_evolution import RunEvolution, read_evolution, writ
 
 HERE = Path(__file__).resolve().parent
 SCIENCE = HERE.parent / "records" / "science"
-_spec = importlib.util.spec_from_file_location("runs_of_record", SCIENCE / "runs_of_record" / "make_figures.py")
-runs_of_record = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(runs_of_record)
+
+
+def _script(name: str, path: Path):
+    """A script of docs/ as a module (they are not a package)."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+runs_of_record = _script("runs_of_record", SCIENCE / "runs_of_record" / "make_figures.py")
+make_runs = _script("make_runs", HERE / "make_runs.py")  # which report holds each run's rows furthest in time
 
 # issue 30's runs of pkdgrav's law and start, 2 x 2 lambda_c, gravity on, eps 0.8: id -> (cohesion [Pa], softening)
 NEW_RUNS = {"290f308cfecf": (7.0, 4.0), "9d34f00929c1": (3.82, 4.0), "b0f4a1b83f47": (2.05, 4.0),  # the screens
@@ -35,21 +44,21 @@ OLD_EVOLUTIONS = ("e5d85a06445c", "7668a42076f9", "690be7eb6463")
 EQUAL_TIMES_ORBITS = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
 
 
-def _reports() -> list[Path]:
-    """Issue 30's report folders, the oldest first (a later one, issue30_<date>, holds rows furthest in time)."""
-    return [SCIENCE / "issue30", *sorted(SCIENCE.glob("issue30_*"))]
+def report_folders() -> dict[str, Path]:
+    """Each NEW_RUNS run that some report has rows of -> that report's folder: the one whose rows reach furthest in
+    time (make_runs.report_of, as the table of record chooses)."""
+    folders = [SCIENCE / "issue30", *SCIENCE.glob("issue30_*")]
+    latest = {folder: make_runs.reported_orbits(folder / "evolution.csv") for folder in folders}
+    chosen = {run_id: make_runs.report_of(run_id, "issue30", latest) for run_id in NEW_RUNS}
+    return {run_id: folder for run_id, folder in chosen.items() if folder is not None}
 
 
 def new_summary_rows() -> list[dict]:
-    """The summary.csv row of each NEW_RUNS run (from the latest report that has it), numbers parsed, labelled."""
-    found = {}
-    for report in _reports():
-        with open(report / "summary.csv", newline="") as handle:
-            for row in csv.DictReader(handle):
-                if row["id"] in NEW_RUNS:
-                    found[row["id"]] = row
+    """The summary.csv row of each NEW_RUNS run (from report_folders' report), numbers parsed, labelled."""
     rows = []
-    for run_id, row in found.items():
+    for run_id, folder in report_folders().items():
+        with open(folder / "summary.csv", newline="") as handle:
+            row = next(r for r in csv.DictReader(handle) if r["id"] == run_id)
         numbers = {key: float(row[key]) if row.get(key) not in (None, "") else None
                    for key in runs_of_record.NUMBERS}
         rows.append({**row, **numbers, "contact.law": "pkdgrav",  # a campaign that does not sweep it has no column
@@ -72,13 +81,11 @@ def evolutions() -> list[RunEvolution]:
     """OLD_EVOLUTIONS' and NEW_RUNS' frames (those a report has), labelled by law, cohesion and softening."""
     runs = [RunEvolution(f"granular law, {run.label}", run.columns, run.rows, run.omega_r)
             for run in runs_of_record.evolution_runs() if run.columns["id"] in OLD_EVOLUTIONS]
-    for run_id, (cohesion, softening) in NEW_RUNS.items():
-        rows = []
-        for report in _reports():
-            rows = read_evolution(report / "evolution.csv", run_id) or rows
-        if rows:
-            columns = {"id": run_id, "cohesion.strength": cohesion, "contact.softening": softening}
-            runs.append(RunEvolution(f"pkdgrav law, {new_label(run_id)}", columns, rows, runs_of_record.OMEGA_R))
+    for run_id, folder in report_folders().items():
+        cohesion, softening = NEW_RUNS[run_id]
+        columns = {"id": run_id, "cohesion.strength": cohesion, "contact.softening": softening}
+        rows = read_evolution(folder / "evolution.csv", run_id)
+        runs.append(RunEvolution(f"pkdgrav law, {new_label(run_id)}", columns, rows, runs_of_record.OMEGA_R))
     return runs
 
 

@@ -18,8 +18,8 @@ def _script(name: str):
 
 
 def test_the_new_law_runs_are_the_runs_it_names():
-    figures, runs = _script("make_law_figures"), _script("make_runs")
-    configs = runs.configs()
+    figures = _script("make_law_figures")
+    configs = figures.make_runs.configs()
     for run_id, (cohesion, softening) in figures.NEW_RUNS.items():
         physics = configs[run_id].physics
         lx, ly = physics.patch_size
