@@ -5,12 +5,14 @@
 #include "ringlmp_physics.h"
 
 #include "atom.h"
+#include "comm.h"
 #include "domain.h"
 #include "error.h"
 #include "force.h"
 #include "kspace.h"
 #include "modify.h"
 #include "neighbor.h"
+#include "timer.h"
 #include "update.h"
 
 #include <cmath>
@@ -24,11 +26,13 @@ using namespace FixConst;
 static constexpr double MOMENT_OF_INERTIA_FACTOR = 0.4;    // I = 2/5 m r^2, solid sphere
 static constexpr double FOUR_PI = 12.566370614359172;
 static constexpr double REBUILD_SPEED_MARGIN = 2.0;    // peculiar speeds may grow in collisions before the next check
+static constexpr double SKIN_STOP_MARGIN = 1.25;       // growth of the fastest peculiar speed within the coming step
+static constexpr double SKIN_CHOICE_MARGIN = 1.6;      // growth an advised skin allows before a run ends for a larger one
 
 FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), omega_orbit(0.0), background(false), gravity_constant(0.0), use_respa(false),
     inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0), deform_fix(nullptr), background_pending(false),
-    kick_factors_nlocal(-1)
+    skin_floor(0.0), skin_cap(0.0), ended_run(false), early_ends(0), kick_factors_nlocal(-1)
 {
   if (narg < 4) error->all(FLERR, "Illegal fix hill command: expected 'fix ID group hill Omega [keywords]'");
   omega_orbit = utils::numeric(FLERR, arg[3], false, lmp);
@@ -44,7 +48,7 @@ FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
       iarg += 2;
     } else if (strcmp(arg[iarg], "respa") == 0) {
       auto is_keyword = [](const char *word) {
-        return strcmp(word, "background") == 0 || strcmp(word, "reneighbor") == 0;
+        return strcmp(word, "background") == 0 || strcmp(word, "reneighbor") == 0 || strcmp(word, "skin") == 0;
       };
       iarg = ringlmp::read_respa_loop(lmp, "Fix hill", narg, arg, iarg + 1, is_keyword, respa_loop);
     } else if (strcmp(arg[iarg], "reneighbor") == 0) {
@@ -52,11 +56,23 @@ FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
         error->all(FLERR, "Fix hill: keyword reneighbor takes the value 'flow'");
       flow_reneighbor = true;
       iarg += 2;
+    } else if (strcmp(arg[iarg], "skin") == 0) {
+      if (iarg + 3 > narg) error->all(FLERR, "Fix hill: keyword skin needs FLOOR CAP (m)");
+      skin_floor = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      skin_cap = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      if (!(skin_floor > 0.0) || !(skin_cap >= skin_floor))
+        error->all(FLERR, "Fix hill: skin needs 0 < FLOOR <= CAP, got {} {}", arg[iarg + 1], arg[iarg + 2]);
+      iarg += 3;
     } else {
-      error->all(FLERR, "Fix hill: unknown keyword {} (allowed: background, respa, reneighbor)", arg[iarg]);
+      error->all(FLERR, "Fix hill: unknown keyword {} (allowed: background, respa, reneighbor, skin)", arg[iarg]);
     }
   }
+  if (skin_cap > 0.0 && !flow_reneighbor) error->all(FLERR, "Fix hill: keyword skin needs reneighbor flow");
   time_integrate = 1;
+  vector_flag = 1;
+  size_vector = 3;
+  global_freq = 1;
+  extvector = 0;
   if (flow_reneighbor) {
     force_reneighbor = 1;
     next_reneighbor = -1;
@@ -111,6 +127,7 @@ void FixHill::setup(int vflag)
     else post_force(vflag);
   }
   inner_calls = 0;
+  end_run_if_skin_short();
 }
 
 // Advance the box with the particles' clock (see fix_hill.h): xy += 1.5 Omega L_Y dt, and the X edges move with
@@ -208,6 +225,79 @@ void FixHill::end_of_step()
 {
   tilt_ahead = 0.0;
   tilt_set = domain->xy;
+  end_run_if_skin_short();
+}
+
+// ---- the skin that follows the layer (see fix_hill.h) ------------------------------------------------------------
+// Largest |v - v_flow| of all atoms, m/s (collective).
+double FixHill::fastest_peculiar_speed()
+{
+  double **x = atom->x, **v = atom->v;
+  const int nlocal = atom->nlocal;
+  const double shear_rate = RingLMP::SHEAR_RATE * omega_orbit;
+  double local = 0.0;
+  for (int i = 0; i < nlocal; i++) {
+    const double vx = v[i][0] - shear_rate * x[i][1];
+    local = std::max(local, vx * vx + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+  }
+  double global = 0.0;
+  MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MAX, world);
+  return std::sqrt(global);
+}
+
+// How far the flow shears a listed pair apart in one step with this skin, m: 1.5 Omega (force cutoff + skin) dt (the
+// force cutoff is 0 before LAMMPS first sets the lists up; the check at the run's setup then sees it).
+double FixHill::step_shear_reach(double skin)
+{
+  const double force_cut = std::max(0.0, neighbor->cutneighmax - neighbor->skin);
+  return RingLMP::SHEAR_RATE * omega_orbit * (force_cut + skin) * update->dt;
+}
+
+// The skin, m, for which 2 SKIN_CHOICE_MARGIN v dt + the flow's shear reach fits, within [floor, cap].
+double FixHill::advised_skin(double speed)
+{
+  const double floor = skin_cap > 0.0 ? skin_floor : neighbor->skin;
+  const double cap = skin_cap > 0.0 ? skin_cap : neighbor->skin;
+  const double per_skin = step_shear_reach(1.0) - step_shear_reach(0.0);    // the reach grows with the skin
+  if (per_skin >= 1.0) return cap;
+  const double skin = (2.0 * SKIN_CHOICE_MARGIN * speed * update->dt + step_shear_reach(0.0)) / (1.0 - per_skin);
+  return std::min(cap, std::max(floor, skin));
+}
+
+// Before a step: when a particle at SKIN_STOP_MARGIN x the fastest peculiar speed could outrun the skin within it,
+// end the run here (timeout) for a larger skin, or stop LAMMPS with an error if the skin is at its cap.
+void FixHill::end_run_if_skin_short()
+{
+  if (!flow_reneighbor) return;
+  const double speed = fastest_peculiar_speed();
+  const double skin = neighbor->skin, dt = update->dt;
+  const double needed = 2.0 * SKIN_STOP_MARGIN * speed * dt + step_shear_reach(skin);
+  if (needed <= skin) return;
+  const double cap = skin_cap > 0.0 ? skin_cap : skin;
+  if (skin >= cap)
+    error->all(FLERR, "Fix hill: a particle moving {:.3g} m/s off the shear flow could outrun the neighbor skin "
+               "({:.3g} m, the largest allowed) within one step of {:.4g} s at step {}: it needs {:.3g} m; allow a "
+               "larger skin or take a shorter step", speed, skin, dt, update->ntimestep, needed);
+  if (comm->me == 0)
+    utils::logmesg(lmp, "fix hill: a particle moving {:.3g} m/s off the shear flow needs a neighbor skin of {:.3g} m "
+                   "(now {:.3g} m): the run ends at step {} for a larger one ({:.4g} m advised)\n", speed, needed,
+                   skin, update->ntimestep, advised_skin(speed));
+  early_ends++;
+  ended_run = true;
+  timer->force_timeout();
+}
+
+void FixHill::post_run()
+{
+  if (ended_run) timer->reset_timeout();    // only this run ends early: the next one goes on
+  ended_run = false;
+}
+
+double FixHill::compute_vector(int n)
+{
+  if (n == 0) return fastest_peculiar_speed();
+  if (n == 1) return advised_skin(fastest_peculiar_speed());
+  return early_ends;
 }
 
 // fix deform flips the box in this step's pre_exchange (it set next_reneighbor for it). Its flip remaps atoms that

@@ -39,12 +39,25 @@
  * ahead with 2x the largest peculiar speed |v - v_flow|, evaluated every (outer) step. Rebuild intervals then
  * depend on the velocity dispersion, not on the patch size.
  *
- * Syntax: fix ID group hill Omega [background G] [respa n1 n2 ...] [reneighbor flow]
+ * Skin that follows the layer (keyword skin FLOOR CAP, with reneighbor flow): the lists are built at the start of a
+ * (outer) step at the earliest, so even a rebuild at every step lets a particle move v dt off the flow on old lists;
+ * PPPM needs it within half the skin of its subdomain, and a pair closing at 2v may not close the skin:
+ *   2 v dt + 1.5 Omega cutneighmax dt <= skin.
+ * At the end of every step the fix checks the coming one with the peculiar speeds grown by SKIN_STOP_MARGIN; when it
+ * fails, the fix ends the run there (timer timeout, reset at the end of the run: the state is whole, the next run
+ * goes on), so that the deck or driver can raise the skin and continue; at the cap it stops LAMMPS with an error
+ * instead, before any pair is missed. The run's next skin is f_ID[2]: the skin that holds for speeds grown by
+ * SKIN_CHOICE_MARGIN, within [FLOOR, CAP] (FLOOR = CAP: a fixed skin, still checked).
+ * Global vector: [1] the largest peculiar speed |v - v_flow| now, m/s; [2] the skin for the next run, m; [3] runs
+ * ended early for a larger skin so far.
+ *
+ * Syntax: fix ID group hill Omega [background G] [respa n1 n2 ...] [reneighbor flow [skin FLOOR CAP]]
  *   background G : add f_Z,i += -(4 pi G m_i M_tot / V)(Z_i - Z_cm), G in m^3 kg^-1 s^-2; cancels the vertical
  *                  field of the neutralising background PPPM adds in a z-periodic box (applied on the outermost
  *                  respa level, where kspace runs)
  *   respa n1 ... : the loop factors given to run_style respa (needed for the per-level steps; checked at run time)
  *   reneighbor flow : the fix decides neighbor rebuilds from motion off the shear flow (needs neigh_modify once yes)
+ *   skin FLOOR CAP : the neighbor skins (m) the fix may advise, FLOOR <= CAP (default: the skin of the run, fixed)
  */
 #ifndef RINGLMP_FIX_HILL_H
 #define RINGLMP_FIX_HILL_H
@@ -75,6 +88,8 @@ class FixHill : public Fix {
   void post_integrate_respa(int, int) override;
   void post_neighbor() override;
   void setup_post_neighbor() override;
+  void post_run() override;
+  double compute_vector(int) override;
 
  private:
   double omega_orbit;              // s^-1
@@ -94,6 +109,9 @@ class FixHill : public Fix {
   double time_since_build;              // s
   class Fix *deform_fix;                // the fix deform that owns the box (flips)
   bool background_pending;              // rRESPA: add the background term at the first outer kick after setup
+  double skin_floor, skin_cap;          // skins the fix may advise, m (0: the run's own skin, fixed)
+  bool ended_run;                       // this fix forced the timeout that ends the current run
+  int early_ends;                       // runs ended early for a larger skin
 
   // per atom and respa level: dt_level/2 * ftm2v / m and the same over I = 2/5 m r^2 (1 / (kg m^2)), as kick()
   // would divide them out; atoms are reordered and exchanged only when the lists are rebuilt, so the factors are
@@ -108,6 +126,10 @@ class FixHill : public Fix {
   void advance_tilt(double dt);
   void wrap_before_flip();
   void set_level_steps();
+  double fastest_peculiar_speed();
+  double step_shear_reach(double skin);
+  double advised_skin(double speed);
+  void end_run_if_skin_short();
 };
 
 }    // namespace LAMMPS_NS

@@ -353,7 +353,8 @@ class Run:
     viscosity: bool = True  # interval-averaged pressure tensor parts and viscosities in every frame (fix ring/stress)
     # orbits after the kinetic energy's detected equilibrium start at which the run ends early; false: run.orbits
     stop_after_equilibrium: float | bool = False
-    # neighbour skin, m, or "auto" (0.5 R); under rRESPA a particle may move at most skin / (2 dt_outer) off the flow
+    # neighbour skin, m (fixed), or "auto": 0.5 R, under rRESPA following the layer up to 4 R (a particle may move at
+    # most half the skin off the flow within one gravity step; engine.deck.skin_range)
     neighbor_skin: float | str = "auto"
 
     def __post_init__(self):

@@ -103,15 +103,34 @@ def stress_means(vector) -> dict[str, np.ndarray]:
 
 # ---- the deck ----------------------------------------------------------------------------------------------------
 def neighbor_skin(config: Config) -> float:
-    """Neighbor skin, m: run.neighbor_skin, or NEIGHBOR_SKIN_RADII R for "auto".
+    """Neighbor skin a run starts with, m: run.neighbor_skin, or NEIGHBOR_SKIN_RADII R for "auto".
 
     fix hill (reneighbor flow) rebuilds the lists only when particles have moved off the shear flow, or the flow
     has sheared pairs, by about a skin, so it need not grow with the patch (docs/performance.md). Under rRESPA the
     lists are built at the start of an outer step and PPPM runs at its end: no particle may move more than half the
-    skin off the flow within one outer step (a hot layer's fastest ones can: benchmarks/RESULTS.md, issue 30)."""
+    skin off the flow within one outer step (a hot layer's fastest ones can: benchmarks/RESULTS.md, issue 30), so
+    there the skin follows the layer within skin_range."""
     if config.run.neighbor_skin != "auto":
         return float(config.run.neighbor_skin)
     return NEIGHBOR_SKIN_RADII * config.physics.reference_radius
+
+
+SKIN_CAP_RADII = 4.0  # the largest skin "auto" may reach under rRESPA, in radii (0.1 m/s off the flow at R = 1 m and
+# the paper's 12.4 s gravity step); the neighbour pages are sized for it
+
+
+def skin_range(plan: RunPlan) -> tuple[float, float]:
+    """(floor, cap) of the skins fix hill may advise, m: under rRESPA with run.neighbor_skin = "auto", from the
+    starting skin up to SKIN_CAP_RADII R; else the one fixed skin (fix hill still stops the run, with an error, before
+    a particle could outrun it)."""
+    floor = neighbor_skin(plan.config)
+    if plan.respa_inner <= 1 or plan.config.run.neighbor_skin != "auto":
+        return floor, floor
+    return floor, max(floor, SKIN_CAP_RADII * plan.config.physics.reference_radius)
+
+
+# before each rRESPA chunk (deck and driver alike): the skin fix hill advises for the particles' speeds now
+CHUNK_SKIN_COMMAND = "neighbor        $(f_hill[2]:%.17g) bin"
 
 
 def size_collections(config: Config) -> tuple[float, ...]:
@@ -145,12 +164,12 @@ LAMMPS_NEIGH_ONE = 2000  # LAMMPS's default bound on one atom's neighbors
 
 def neighbor_list_bounds(plan: RunPlan) -> tuple[int, int]:
     """(one, page) of ``neigh_modify``: the most neighbours one particle can have within the longest list cutoff
-    (gravity's real-space cutoff, else the contacts', plus the skin) when its surroundings are packed as densely as
+    (gravity's real-space cutoff, else the contacts', plus the largest skin) when its surroundings are packed as densely as
     spheres can be, never below LAMMPS's default; page = 10 x one. A dense clump at paper stiffness overflowed the
     default 2000 (the c = 0.32 Pa science run at 3.5 orbits)."""
     config = plan.config
     r_min, r_max = config.physics.particles.smallest_radius, config.physics.particles.largest_radius
-    reach = max(plan.gravity.cutoff if plan.gravity is not None else 0.0, 3.0 * r_max) + neighbor_skin(config)
+    reach = max(plan.gravity.cutoff if plan.gravity is not None else 0.0, 3.0 * r_max) + skin_range(plan)[1]
     packed = DENSEST_PACKING * ((reach + r_max) / r_min) ** 3
     one = max(LAMMPS_NEIGH_ONE, int(math.ceil(packed / 100.0)) * 100)
     return one, 10 * one
@@ -208,7 +227,8 @@ def render_deck(plan: RunPlan, *, standalone: bool, restart_file: str | None = N
         restart_file=_path(directory, restart_file) if restart_file else "", data_file=_path(directory, DATA_NAME),
         neighbor_commands=neighbor_commands(config, plan.gravity is not None), neigh_bounds=neighbor_list_bounds(plan), pair_style=pair_style, pair_coeffs=tuple(pair_coeffs),
         gravity_commands=kspace, run_style=run_style, tilt_rate=_fmt(tilt_rate(config)),
-        hill_keywords=hill_keywords, output_interval=steps.output_every, checkpoint_interval=steps.checkpoint_every,
+        hill_keywords=hill_keywords, skin_keyword=" skin {} {}".format(*map(_fmt, skin_range(plan))),
+        chunk_skin_command=CHUNK_SKIN_COMMAND, output_interval=steps.output_every, checkpoint_interval=steps.checkpoint_every,
         checkpoint_pattern=_path(directory, checkpoint_name("*", partial=not standalone)), standalone=standalone,
         dump_file=DUMP_NAME, dump_columns=" ".join(DUMP_COLUMNS), run_steps=steps.n_lammps_steps,
         respa=plan.respa_inner > 1, balance_every=balance_every(steps, config.run.ranks),

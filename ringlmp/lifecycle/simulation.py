@@ -186,6 +186,14 @@ class Simulation:
             if "lost atoms" in message.lower():
                 raise SimulationError(f"atoms lost in {self.out_dir}: {message} — particles left the box "
                                       "(vertical escape or too large a timestep); see log.lammps") from None
+            if "could outrun the neighbor skin" in message:
+                low, high = deck.skin_range(self.plan)
+                allowed = f"fixed at {low:.3g} m" if low == high else f"{low:.3g}-{high:.3g} m, following the layer"
+                raise SimulationError(
+                    f"stopped before a particle could outrun the neighbour lists in {self.out_dir}: {message} — "
+                    f"run.neighbor_skin = {self.config.run.neighbor_skin!r} allows {allowed}; resume with "
+                    f"run.neighbor_skin = \"auto\" or a larger value (0 < skin <= 50 m); the last checkpoint is "
+                    "kept") from None
             if "out of range atoms" in message.lower():
                 step, skin = self.plan.schedule.lammps_dt, deck.neighbor_skin(self.config)
                 raise SimulationError(
@@ -193,8 +201,8 @@ class Simulation:
                     f"({step:.3g} s) it moved more than half the neighbour skin ({skin / 2:.3g} m) past its subdomain or "
                     f"the box's top or bottom, i.e. faster than {skin / (2 * step):.2g} m/s off the shear flow (a hot "
                     "layer's fastest particles, or one splashed far above the layer by colliding aggregates); resume "
-                    f"with a larger run.neighbor_skin (now {skin:.3g} m; it allows skin / (2 x {step:.3g} s)); "
-                    "see log.lammps") from None
+                    f"with run.neighbor_skin = \"auto\" (it follows the layer) or a larger one (it started at {skin:.3g}"
+                    f" m and allows skin / (2 x {step:.3g} s)); see log.lammps") from None
             raise SimulationError(f"LAMMPS failed in {self.out_dir}: {message}") from None
 
     def state(self) -> State:
@@ -412,10 +420,9 @@ class Simulation:
                     operation.before_chunk(self, step)
                 chunk_end = min((step // steps.output_every + 1) * steps.output_every, target_step)
                 if self.plan.respa_inner > 1:
-                    options = " post no"  # rRESPA refuses pre no: each chunk is set up anew (as `run N every M`)
+                    self._run_respa_chunk(step, chunk_end)
                 else:
-                    options = f" start {self._segment_start} stop {stop} pre no post no"
-                self.command(f"run {chunk_end - step}{options}")
+                    self.command(f"run {chunk_end - step} start {self._segment_start} stop {stop} pre no post no")
                 step = chunk_end
                 equilibrated, stopped = self._after_chunk(step, target_step, at_frames, closing)
                 if equilibrated or stopped:
@@ -429,6 +436,22 @@ class Simulation:
         for operation in operations:
             if operation is not progress:
                 operation.finish(self)
+
+    def _run_respa_chunk(self, step: int, chunk_end: int) -> None:
+        """LAMMPS steps `step` to `chunk_end` under rRESPA, as the deck's chunk loop takes them: each run set up anew
+        (rRESPA refuses pre no) with the skin fix hill advises; a run fix hill ends early, before a particle could
+        outrun the skin, is continued with a larger one."""
+        stalled = False
+        while step < chunk_end:
+            self.command(deck.CHUNK_SKIN_COMMAND)
+            self.command(f"run {chunk_end} upto post no")
+            reached = int(self.lmp.extract_global("ntimestep"))
+            if reached == step:  # ended at its setup: once when the lists were not set up yet, never twice
+                if stalled:
+                    raise SimulationError(f"fix hill ended the run at step {step} twice without a step in "
+                                          f"{self.out_dir}: the advised neighbour skin does not hold (see log.lammps)")
+                stalled = True
+            step = reached
 
     def _after_chunk(self, step: int, target_step: int, at_frames: list[Operation], closing: list[Operation]):
         """Let the due operations act on the moment after the chunk ending at `step`, the frame's first, then the

@@ -27,7 +27,7 @@ def fcc_neighbours(radius: float, reach: float) -> int:
 def test_a_particle_in_an_fcc_clump_fits_in_its_neighbor_list():
     plan = make_plan(load(DEFAULT_CONFIG_PATH).replace(contact={"softening": 1.0}))
     one, page = deck.neighbor_list_bounds(plan)
-    reach = plan.gravity.cutoff + deck.neighbor_skin(plan.config)
+    reach = plan.gravity.cutoff + deck.skin_range(plan)[1]
     packed = fcc_neighbours(plan.config.physics.reference_radius, reach)
     assert packed > deck.LAMMPS_NEIGH_ONE  # LAMMPS's default would overflow in such a clump ...
     assert packed <= one and page >= 10 * one  # ... ours does not

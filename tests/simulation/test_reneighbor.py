@@ -51,8 +51,8 @@ def assert_same_trajectory(reference: dict, other: dict) -> None:
 
 def with_lammps_check(deck_text: str) -> str:
     """The same deck with LAMMPS's displacement check (atoms and box corners) deciding the rebuilds."""
-    assert "neigh_modify    once yes" in deck_text and " reneighbor flow" in deck_text
-    return deck_text.replace("neigh_modify    once yes", LAMMPS_CHECK).replace(" reneighbor flow", "")
+    assert "neigh_modify    once yes" in deck_text and " reneighbor flow skin " in deck_text
+    return re.sub(r" reneighbor flow skin \S+ \S+", "", deck_text.replace("neigh_modify    once yes", LAMMPS_CHECK))
 
 
 def rendered(config, directory: Path) -> tuple[str, float]:
