@@ -6,7 +6,8 @@ A state is a folder with the run's config.toml and a checkpoint.*.restart (a run
 of its two files: see benchmarks/RESULTS.md for the states measured and how to regenerate them).
 
 Cases (--cases, comma-separated):
-  fused           the production deck (run.contact_kernel "auto": ring/contact), as the run itself ran
+  fused           the production deck (run.contact_kernel "auto": ring/contact; run.neighbor_skin "auto": under
+                  rRESPA the skin fix hill advises for the state's fastest particles), as the run itself ran
   turn1           the turn-1 code on the same state: the granular law through LAMMPS's pair granular +
                   cohesion/bridge (contact.law "granular", run.contact_kernel "granular")
   granular_law    the granular law through ring/contact (contact.law "granular")
@@ -17,7 +18,7 @@ Cases (--cases, comma-separated):
   mesh_gravity    fused with gravity's real-space cutoff cut to 0.1 m (k-space as chosen): no real-space pairs,
                   no gravity list, a ghost shell of the contact cutoff only. Its forces are wrong; its cost is the
                   ceiling of any change to gravity's real-space part, its list and its ghosts
-  skin_1m         fused with run.neighbor_skin = 1.0 m (the skin a hot layer's fastest particles need under rRESPA)
+  skin_1m         fused with run.neighbor_skin = 1.0 m fixed (what the 7 Pa softening-1 run took to 4.8 orbits)
 With --ranks 1 2 every case also runs on 2 ranks ("<case>_2ranks"). With --old-plugin SO every case also runs with
 that build of ringlmpplugin.so ("<case>_old": the code before a change, side by side with the current build).
 
@@ -133,7 +134,9 @@ def bench_state(state: Path, case_names: list[str], ranks: list[int], contact_st
     for name in case_names:
         case_plan = make_plan(config.replace(**CASES[name]))
         text = DECK_EDITS.get(name, str)(deck.render_deck(case_plan, standalone=False, restart_file=checkpoint.name))
-        texts[name] = timed_deck(text, lammps_steps, extra=CONTACT_PROBE)
+        # under rRESPA a chunk starts with the skin fix hill advises, as the driver's do
+        skin = (deck.CHUNK_SKIN_COMMAND,) if case_plan.respa_inner > 1 else ()
+        texts[name] = timed_deck(text, lammps_steps, extra=skin + CONTACT_PROBE)
         for n_ranks in ranks:
             label = name if n_ranks == 1 else f"{name}_{n_ranks}ranks"
             cases[label] = (texts[name], case_plan.respa_inner, n_ranks)

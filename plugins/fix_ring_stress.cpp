@@ -23,7 +23,7 @@ using namespace FixConst;
 
 FixRingStress::FixRingStress(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), omega_orbit(0.0), interval(1), outer_level(0), gravity_every(1), contact_every(1),
-    contact_steps_per_step(1), counted_step(-1), inner_count(0), sampling(true), pair_sample(nullptr), use_respa(false), fused_contact(false),
+    contact_steps_per_step(1), counted_step(-1), inner_count(0), sampling(true), interval_open(false), pair_sample(nullptr), use_respa(false), fused_contact(false),
     gravity_pair(nullptr), fused_sum(nullptr), virial_request(nullptr)
 {
   if (narg < 5) error->all(FLERR, "Illegal fix ring/stress command: expected 'fix ID group ring/stress Omega N ...'");
@@ -129,7 +129,13 @@ void FixRingStress::init()
   virial_request = virial_request_id.empty() ? nullptr : modify->get_compute_by_id(virial_request_id);
   if (!virial_request_id.empty() && !virial_request)
     error->all(FLERR, "Fix ring/stress: its compute {} was deleted", virial_request_id);
-  reset_sums();
+  if (!interval_open) reset_sums();
+  interval_open = false;
+}
+
+void FixRingStress::post_run()
+{
+  interval_open = update->ntimestep < update->laststep && update->ntimestep % interval != 0;
 }
 
 void FixRingStress::reset_sums()

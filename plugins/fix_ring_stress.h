@@ -19,7 +19,8 @@
  * W). An
  * interval ends at every multiple of N LAMMPS steps and at the last step of every run command; at its end the sums
  * are reduced over the MPI ranks and the means stored in the global vector (no communication when it is read).
- * Setup force calls (which repeat the last step's forces) are not counted. The fix changes no force or velocity;
+ * A run that ends before its last step (fix hill ends one for a larger neighbour skin) leaves its interval open:
+ * the next run goes on summing into it. Setup force calls (which repeat the last step's forces) are not counted. The fix changes no force or velocity;
  * for the LAMMPS virials it asks for the global virial on the steps it samples (through its own compute pressure).
  *
  * Global vector (29 values): 0-8 K, 9-17 C, 18-26 W (each row-major XX XY XZ YX ... ZZ), 27 contact steps and
@@ -65,6 +66,7 @@ class FixRingStress : public Fix {
   void post_integrate() override;
   void post_integrate_respa(int, int) override;
   void end_of_step() override;
+  void post_run() override;
   double compute_vector(int) override;
 
   static constexpr int NVALUES = 29;
@@ -82,6 +84,7 @@ class FixRingStress : public Fix {
   bigint counted_step;                      // the LAMMPS step whose contact steps inner_count counts
   int inner_count;                          // contact steps started in that LAMMPS step
   bool sampling;                            // the current contact step is sampled
+  bool interval_open;                       // the last run ended before its last step, inside an interval
   int *pair_sample;                         // pair ring/contact's flag: accumulate on this contact step
   bool use_respa;
   bool fused_contact;                       // contacts from pair ring/contact's accumulator

@@ -79,6 +79,11 @@ def predicted_ends(config, positions, velocities, omega):
     return ends
 
 
+def observable(path, name):
+    with h5py.File(path, "r") as h5file:
+        return h5file[f"observables/{name}/value"][:]
+
+
 def final_positions(path):
     with h5py.File(path, "r") as h5file:
         return h5file["particles/ring/position/value"][-1], h5file["particles/ring/position/step"][:]
@@ -87,7 +92,7 @@ def final_positions(path):
 def test_a_run_ends_before_a_speeding_particle_outruns_the_skin_and_goes_on_with_a_larger_one(tmp_path, state_file):
     """The twins' speed grows from 0.0045 to 0.0107 m/s; from ~0.0073 m/s the 0.5 m skin would not hold one 26 s
     gravity step, from ~0.0094 m/s neither would the skin then advised. The early ends come where fix hill's rule, applied to the analytic epicycle, puts them; they
-    change no force (the run ends where one with a 4 m skin throughout does); the deck run alone by `lmp` takes
+    change no force (the run ends where one with a 4 m skin throughout does) and no frame's pressure means; the deck run alone by `lmp` takes
     the same steps and gives the same frames."""
     config, positions, velocities, omega = twins(state_file)
     followed = Simulation(config, tmp_path / "follow", progress=False).run()
@@ -101,6 +106,10 @@ def test_a_run_ends_before_a_speeding_particle_outruns_the_skin_and_goes_on_with
     (ours, steps), (theirs, wide_steps) = final_positions(followed.trajectory_path), final_positions(wide.trajectory_path)
     np.testing.assert_array_equal(steps, wide_steps)
     np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-9)
+    # fix ring/stress's interval means span the early ends: every contact step of the frame, as without them
+    for part in ("translational", "gravitational"):
+        np.testing.assert_allclose(observable(followed.trajectory_path, f"pressure_{part}"),
+                                   observable(wide.trajectory_path, f"pressure_{part}"), rtol=1e-7, atol=0)
     from test_hill_integrator import epicycle
     elapsed = steps[-1] * make_plan(config).schedule.lammps_dt
     expected = epicycle(elapsed, *positions.T, *velocities.T, omega)[0]  # x: 60 m out (one radial wrap)
