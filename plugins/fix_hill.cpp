@@ -12,6 +12,7 @@
 #include "kspace.h"
 #include "modify.h"
 #include "neighbor.h"
+#include "output.h"
 #include "timer.h"
 #include "update.h"
 
@@ -225,7 +226,19 @@ void FixHill::end_of_step()
 {
   tilt_ahead = 0.0;
   tilt_set = domain->xy;
+  if (use_respa && output->restart_flag && output->next_restart == update->ntimestep) wrap_for_restart();
   end_run_if_skin_short();
+}
+
+// A restart file is written after this step (Output::write follows end_of_step). Under rRESPA the lists, and the
+// wrap into the box, come at the start of a step, so an atom that crossed the radial boundary within the step lies
+// outside the box; read_restart maps it back without remap v's velocity change, an error of 1.5 Omega L_Y in its
+// velocity (a resumed 2 x 2 lambda_c patch had one such particle at 0.075 m/s off the flow). Wrap the atoms now,
+// with that change (domain->pbc()), and rebuild the lists at the next step, which also sends them to their ranks.
+void FixHill::wrap_for_restart()
+{
+  wrap_before_flip();
+  next_reneighbor = update->ntimestep + 1;
 }
 
 // ---- the skin that follows the layer (see fix_hill.h) ------------------------------------------------------------

@@ -48,6 +48,9 @@
  * goes on), so that the deck or driver can raise the skin and continue; at the cap it stops LAMMPS with an error
  * instead, before any pair is missed. The run's next skin is f_ID[2]: the skin that holds for speeds grown by
  * SKIN_CHOICE_MARGIN, within [FLOOR, CAP] (FLOOR = CAP: a fixed skin, still checked).
+ * Restart files: under rRESPA an atom may lie outside the box at the end of a step (the wrap comes with the
+ * lists, at a step's start), and read_restart maps it back without remap v's velocity change; at a step that writes
+ * one, the fix wraps the atoms itself (pbc with remap v) and has the lists rebuilt at the next step.
  * Global vector: [1] the largest peculiar speed |v - v_flow| now, m/s; [2] the skin for the next run, m; [3] runs
  * ended early for a larger skin so far.
  *
@@ -125,6 +128,7 @@ class FixHill : public Fix {
   void kick_and_flow(double dt);
   void advance_tilt(double dt);
   void wrap_before_flip();
+  void wrap_for_restart();
   void set_level_steps();
   double fastest_peculiar_speed();
   double step_shear_reach(double skin);

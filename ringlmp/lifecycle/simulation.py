@@ -16,6 +16,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from ringlmp._version import __version__
 from ringlmp.config import Config, ConfigError
 from ringlmp.engine import deck
@@ -33,6 +35,7 @@ from ringlmp.lifecycle.ranks import WORKER_ENV, RankLauncher
 from ringlmp.lifecycle.run_folder import FRESH_START, ResumePoint, RunFolder, RunFolderError
 from ringlmp.model.plan import RunPlan, make_plan
 from ringlmp.model.statepoint import statepoint_id
+from ringlmp.physics.hill import image_velocity_shift, radial_image_slips
 
 
 class Stopped(KeyboardInterrupt):
@@ -338,6 +341,8 @@ class Simulation:
                     self.folder.refuse_a_foreign_checkpoint(checkpoint, state.step, state.positions, len(state.radii))
                 except RunFolderError as err:
                     raise SimulationError(str(err)) from None
+            state = self._mend_radial_image_velocities(state, checkpoint)
+            if self.rank == 0:
                 self._prepare_trajectory(state)
             history = self._kept_energy_history(state.step) if watching else None
         self._equilibrium = (EquilibriumWatch(margin, self.config.physics.omega_orbit, *history)
@@ -346,6 +351,27 @@ class Simulation:
             self._act_on_first_frame(state)
         if self.rank == 0:
             self.folder.config_file.write_text(self.config.to_toml())
+
+    def _mend_radial_image_velocities(self, state: State, checkpoint: str) -> State:
+        """The resumed state with the velocities the trajectory recorded at its step where a checkpoint written
+        before fix hill wrapped the atoms at restart steps (2026-12-24) holds a particle just across the radial
+        boundary: read_restart moved it into the box without remap v's velocity change, 1.5 Omega L_x in y. Every
+        rank reads the frame and sets the same velocities (collective)."""
+        recorded = h5md.recorded_velocities(self.trajectory_path, state.step)
+        if recorded is None or recorded.shape != state.velocities.shape:
+            return state
+        shift = image_velocity_shift(self.config.physics.omega_orbit, self.config.physics.patch_size[0])
+        slips = radial_image_slips(state.velocities, recorded, shift)
+        if not slips.any():
+            return state
+        velocities = self._reader.gather("v", 3)
+        velocities[:, 0] -= slips * shift  # Hill y is LAMMPS X
+        self.lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(velocities.ravel()))
+        if self.rank == 0:
+            print(f"ringlmp: {checkpoint}: {np.count_nonzero(slips)} particle(s) across the radial boundary had "
+                  f"their velocity {shift:.3g} m/s off the frame at step {state.step} (written before fix hill "
+                  "wrapped the atoms at checkpoints); set back to the frame's", file=sys.stderr)
+        return self.state()
 
     def _act_on_first_frame(self, state: State) -> None:
         """A fresh run's starting frame through the frame operations (checked, written, watched)."""

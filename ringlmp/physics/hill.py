@@ -93,6 +93,18 @@ def image_velocity_shift(omega_orbit: float, length_radial: float) -> float:
     return SHEAR_RATE * omega_orbit * length_radial
 
 
+def radial_image_slips(velocities_hill: np.ndarray, recorded_hill: np.ndarray, image_shift: float) -> np.ndarray:
+    """Per particle (N,), the whole number k of radial images' shear velocities (image_shift, m/s) by which its
+    velocity's y component differs from the recorded one where that is the whole difference (to 1e-9 of a shift),
+    0 elsewhere: a particle moved to another radial image without the velocity change that goes with it."""
+    difference = np.asarray(velocities_hill, dtype=float) - np.asarray(recorded_hill, dtype=float)
+    k = np.rint(difference[:, 1] / image_shift)
+    tolerance = 1e-9 * image_shift
+    whole = (np.abs(difference[:, 1] - k * image_shift) < tolerance) & (np.abs(difference[:, 0]) < tolerance) & (
+        np.abs(difference[:, 2]) < tolerance)
+    return np.where(whole, k, 0.0).astype(np.int64)
+
+
 def peculiar_velocities(positions_hill: np.ndarray, velocities_hill: np.ndarray, omega_orbit: float) -> np.ndarray:
     """v_pec = v - v_shear(x), m/s, for (N, 3) positions (m) and velocities (m/s), Omega in s^-1."""
     return np.asarray(velocities_hill, dtype=float) - shear_velocity_hill(positions_hill, omega_orbit)

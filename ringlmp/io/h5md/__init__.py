@@ -15,7 +15,7 @@ from ringlmp.io.h5md.access import LIVE_WINDOW, intact_frames, published_frames
 from ringlmp.io.h5md.layout import (INTERVAL_OBSERVABLES, OBSERVABLES, PARTICLE_GROUP, PUBLISHED_FRAMES, RECOMPUTED,
                                     TIME_SERIES)
 from ringlmp.io.h5md.reader import (Frame, Trajectory, TrajectoryError, energy_history, frame_steps,
-                                    recorded_config_toml, recorded_images)
+                                    recorded_config_toml, recorded_images, recorded_velocities)
 from ringlmp.io.h5md.repair import RebuildReport, damaged_frames, mark_recomputed, rebuild, truncate_after
 from ringlmp.io.h5md.writer import H5MDWriter, append_frame, create
 from ringlmp.io.salvage import needs_salvage
@@ -24,4 +24,4 @@ __all__ = ["INTERVAL_OBSERVABLES", "LIVE_WINDOW", "OBSERVABLES", "PARTICLE_GROUP
            "TIME_SERIES", "Frame", "H5MDWriter", "RebuildReport", "Trajectory", "TrajectoryError", "append_frame",
            "create", "damaged_frames", "energy_history", "frame_steps", "intact_frames", "mark_recomputed",
            "needs_salvage", "published_frames", "rebuild", "recorded_config_toml", "recorded_images",
-           "truncate_after"]
+           "recorded_velocities", "truncate_after"]

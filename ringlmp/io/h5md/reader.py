@@ -117,6 +117,22 @@ def recorded_images(path: Path, step: int) -> np.ndarray | None:
         return None
 
 
+def recorded_velocities(path: Path, step: int) -> np.ndarray | None:
+    """The velocities (N, 3, m/s, Hill frame) of the trajectory's published frame at `step`, as recorded_images."""
+    if not Path(path).is_file():
+        return None
+
+    def read(h5file):
+        ring = h5file[PARTICLE_GROUP]
+        at = np.flatnonzero(np.asarray(ring["position/step"][:published_frames(h5file)]) == step)
+        return np.asarray(ring["velocity/value"][at[-1]], dtype=float) if len(at) else None
+
+    try:
+        return read_retrying(path, read)
+    except (OSError, KeyError, ValueError):
+        return None
+
+
 def recorded_config_toml(path: Path) -> str | None:
     """The config TOML a trajectory recorded at its start (/parameters config_toml), also from a file cut short or
     left open by a killed writer (it lies near the file's start, before the frames); None if it cannot be read."""
