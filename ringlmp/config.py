@@ -46,6 +46,7 @@ STEPS_PER_CONTACT = 30.0  # "auto" timestep: the paper's 30 steps per contact (0
 MIN_STEPS_PER_CONTACT = 10.0  # a given timestep must resolve a contact with at least this many steps
 MAX_OVERLAP_RADII = 0.1  # the spring must keep the overlap at the collision speed scale below this many radii
 SIZE_INDEX_RANGE = (0.0, 6.0)  # allowed q of dN/dR ~ R^-q (rings: 2.7-3.1; 6 is far steeper than any observed)
+SKIN_LIMIT = 50.0  # largest run.neighbor_skin accepted, m
 MAX_SIZE_RATIO = 100.0  # largest R_max / R_min (the timestep follows the smallest pair, N grows as (R_max/R_min)^(q-1))
 _SAFE_PATH = re.compile(r"^[A-Za-z0-9_./+@:=,~ -]+$")
 
@@ -377,7 +378,8 @@ class Run:
             object.__setattr__(self, "stop_after_equilibrium",
                                _number("run.stop_after_equilibrium", self.stop_after_equilibrium, 0.0, 1.0e4))
         object.__setattr__(self, "neighbor_skin",
-                           _auto_or_number("run.neighbor_skin", self.neighbor_skin, low=0.0, high=50.0, low_open=True))
+                           _auto_or_number("run.neighbor_skin", self.neighbor_skin, low=0.0, high=SKIN_LIMIT,
+                                           low_open=True))
 
 
 PHYSICS_SECTIONS = {"planet": Planet, "particles": Particles, "patch": Patch, "contact": Contact,

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -19,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ringlmp._version import __version__
-from ringlmp.config import Config, ConfigError
+from ringlmp.config import SKIN_LIMIT, Config, ConfigError
 from ringlmp.engine import deck
 from ringlmp.engine.launcher import ranks_on_this_node
 from ringlmp.engine.memory import memory_problem
@@ -192,11 +193,17 @@ class Simulation:
             if "could outrun the neighbor skin" in message:
                 low, high = deck.skin_range(self.plan)
                 allowed = f"fixed at {low:.3g} m" if low == high else f"{low:.3g}-{high:.3g} m, following the layer"
+                needed = re.search(r"it needs (\S+) m", message)
+                if needed and float(needed.group(1)) > SKIN_LIMIT:
+                    remedy = (f"no skin allowed (run.neighbor_skin <= {SKIN_LIMIT:g} m) holds it: a particle this fast "
+                              "means a wrong start (patch.initial_state) or too long a step (run.timestep)")
+                else:
+                    remedy = (f"resume with run.neighbor_skin = \"auto\" or a larger value (0 < skin <= "
+                              f"{SKIN_LIMIT:g} m)")
                 raise SimulationError(
                     f"stopped before a particle could outrun the neighbour lists in {self.out_dir}: {message} — "
-                    f"run.neighbor_skin = {self.config.run.neighbor_skin!r} allows {allowed}; resume with "
-                    f"run.neighbor_skin = \"auto\" or a larger value (0 < skin <= 50 m); the last checkpoint is "
-                    "kept") from None
+                    f"run.neighbor_skin = {self.config.run.neighbor_skin!r} allows {allowed}; {remedy}; the last "
+                    "checkpoint is kept") from None
             if "out of range atoms" in message.lower():
                 step, skin = self.plan.schedule.lammps_dt, deck.neighbor_skin(self.config)
                 raise SimulationError(

@@ -74,20 +74,22 @@ def test_every_cli_command_has_help():
         assert result.returncode == 0 and "usage" in result.stdout
 
 
-def test_lost_atoms_stop_the_run_with_a_clear_error(tmp_path, state_file):
+def test_a_particle_too_fast_for_any_skin_stops_the_run_before_an_atom_is_lost(tmp_path, state_file):
+    """5e4 m/s jumps boxes per step (LAMMPS would lose the atom): fix hill stops the run at its set-up, and the error
+    gives the speed and points at the start or the step, since no allowed skin holds it."""
     edges = np.diag([30.0, 30.0, 100.0])
     start = state_file(np.array([[0.0, 0.0, 0.0], [5.0, 5.0, 0.0]]),
-                       np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 5.0e4]]), edges)  # 5e4 m/s jumps boxes per step
+                       np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 5.0e4]]), edges)
     config = from_dict({"patch": {"size_m": [30.0, 30.0], "initial_state": str(start), "tau_dyn": 0.01},
                         "gravity": {"enabled": False}, "run": {"orbits": 0.001, "output_interval": 10}})
-    with pytest.raises(SimulationError, match="atoms lost"):
+    with pytest.raises(SimulationError, match=r"(?s)particle moving 5e\+04 m/s.*wrong start \(patch.initial_state\)"):
         Simulation(config, tmp_path / "run", progress=False).run()
 
 
-def test_a_particle_outrunning_the_lists_stops_the_run_with_the_reason(tmp_path, state_file):
-    """A particle faster than half the neighbour skin per gravity step, crossing the box's top between two list
-    builds, stops PPPM ('Out of range atoms'); the error says what happened in the run's terms (as the 4 x 4 lambda_c
-    candidate ended: docs/results.md)."""
+def test_a_particle_outrunning_the_largest_skin_stops_the_run_with_the_reason(tmp_path, state_file):
+    """A particle at 0.5 m/s moves 6 m per 12 s gravity step, more than half the largest skin "auto" allows (4 m):
+    fix hill stops the run before it could leave PPPM's range ('Out of range atoms', as the 4 x 4 lambda_c candidate
+    ended: docs/results.md), and the error names the setting and its range."""
     # tau_dyn of two spheres of R = 1 m on 30 m x 30 m: 2 pi R^2 / A
     config = from_dict({"patch": {"size_m": [30.0, 30.0], "tau_dyn": 2.0 * math.pi / 900.0}, "run": {"orbits": 0.002}})
     top = 0.5 * gravity.box_lammps(config)[2]
@@ -95,5 +97,6 @@ def test_a_particle_outrunning_the_lists_stops_the_run_with_the_reason(tmp_path,
     start = state_file(np.array([[0.0, 0.0, 0.0], [5.0, 5.0, top - 0.3]]),
                        np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]), edges)  # 0.5 m/s: metres per gravity step
     config = config.replace(patch={"initial_state": str(start)})
-    with pytest.raises(SimulationError, match=r"(?s)outran the neighbour lists.*faster than .* m/s off the shear flow"):
+    with pytest.raises(SimulationError, match=r"(?s)stopped before a particle could outrun.*moving 0\.5 m/s.*"
+                                              r"allows 0\.5-4 m, following the layer.*0 < skin <= 50 m"):
         Simulation(config, tmp_path / "run", progress=False).run()
