@@ -11,6 +11,8 @@ import sys
 
 import h5py
 import numpy as np
+import pytest
+from conftest import write_state
 
 from ringlmp import Simulation, from_dict
 from ringlmp.engine import deck
@@ -29,10 +31,10 @@ def last_frame(path):
         return ring["position/step"][-1], ring["position/value"][-1], ring["velocity/value"][-1]
 
 
-def crossing_patch(state_file, checkpoint_step=40, n=6):
+def crossing_patch(directory, checkpoint_step=40, n=6):
     """Free particles 10 m apart along the orbit, moving outward at 2 mm/s, one crossing x = L/2 halfway through the
     gravity step that ends at `checkpoint_step`, the others 3 steps apart before and after it; 2 checkpoints'
-    worth of steps, a checkpoint (and frame) every `checkpoint_step`."""
+    worth of steps, a checkpoint (and frame) every `checkpoint_step`; the start in `directory`."""
     probe = from_dict({"patch": {"size_m": [SIZE, SIZE], "tau_dyn": n * PER_PARTICLE_TAU}})
     omega, plan = probe.physics.omega_orbit, make_plan(probe)
     dt = plan.schedule.lammps_dt
@@ -41,12 +43,24 @@ def crossing_patch(state_file, checkpoint_step=40, n=6):
     x = SIZE / 2 - RADIAL_SPEED * crossing
     positions = np.column_stack([x, -25.0 + 10.0 * np.arange(n), np.zeros(n)])
     velocities = np.column_stack([np.full(n, RADIAL_SPEED), -1.5 * omega * x, np.zeros(n)])
-    start = state_file(positions, velocities, hill_box_edges(SIZE, SIZE, plan.box_height, 0.0))
+    directory.mkdir(parents=True, exist_ok=True)
+    radii = np.ones(n)
+    start = write_state(directory / "start.h5", positions, velocities, radii, 4.0 / 3.0 * np.pi * radii**3 * 1000.0,
+                        hill_box_edges(SIZE, SIZE, plan.box_height, 0.0))
     config = probe.replace(patch={"initial_state": str(start)},
                            run={"orbits": 2 * checkpoint_step / plan.schedule.lammps_steps_per_orbit,
                                 "output_interval": checkpoint_step, "checkpoint_interval": checkpoint_step})
     assert make_plan(config).respa_inner > 1 and make_plan(config).schedule.n_lammps_steps == 2 * checkpoint_step
     return config
+
+
+@pytest.fixture(scope="module")
+def crossing(tmp_path_factory):
+    """(config, last frame of its straight run) of crossing_patch, shared by the resume tests."""
+    directory = tmp_path_factory.mktemp("crossing")
+    config = crossing_patch(directory)
+    straight = Simulation(config, directory / "straight", progress=False).run()
+    return config, last_frame(straight.trajectory_path)
 
 
 def half_run_and_resume(config, directory, between=None):
@@ -62,14 +76,12 @@ def half_run_and_resume(config, directory, between=None):
     return result.stderr
 
 
-def test_a_particle_crossing_the_radial_boundary_in_the_checkpoint_step_resumes_on_its_orbit(tmp_path, state_file):
+def test_a_particle_crossing_the_radial_boundary_in_the_checkpoint_step_resumes_on_its_orbit(tmp_path, crossing):
     """A particle crosses x = L/2 within the first checkpoint's gravity step (step K): a run stopped at K and
     resumed ends where a straight run does (1e-9 m, 1e-12 m/s); with the crossing particle's velocity 1.5 Omega
     L_Y off it would be metres away (57 m before fix hill wrapped the atoms at checkpoints)."""
-    config = crossing_patch(state_file)
-    straight = Simulation(config, tmp_path / "straight", progress=False).run()
+    config, (step, x_straight, v_straight) = crossing
     half_run_and_resume(config, tmp_path / "resumed")
-    step, x_straight, v_straight = last_frame(straight.trajectory_path)
     step_resumed, x_resumed, v_resumed = last_frame(tmp_path / "resumed" / "trajectory.h5")
     assert step == step_resumed
     assert np.sum(x_straight[:, 0] < 0.0) >= 3  # the crossers were wrapped to the inner edge
@@ -77,12 +89,12 @@ def test_a_particle_crossing_the_radial_boundary_in_the_checkpoint_step_resumes_
     np.testing.assert_allclose(v_resumed, v_straight, rtol=0, atol=1e-12)
 
 
-def test_a_checkpoint_written_before_the_wrap_is_mended_from_the_frame_at_its_step(tmp_path, state_file):
+def test_a_checkpoint_written_before_the_wrap_is_mended_from_the_frame_at_its_step(tmp_path, crossing):
     """Such a checkpoint (as written before 2026-12-24) holds the crossing particle with its velocity one radial
     image's shear velocity off: made here by shifting a particle's v_X (LAMMPS X = Hill y) in a good checkpoint. The
     resume sets it back from the trajectory's frame at the checkpoint's step, says so, and the run ends where a
     straight one does."""
-    config = crossing_patch(state_file)
+    config, (_, x_straight, _) = crossing
     shift = image_velocity_shift(config.physics.omega_orbit, SIZE)
 
     def shear_one_particle(checkpoint):
@@ -94,9 +106,7 @@ def test_a_checkpoint_written_before_the_wrap_is_mended_from_the_frame_at_its_st
 
     told = half_run_and_resume(config, tmp_path / "mended", between=shear_one_particle)
     assert "1 particle(s) across the radial boundary" in told
-    straight = Simulation(config, tmp_path / "straight", progress=False).run()
-    (_, x_straight, _), (_, x_mended, _) = last_frame(straight.trajectory_path), last_frame(
-        tmp_path / "mended" / "trajectory.h5")
+    _, x_mended, _ = last_frame(tmp_path / "mended" / "trajectory.h5")
     np.testing.assert_allclose(x_mended, x_straight, rtol=0, atol=1e-9)
 
 
