@@ -30,6 +30,13 @@ static constexpr double REBUILD_SPEED_MARGIN = 2.0;    // peculiar speeds may gr
 static constexpr double SKIN_STOP_MARGIN = 1.25;       // growth of the fastest peculiar speed within the coming step
 static constexpr double SKIN_CHOICE_MARGIN = 1.6;      // growth an advised skin allows before a run ends for a larger one
 
+// |v - v_flow|^2 of one atom, m^2 s^-2: the flow is v_X = 1.5 Omega Y (shear_rate = 1.5 Omega)
+static inline double peculiar_speed_sq(const double *x, const double *v, double shear_rate)
+{
+  const double vx = v[0] - shear_rate * x[1];
+  return vx * vx + v[1] * v[1] + v[2] * v[2];
+}
+
 FixHill::FixHill(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), omega_orbit(0.0), background(false), gravity_constant(0.0), use_respa(false),
     inner_calls(0), tilt_rate(0.0), tilt_ahead(0.0), tilt_set(0.0), flow_reneighbor(false), time_since_build(0.0), deform_fix(nullptr), background_pending(false),
@@ -204,8 +211,7 @@ void FixHill::post_integrate()
       const double dy = x[i][1] - (lo[1] + h[1] * held[1] + h[3] * held[2]);
       const double dz = x[i][2] - (lo[2] + h[2] * held[2]);
       local[0] = std::max(local[0], dx * dx + dy * dy + dz * dz);
-      const double vx = v[i][0] - shear_rate * x[i][1];
-      local[1] = std::max(local[1], vx * vx + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+      local[1] = std::max(local[1], peculiar_speed_sq(x[i], v[i], shear_rate));
     }
   }
   double global[2];
@@ -249,10 +255,7 @@ double FixHill::fastest_peculiar_speed()
   const int nlocal = atom->nlocal;
   const double shear_rate = RingLMP::SHEAR_RATE * omega_orbit;
   double local = 0.0;
-  for (int i = 0; i < nlocal; i++) {
-    const double vx = v[i][0] - shear_rate * x[i][1];
-    local = std::max(local, vx * vx + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
-  }
+  for (int i = 0; i < nlocal; i++) local = std::max(local, peculiar_speed_sq(x[i], v[i], shear_rate));
   double global = 0.0;
   MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MAX, world);
   return std::sqrt(global);
@@ -266,11 +269,16 @@ double FixHill::step_shear_reach(double skin)
   return RingLMP::SHEAR_RATE * omega_orbit * (force_cut + skin) * update->dt;
 }
 
+// The largest skin the fix may advise, m: CAP, or the run's own (fixed) skin.
+double FixHill::largest_skin() const
+{
+  return skin_cap > 0.0 ? skin_cap : neighbor->skin;
+}
+
 // The skin, m, for which 2 SKIN_CHOICE_MARGIN v dt + the flow's shear reach fits, within [floor, cap].
 double FixHill::advised_skin(double speed)
 {
-  const double floor = skin_cap > 0.0 ? skin_floor : neighbor->skin;
-  const double cap = skin_cap > 0.0 ? skin_cap : neighbor->skin;
+  const double floor = skin_cap > 0.0 ? skin_floor : neighbor->skin, cap = largest_skin();
   const double per_skin = step_shear_reach(1.0) - step_shear_reach(0.0);    // the reach grows with the skin
   if (per_skin >= 1.0) return cap;
   const double skin = (2.0 * SKIN_CHOICE_MARGIN * speed * update->dt + step_shear_reach(0.0)) / (1.0 - per_skin);
@@ -286,7 +294,7 @@ void FixHill::end_run_if_skin_short()
   const double skin = neighbor->skin, dt = update->dt;
   const double needed = 2.0 * SKIN_STOP_MARGIN * speed * dt + step_shear_reach(skin);
   if (needed <= skin) return;
-  const double cap = skin_cap > 0.0 ? skin_cap : skin;
+  const double cap = largest_skin();
   if (skin >= cap)
     error->all(FLERR, "Fix hill: a particle moving {:.3g} m/s off the shear flow could outrun the neighbor skin "
                "({:.3g} m, the largest allowed) within one step of {:.4g} s at step {}: it needs {:.3g} m; allow a "

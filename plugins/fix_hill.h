@@ -132,6 +132,7 @@ class FixHill : public Fix {
   void set_level_steps();
   double fastest_peculiar_speed();
   double step_shear_reach(double skin);
+  double largest_skin() const;
   double advised_skin(double speed);
   void end_run_if_skin_short();
 };

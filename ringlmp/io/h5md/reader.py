@@ -98,39 +98,34 @@ def energy_history(path: Path, up_to_step: int) -> tuple[np.ndarray, np.ndarray]
     return times[keep].astype(float), values[keep].astype(float)
 
 
-def recorded_images(path: Path, step: int) -> np.ndarray | None:
-    """The image counts (N, 3) of the trajectory's published frame at `step` (the state a checkpoint resumes), also
-    from a file a crash cut short or left open; None without such a frame, without images, or unreadable."""
+def _recorded_at(path: Path, step: int, dataset: str, dtype) -> np.ndarray | None:
+    """The `dataset` values of the trajectory's published frame at `step`, also from a file a crash cut short or
+    left open; None without such a frame, without the dataset, or unreadable."""
     if not Path(path).is_file():
         return None
 
     def read(h5file):
         ring = h5file[PARTICLE_GROUP]
-        if "image" not in ring:
+        if dataset not in ring:
             return None
         at = np.flatnonzero(np.asarray(ring["position/step"][:published_frames(h5file)]) == step)
-        return np.asarray(ring["image/value"][at[-1]], dtype=np.int64) if len(at) else None
+        return np.asarray(ring[f"{dataset}/value"][at[-1]], dtype=dtype) if len(at) else None
 
     try:
         return read_retrying(path, read)
     except (OSError, KeyError, ValueError):
         return None
+
+
+def recorded_images(path: Path, step: int) -> np.ndarray | None:
+    """The image counts (N, 3) of the trajectory's published frame at `step` (the state a checkpoint resumes); None
+    without such a frame or without images (_recorded_at)."""
+    return _recorded_at(path, step, "image", np.int64)
 
 
 def recorded_velocities(path: Path, step: int) -> np.ndarray | None:
-    """The velocities (N, 3, m/s, Hill frame) of the trajectory's published frame at `step`, as recorded_images."""
-    if not Path(path).is_file():
-        return None
-
-    def read(h5file):
-        ring = h5file[PARTICLE_GROUP]
-        at = np.flatnonzero(np.asarray(ring["position/step"][:published_frames(h5file)]) == step)
-        return np.asarray(ring["velocity/value"][at[-1]], dtype=float) if len(at) else None
-
-    try:
-        return read_retrying(path, read)
-    except (OSError, KeyError, ValueError):
-        return None
+    """The velocities (N, 3, m/s, Hill frame) of the trajectory's published frame at `step` (_recorded_at)."""
+    return _recorded_at(path, step, "velocity", float)
 
 
 def recorded_config_toml(path: Path) -> str | None:
