@@ -5,22 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ring_synthetic import OMEGA, keplerian_velocities
-from ringlmp.io import h5md
+from ring_synthetic import OMEGA, keplerian_velocities, write_state
 from ringlmp.io.h5md import H5MDWriter
-
-
-def write_state(path, positions, velocities, radii, masses, edges, spins=None):
-    """One-frame H5MD file (Hill frame, SI) usable as `patch.initial_state`."""
-    positions = np.atleast_2d(np.asarray(positions, float))
-    n = len(positions)
-    h5md.create(path, np.asarray(radii, float), np.asarray(masses, float), {}, "")
-    fields = {"position": positions, "velocity": np.atleast_2d(np.asarray(velocities, float)),
-              "angular_velocity": np.zeros((n, 3)) if spins is None else np.atleast_2d(spins),
-              "id": np.arange(1, n + 1), "box/edges": np.asarray(edges, float)}
-    zeros = {name: np.zeros(shape) for name, (shape, _unit) in h5md.OBSERVABLES.items()}
-    h5md.append_frame(path, 0, 0.0, fields, zeros)
-    return path
 
 
 @pytest.fixture

@@ -1,6 +1,8 @@
-"""Helpers shared by the analysis tests: Hill lattices, Keplerian velocities, planted density waves and a cold
-start's energy series."""
+"""Helpers shared by the tests: Hill lattices, Keplerian velocities, one-frame H5MD starting states, planted density
+waves and a cold start's energy series."""
 import numpy as np
+
+from ringlmp.io import h5md
 
 
 OMEGA = 2.0e-4  # s-1, roughly the B ring
@@ -15,6 +17,19 @@ def keplerian_velocities(positions_hill, omega=OMEGA):
     velocities = np.zeros_like(positions_hill)
     velocities[..., 1] = -1.5 * omega * positions_hill[..., 0]
     return velocities
+
+
+def write_state(path, positions, velocities, radii, masses, edges, spins=None):
+    """One-frame H5MD file (Hill frame, SI) usable as `patch.initial_state`."""
+    positions = np.atleast_2d(np.asarray(positions, float))
+    n = len(positions)
+    h5md.create(path, np.asarray(radii, float), np.asarray(masses, float), {}, "")
+    fields = {"position": positions, "velocity": np.atleast_2d(np.asarray(velocities, float)),
+              "angular_velocity": np.zeros((n, 3)) if spins is None else np.atleast_2d(spins),
+              "id": np.arange(1, n + 1), "box/edges": np.asarray(edges, float)}
+    zeros = {name: np.zeros(shape) for name, (shape, _unit) in h5md.OBSERVABLES.items()}
+    h5md.append_frame(path, 0, 0.0, fields, zeros)
+    return path
 
 
 def sample_wave(rng, n, lattice, k_x, k_y, amplitude=0.9):

@@ -12,7 +12,7 @@ import sys
 import h5py
 import numpy as np
 import pytest
-from conftest import write_state
+from ring_synthetic import write_state
 
 from ringlmp import Simulation, from_dict
 from ringlmp.engine import deck
