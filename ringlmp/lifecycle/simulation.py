@@ -36,7 +36,7 @@ from ringlmp.lifecycle.ranks import WORKER_ENV, RankLauncher
 from ringlmp.lifecycle.run_folder import FRESH_START, ResumePoint, RunFolder, RunFolderError
 from ringlmp.model.plan import RunPlan, make_plan
 from ringlmp.model.statepoint import statepoint_id
-from ringlmp.physics.hill import image_velocity_shift, radial_image_slips
+from ringlmp.physics.hill import image_velocity_shift, radial_image_slips, unremapped_radial_crossings
 
 
 class Stopped(KeyboardInterrupt):
@@ -362,13 +362,18 @@ class Simulation:
     def _mend_radial_image_velocities(self, state: State, checkpoint: str) -> State:
         """The resumed state with the velocities the trajectory recorded at its step where a checkpoint written
         before fix hill wrapped the atoms at restart steps (2026-12-24) holds a particle just across the radial
-        boundary: read_restart moved it into the box without remap v's velocity change, 1.5 Omega L_x in y. Every
-        rank reads the frame and sets the same velocities (collective)."""
+        boundary: read_restart moved it into the box without remap v's velocity change, 1.5 Omega L_x in y. Without
+        that frame (a parked state resumed on a fresh machine) such particles are read off the shear flow
+        (unremapped_radial_crossings). Every rank reads the frame and sets the same velocities (collective)."""
+        omega, length_radial = self.config.physics.omega_orbit, self.config.physics.patch_size[0]
+        shift = image_velocity_shift(omega, length_radial)
         recorded = h5md.recorded_velocities(self.trajectory_path, state.step)
-        if recorded is None or recorded.shape != state.velocities.shape:
-            return state
-        shift = image_velocity_shift(self.config.physics.omega_orbit, self.config.physics.patch_size[0])
-        slips = radial_image_slips(state.velocities, recorded, shift)
+        if recorded is not None and recorded.shape == state.velocities.shape:
+            slips, against = radial_image_slips(state.velocities, recorded, shift), f"the frame at step {state.step}"
+        else:
+            slips = unremapped_radial_crossings(state.positions, state.velocities, omega, length_radial,
+                                                self.plan.schedule.lammps_dt)
+            against = "the shear flow (no frame at its step)"
         if not slips.any():
             return state
         velocities = self._reader.gather("v", 3)
@@ -376,8 +381,8 @@ class Simulation:
         self.lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(velocities.ravel()))
         if self.rank == 0:
             print(f"ringlmp: {checkpoint}: {np.count_nonzero(slips)} particle(s) across the radial boundary had "
-                  f"their velocity {shift:.3g} m/s off the frame at step {state.step} (written before fix hill "
-                  "wrapped the atoms at checkpoints); set back to the frame's", file=sys.stderr)
+                  f"their velocity {shift:.3g} m/s off {against} (written before fix hill wrapped the atoms at "
+                  "checkpoints); set back on it", file=sys.stderr)
         return self.state()
 
     def _act_on_first_frame(self, state: State) -> None:

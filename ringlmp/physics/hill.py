@@ -105,6 +105,27 @@ def radial_image_slips(velocities_hill: np.ndarray, recorded_hill: np.ndarray, i
     return np.where(whole, k, 0.0).astype(np.int64)
 
 
+def unremapped_radial_crossings(positions_hill: np.ndarray, velocities_hill: np.ndarray, omega_orbit: float,
+                                length_radial: float, step_time: float) -> np.ndarray:
+    """Per particle (N,), k = +1 or -1 (the sign of x) where it sits within two steps' radial travel inside the
+    radial boundary x = k L_x / 2, moving inward, with a velocity off the shear flow by k image shifts in y to within
+    a quarter of a shift, 0 elsewhere; k shifts (image_velocity_shift) taken off v_y put it back on the flow. Such a
+    particle crossed the far boundary in the last step (step_time, s) and was moved in without remap v's velocity
+    change: what a frame of record (radial_image_slips) shows exactly, read off the flow where there is none.
+    positions m, velocities m/s (Hill frame, shear included), omega_orbit s^-1, length_radial m."""
+    positions = np.asarray(positions_hill, dtype=float)
+    peculiar = peculiar_velocities(positions, velocities_hill, omega_orbit)
+    shift = image_velocity_shift(omega_orbit, length_radial)
+    side = np.sign(positions[:, 0])
+    depth = 0.5 * length_radial - np.abs(positions[:, 0])
+    inward = peculiar[:, 0] * side < 0
+    near = depth <= 2.0 * np.abs(peculiar[:, 0]) * step_time
+    mended = peculiar.copy()
+    mended[:, 1] -= side * shift
+    on_flow = np.linalg.norm(mended, axis=1) < 0.25 * shift
+    return np.where(near & inward & on_flow, side, 0.0).astype(np.int64)
+
+
 def peculiar_velocities(positions_hill: np.ndarray, velocities_hill: np.ndarray, omega_orbit: float) -> np.ndarray:
     """v_pec = v - v_shear(x), m/s, for (N, 3) positions (m) and velocities (m/s), Omega in s^-1."""
     return np.asarray(velocities_hill, dtype=float) - shear_velocity_hill(positions_hill, omega_orbit)

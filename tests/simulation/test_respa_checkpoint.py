@@ -18,7 +18,8 @@ from ringlmp import Simulation, from_dict
 from ringlmp.engine import deck
 from ringlmp.engine.runtime import new_lammps
 from ringlmp.model.plan import make_plan
-from ringlmp.physics.hill import hill_box_edges, image_velocity_shift, radial_image_slips
+from ringlmp.physics.hill import (hill_box_edges, image_velocity_shift, radial_image_slips,
+                                  unremapped_radial_crossings)
 
 SIZE = 60.0  # m
 RADIAL_SPEED = 0.002  # m/s outward: 0.05 m per 26 s gravity step
@@ -89,6 +90,15 @@ def test_a_particle_crossing_the_radial_boundary_in_the_checkpoint_step_resumes_
     np.testing.assert_allclose(v_resumed, v_straight, rtol=0, atol=1e-12)
 
 
+def shear_one_particle(config, checkpoint, shift_y):
+    """Rewrite `checkpoint` with particle 2's Hill v_y (LAMMPS v_X) changed by shift_y m/s."""
+    lmp = new_lammps(["-log", "none", "-screen", "none"])
+    lmp.commands_string(deck.render_deck(make_plan(config), standalone=False, restart_file=str(checkpoint)))
+    lmp.commands_string(f"variable sheared equal vx[2]+{shift_y!r}\nset atom 2 vx ${{sheared}}\n"
+                        f"write_restart {checkpoint}")
+    lmp.close()
+
+
 def test_a_checkpoint_written_before_the_wrap_is_mended_from_the_frame_at_its_step(tmp_path, crossing):
     """Such a checkpoint (as written before 2026-12-24) holds the crossing particle with its velocity one radial
     image's shear velocity off: made here by shifting a particle's v_X (LAMMPS X = Hill y) in a good checkpoint. The
@@ -96,18 +106,52 @@ def test_a_checkpoint_written_before_the_wrap_is_mended_from_the_frame_at_its_st
     straight one does."""
     config, (_, x_straight, _) = crossing
     shift = image_velocity_shift(config.physics.omega_orbit, SIZE)
-
-    def shear_one_particle(checkpoint):
-        lmp = new_lammps(["-log", "none", "-screen", "none"])
-        lmp.commands_string(deck.render_deck(make_plan(config), standalone=False, restart_file=str(checkpoint)))
-        lmp.commands_string(f"variable sheared equal vx[2]+{shift!r}\nset atom 2 vx ${{sheared}}\n"
-                            f"write_restart {checkpoint}")
-        lmp.close()
-
-    told = half_run_and_resume(config, tmp_path / "mended", between=shear_one_particle)
-    assert "1 particle(s) across the radial boundary" in told
+    told = half_run_and_resume(config, tmp_path / "mended",
+                               between=lambda checkpoint: shear_one_particle(config, checkpoint, shift))
+    assert "1 particle(s) across the radial boundary" in told and "off the frame at step" in told
     _, x_mended, _ = last_frame(tmp_path / "mended" / "trajectory.h5")
     np.testing.assert_allclose(x_mended, x_straight, rtol=0, atol=1e-9)
+
+
+def test_without_its_frame_such_a_checkpoint_is_mended_from_the_shear_flow(tmp_path, crossing):
+    """A parked state resumed on a fresh machine has no trajectory frame at its step. The crossing particle (just
+    inside x = -L/2, moving inward) as read_restart left it, with the velocity of the image at +L/2 (v_y one shift
+    below the flow where it sits), is read off the shear flow, set back, and the run ends where a straight one
+    does; a shift of the other sign (not what read_restart makes) is left alone and the run ends elsewhere."""
+    config, (_, x_straight, _) = crossing
+    shift = image_velocity_shift(config.physics.omega_orbit, SIZE)
+
+    def as_parked(shift_y):
+        def between(checkpoint):
+            shear_one_particle(config, checkpoint, shift_y)
+            (checkpoint.parent / "trajectory.h5").unlink()
+        return between
+
+    told = half_run_and_resume(config, tmp_path / "mended", between=as_parked(-shift))
+    assert "1 particle(s) across the radial boundary" in told and "off the shear flow" in told
+    _, x_mended, _ = last_frame(tmp_path / "mended" / "trajectory.h5")
+    np.testing.assert_allclose(x_mended, x_straight, rtol=0, atol=1e-9)
+    told = half_run_and_resume(config, tmp_path / "kept", between=as_parked(+shift))
+    assert "across the radial boundary" not in told
+    _, x_kept, _ = last_frame(tmp_path / "kept" / "trajectory.h5")
+    assert np.abs(x_kept - x_straight).max() > 1.0
+
+
+def test_unremapped_crossings_are_inward_movers_at_the_edge_one_shift_off_the_flow():
+    """Written out in numpy for a 200 m patch: only a particle inside the edge by less than two steps' radial
+    travel, moving inward, whose velocity is the flow of the image it came from (to a quarter shift) is flagged,
+    with the sign of its side."""
+    omega, length, dt = 2.0e-4, 200.0, 10.0
+    shift = 1.5 * omega * length  # 0.06 m/s
+    flow = lambda x: -1.5 * omega * x  # noqa: E731
+    # (x, u_x, u_y): u peculiar, at x = -99.99 the image of +L/2 gives u_y = -shift
+    cases = [(-99.99, 0.002, -shift, -1), (99.995, -0.001, shift + 0.003, 1), (-99.99, -0.002, -shift, 0),
+             (-99.0, 0.002, -shift, 0), (-99.99, 0.002, shift, 0), (-99.99, 0.002, -0.5 * shift, 0),
+             (10.0, 0.002, -shift, 0), (99.999, -0.0005, 0.001, 0)]
+    positions = np.array([[x, 0.0, 0.0] for x, _, _, _ in cases])
+    velocities = np.array([[ux, flow(x) + uy, 0.0] for x, ux, uy, _ in cases])
+    np.testing.assert_array_equal(unremapped_radial_crossings(positions, velocities, omega, length, dt),
+                                  [k for *_, k in cases])
 
 
 def test_radial_image_slips_are_whole_shifts_of_y_alone():
