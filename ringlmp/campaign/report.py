@@ -27,7 +27,8 @@ from pathlib import Path
 from ringlmp.campaign import report_figures as figures_of
 from ringlmp.campaign import run_states
 from ringlmp.io.folder_layout import trajectory_in
-from ringlmp.campaign.report_evolution import DEFAULT_TIMES_ORBITS, RunEvolution, run_evolution, write_evolution
+from ringlmp.campaign.report_evolution import (DEFAULT_TIMES_ORBITS, RunEvolution, parsed_row, run_evolution,
+                                               with_earlier_rows, write_evolution)
 from ringlmp.campaign.report_snapshots import snapshot_grids
 from ringlmp.campaign.report_window import write_window
 from ringlmp.campaign.report_tables import write_report_tables
@@ -113,10 +114,23 @@ def _analysis(run: run_states.RunState, campaign: Campaign, n_rays: int) -> dict
 
 
 def _reportable(run: run_states.RunState, partial: bool) -> bool:
-    if run.state == "done":
-        return True
-    return partial and run.state in PARTIAL_STATES and run.orbits_done > 0 and \
-        (trajectory_in(run.directory)).is_file()
+    """Done (or, with partial, under way with frames written) and its trajectory on this machine."""
+    under_way = partial and run.state in PARTIAL_STATES and run.orbits_done > 0
+    return (run.state == "done" or under_way) and trajectory_in(run.directory).is_file()
+
+
+def earlier_report(out_dir: Path) -> tuple[dict[str, dict], dict[str, list[dict]]]:
+    """What a report in out_dir wrote before: its summary.csv rows by run id, its evolution.csv rows by run id (as
+    csv reads them: strings); empty where it wrote none."""
+    summary, evolution = {}, {}
+    if (out_dir / "summary.csv").is_file():
+        with open(out_dir / "summary.csv", newline="") as handle:
+            summary = {row["id"]: row for row in csv.DictReader(handle)}
+    if (out_dir / "evolution.csv").is_file():
+        with open(out_dir / "evolution.csv", newline="") as handle:
+            for row in csv.DictReader(handle):
+                evolution.setdefault(row["id"], []).append(row)
+    return summary, evolution
 
 
 def varied_keys(campaigns: list[Campaign]) -> tuple[str, ...]:
@@ -166,8 +180,14 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
     out_dir = Path(out_dir)
     pairs = _unique_runs(campaigns)
     done = [(run, campaign) for run, campaign in pairs if _reportable(run, partial)]
+    earlier_summary, earlier_evolution = earlier_report(out_dir)
+    kept = [run.statepoint.id for run, _ in pairs
+            if not _reportable(run, partial) and run.statepoint.id in earlier_summary]
     for run, _ in pairs:
-        if not _reportable(run, partial):
+        if run.statepoint.id in kept:
+            log(f"ringlmp sweep report: {run.statepoint.id} is {run.state} without its trajectory here: its rows in "
+                f"{out_dir} are kept as they were")
+        elif not _reportable(run, partial):
             log(f"ringlmp sweep report: {run.statepoint.id} is {run.state}, left out")
         elif run.state != "done":
             log(f"ringlmp sweep report: {run.statepoint.id} is {run.state} at {run.orbits_done:.3g} orbits: "
@@ -180,11 +200,12 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
     name = " + ".join(campaign.name for campaign in campaigns)
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = out_dir / "summary.csv"
-    csv_columns = list(dict.fromkeys(key for row in rows for key in row)) or ["id"]
+    kept_summary = [earlier_summary[run_id] for run_id in kept]
+    csv_columns = list(dict.fromkeys(key for row in rows + kept_summary for key in row)) or ["id"]
     with open(summary, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=csv_columns)
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows(rows + kept_summary)
     figures = []
     if rows:
         groups = figures_of.group_columns(rows, keys)
@@ -209,15 +230,20 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
                 figures.append(figures_of.trend_figure(rows, groups, key, out_dir / f"trend_{key}.png",
                                                        colors=style["colors"]))
         evolutions = [RunEvolution(style["labels"][row["id"]], {"id": row["id"], **{key: row[key] for key in keys}},
-                                   run_evolution(trajectory_in(run.directory)),
+                                   with_earlier_rows([parsed_row(frame) for frame in earlier_evolution.get(row["id"], [])],
+                                                     run_evolution(trajectory_in(run.directory))),
                                    run.statepoint.config.physics.omega_orbit * run.statepoint.config.physics.reference_radius)
                       for row, (run, _) in zip(rows, done)]
-        figures.append(write_evolution(evolutions, out_dir, times_orbits, colors=style["colors"])["figure"])
+        kept_rows = [frame for run_id in kept for frame in earlier_evolution.get(run_id, [])]
+        figures.append(write_evolution(evolutions, out_dir, times_orbits, colors=style["colors"],
+                                       kept_rows=kept_rows)["figure"])
         if window is not None:
             figures.extend(write_window(evolutions, out_dir, window, keys, colors=style["colors"])["figures"])
-    tables = write_report_tables([(row, run.statepoint.config) for row, (run, _) in zip(rows, done)],
+    configs = {run.statepoint.id: run.statepoint.config for run, _ in pairs}
+    tables = write_report_tables([(row, configs[row["id"]]) for row in rows + kept_summary],
                                  out_dir / "report.md",
-                                 f"Campaign {name}" + (" (interim: runs not done included)" if partial else ""))
+                                 f"Campaign {name}" + (" (interim: runs not done included)" if partial else ""),
+                                 kept=kept)
     return {"summary": summary, "figures": figures, "rows": rows, "tables": tables,
             "equal_time": out_dir / "equal_time.md" if rows else None,
             "window": out_dir / "window.md" if rows and window is not None else None}

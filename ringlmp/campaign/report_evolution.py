@@ -104,11 +104,22 @@ def read_evolution(path: Path, run_id: str) -> list[dict]:
     """One run's rows of an evolution.csv that write_evolution wrote, its numbers parsed (COLUMNS, and the
     BODY_COLUMNS the file has)."""
     with open(path, newline="") as handle:
-        frames = [frame for frame in csv.DictReader(handle) if frame["id"] == run_id]
-    return [{**{column: frame[column] if column == "structure" else
-                int(frame[column]) if column == "aggregates_count" else float(frame[column]) for column in COLUMNS},
-             **{column: float(frame[column]) for column in BODY_COLUMNS if frame.get(column, "") != ""}}
-            for frame in frames]
+        return [parsed_row(frame) for frame in csv.DictReader(handle) if frame["id"] == run_id]
+
+
+def parsed_row(frame: dict) -> dict:
+    """An evolution.csv row as csv reads it (strings) with its numbers parsed: COLUMNS and the BODY_COLUMNS it has."""
+    return {**{column: frame[column] if column == "structure" else
+               int(frame[column]) if column == "aggregates_count" else float(frame[column]) for column in COLUMNS},
+            **{column: float(frame[column]) for column in BODY_COLUMNS if frame.get(column, "") != ""}}
+
+
+def with_earlier_rows(earlier: list[dict], rows: list[dict]) -> list[dict]:
+    """A run's rows from its trajectory (parsed, in time order) after those of `earlier` (an earlier report's,
+    parsed) from before its first frame: a run resumed on a machine that lacks its earlier frames keeps them."""
+    if not rows:
+        return list(earlier)
+    return [row for row in earlier if row["orbits"] < rows[0]["orbits"] - 1e-9] + rows
 
 
 def nearest(rows: list[dict], orbits: float, spacing: float) -> dict | None:
@@ -126,19 +137,25 @@ def frame_spacing(rows: list[dict]) -> float:
 
 
 def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAULT_TIMES_ORBITS,
-                    colors: dict | None = None) -> dict[str, Path]:
+                    colors: dict | None = None, kept_rows: list[dict] = ()) -> dict[str, Path]:
     """evolution.csv, equal_time.md and evolution.png (draw_evolution, its legend below) of the runs; times_orbits:
-    the equal-time table's times; colors: run id -> colour (default report_figures.run_colors of the runs)."""
+    the equal-time table's times; colors: run id -> colour (default report_figures.run_colors of the runs);
+    kept_rows: an earlier evolution.csv's rows (as csv reads them) of runs not reported now, written back as they
+    were (in the csv only)."""
     from ringlmp.analysis.aggregates import MIN_MEMBERS
 
     paths = {"csv": out_dir / "evolution.csv", "table": out_dir / "equal_time.md", "figure": out_dir / "evolution.png"}
     run_columns = list(dict.fromkeys(key for run in runs for key in run.columns))
     with open(paths["csv"], "w", newline="") as handle:
-        body_columns = [column for column in BODY_COLUMNS if any(column in row for run in runs for row in run.rows)]
-        writer = csv.DictWriter(handle, fieldnames=run_columns + list(COLUMNS) + body_columns)
+        body_columns = [column for column in BODY_COLUMNS if any(column in row for run in runs for row in run.rows)
+                        or any(row.get(column, "") != "" for row in kept_rows)]
+        fields = run_columns + list(COLUMNS) + body_columns
+        fields += list(dict.fromkeys(key for row in kept_rows for key in row if key not in fields))
+        writer = csv.DictWriter(handle, fieldnames=fields)
         writer.writeheader()
         for run in runs:
             writer.writerows({**run.columns, **row} for row in run.rows)
+        writer.writerows(kept_rows)
     lines = ["# Runs at equal times", "",
              "Each run at its frame nearest to the time (single frames: no average). σ in ΩR (each run's own; "
              f"{runs[0].omega_r * 1e3:.3g} mm s⁻¹ for the first), z_rms about the mean height, A the relative "

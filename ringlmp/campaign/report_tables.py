@@ -47,7 +47,7 @@ def run_table(row: dict, config) -> list[str]:
     percolating = row.get("aggregates_percolating_frames")
     if percolating not in (None, "") and float(percolating) > 0.0:
         aggregate += f" (percolates the patch in {float(percolating):.0%} of the frames)"
-    equilibrium = (f"from {_number(row.get('equilibrium_orbits'))} orbits" if row.get("equilibrated")
+    equilibrium = (f"from {_number(row.get('equilibrium_orbits'))} orbits" if str(row.get("equilibrated")) == "True"
                    else "not detected (averages over the second half)")
     lines = [
         f"### {row['id']}: c = {_number(config.physics.cohesion.strength)} Pa, τ_dyn {_number(config.physics.patch.tau_dyn)}, "
@@ -141,10 +141,16 @@ def overview_table(labelled_rows) -> list[str]:
         [overview_line(label, row, omega_r) for label, row, omega_r in labelled_rows]
 
 
-def write_report_tables(rows_and_configs, path: Path, title: str) -> Path:
+def write_report_tables(rows_and_configs, path: Path, title: str, kept=()) -> Path:
     """report.md: the overview of every run, then a table per run; rows_and_configs: (summary.csv row, Config)
-    pairs."""
-    lines = [f"# {title}", "", UNITS_NOTE, "", "## All runs", "", OVERVIEW_NOTE, ""]
+    pairs (a row as summary.csv holds it: numbers or their text); kept: ids of runs whose rows an earlier report
+    wrote and this one keeps (no trajectory here)."""
+    lines = [f"# {title}", "", UNITS_NOTE, ""]
+    if kept:
+        lines += [f"Kept from the earlier report in this folder (their trajectories are not on the machine that "
+                  f"wrote this one; their rows, here and in summary.csv and evolution.csv, are the earlier "
+                  f"report's): {', '.join(kept)}.", ""]
+    lines += ["## All runs", "", OVERVIEW_NOTE, ""]
     lines += overview_table([(row["id"], row, config.physics.omega_orbit * config.physics.reference_radius)
                              for row, config in rows_and_configs]) + ["", "## Each run", ""]
     for row, config in rows_and_configs:

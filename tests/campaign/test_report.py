@@ -271,3 +271,61 @@ def test_trend_figure_pools_seeds_into_one_line(tmp_path, figure_has_content):
     assert list(softenings) == [2.0, 4.0]
     assert list(means) == pytest.approx([0.4, 0.25])
     figure_has_content(report_figures.trend_figure(rows, columns, "contact.softening", tmp_path / "trend.png"))
+
+
+def _csv_rows(path, run_id):
+    """A run's rows of a csv file as text, without the empty cells."""
+    with open(path) as handle:
+        return [{key: value for key, value in row.items() if value != ""} for row in csv.DictReader(handle)
+                if row["id"] == run_id]
+
+
+def _same(rows, others) -> bool:
+    """Parsed evolution rows equal, NaN equal to NaN."""
+    def key(value):
+        return "nan" if isinstance(value, float) and math.isnan(value) else value
+    return [{k: key(v) for k, v in row.items()} for row in rows] == [{k: key(v) for k, v in row.items()} for row in others]
+
+
+def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tiny_campaign, tmp_path):
+    """A campaign reported into a folder, then taken to a machine that has neither a done run's trajectory (its
+    parked record only) nor a resumed run's frames from before the resume: the new report keeps the done run's
+    summary and evolution rows as they were, and the resumed run's rows from before its resume ahead of those of
+    its new frames, so its evolution still starts at orbit 0."""
+    from ringlmp import Simulation
+    from ringlmp.campaign.report_evolution import read_evolution
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.05, 2.0]', orbits=0.004))
+    assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)] == ["done"] * 2
+    finished, resumed = campaign.statepoints
+    half = 0.5 * resumed.config.run.orbits
+    with Simulation(resumed.config.replace(run={"orbits": half}), campaign.run_directory(resumed), force=True,
+                    progress=False) as sim:
+        sim.run()
+    out = tmp_path / "record"
+    report(campaign, n_rays=20_000, partial=True, out_dir=out, **QUIET)
+    with open(out / "summary.csv") as handle:
+        earlier_summary = {row["id"]: row for row in csv.DictReader(handle)}
+    earlier = {sp.id: read_evolution(out / "evolution.csv", sp.id) for sp in campaign.statepoints}
+    earlier_text = _csv_rows(out / "evolution.csv", finished.id)
+    assert earlier[resumed.id][-1]["orbits"] == pytest.approx(half, rel=0.01)  # whole steps
+
+    for name in ("trajectory.h5", "analysis.json"):  # the other machine: a parked record, a parked checkpoint
+        (campaign.run_directory(finished) / name).unlink()
+    (campaign.run_directory(resumed) / "trajectory.h5").unlink()
+    assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)][1] == "done"
+    told = []
+    result = report(campaign, n_rays=20_000, out_dir=out, log=told.append)
+    assert any(finished.id in line and "kept" in line for line in told)
+    with open(out / "summary.csv") as handle:
+        summary = {row["id"]: row for row in csv.DictReader(handle)}
+    assert {key: value for key, value in summary[finished.id].items() if value != ""} == \
+        {key: value for key, value in earlier_summary[finished.id].items() if value != ""}
+    assert summary[resumed.id]["state"] == "done"
+    assert _csv_rows(out / "evolution.csv", finished.id) == earlier_text
+    rows = read_evolution(out / "evolution.csv", resumed.id)
+    times = [row["orbits"] for row in rows]
+    assert times == sorted(times) and len(set(times)) == len(times)
+    assert times[0] == pytest.approx(0.0) and times[-1] == pytest.approx(resumed.config.run.orbits, rel=0.01)
+    before = [row for row in rows if row["orbits"] < half - 1e-9]
+    assert before and _same(before, [row for row in earlier[resumed.id] if row["orbits"] < half - 1e-9])
+    assert finished.id in (out / "report.md").read_text() and len(result["rows"]) == 1

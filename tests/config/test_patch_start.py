@@ -25,7 +25,13 @@ POLYDISPERSE = {"particles": {"radius_min": 0.5, "radius_max": 1.5, "size_index"
 # sha256 of positions, velocities, spins, radii, masses (little-endian float64) of a start made without the three
 # fields: the default start is that one, so a record without them (config.RECORD_DEFAULTS) starts the same
 DEFAULT_LATTICE_DIGEST = "7b7a57f0750b4dbe0b96bfaf2c2631a1d7a9fd8d7ea679fffcc95a897286f33c"
-POLYDISPERSE_DIGEST = "1d7ce6bf53009d1811b7f2ef54fdfc1f6e5951e8eb05fe18648eaf8e96b8ebc6"
+# The polydisperse packing draws its radii through numpy's power, whose SIMD kernels differ by an ulp between CPUs
+# (AVX-512 or not): pinned by moments to 1e-9 instead of bit for bit (any other draw moves them by ~1e-3):
+# N, sum R, sum R^3 [m^3], sum m [kg], sum x^2, y^2, z^2 [m^2], sum x R [m^2], sum v_x^2, v_y^2, v_z^2 [m^2 s^-2],
+# sum v.x [m^2 s^-1]
+POLYDISPERSE_MOMENTS = (412.0, 308.989539180814, 231.739932161781, 970709.957897131, 53316.8952443712,
+                        54080.6744191291, 6422.35508371895, 21.8653145716489, 0.000139850162409399,
+                        0.00474575287641097, 0.000139946403014846, -0.535081903523362)
 
 
 def _digest(state) -> str:
@@ -33,6 +39,12 @@ def _digest(state) -> str:
     for array in (state.positions, state.velocities, state.spins, state.radii, state.masses):
         digest.update(np.ascontiguousarray(array, dtype="<f8").tobytes())
     return digest.hexdigest()
+
+
+def _moments(state) -> list[float]:
+    x, v, r, m = state.positions, state.velocities, state.radii, state.masses
+    return [len(r), r.sum(), (r**3).sum(), m.sum(), *(x**2).sum(axis=0), (x[:, 0] * r).sum(), *(v**2).sum(axis=0),
+            (v * x).sum()]
 
 
 def _peculiar(config, state) -> np.ndarray:
@@ -63,7 +75,7 @@ def test_default_start_equals_the_gaussian_start_before_the_fields():
     assert _digest(state) == DEFAULT_LATTICE_DIGEST
     sigma = config.physics.patch.velocity_dispersion * config.physics.omega_orbit * config.physics.particles.radius
     assert _peculiar(config, state).std(axis=0) == pytest.approx(np.full(3, sigma), rel=0.01)
-    assert _digest(random_packing(from_dict(POLYDISPERSE))) == POLYDISPERSE_DIGEST
+    assert _moments(random_packing(from_dict(POLYDISPERSE))) == pytest.approx(POLYDISPERSE_MOMENTS, rel=1e-9)
 
 
 @pytest.mark.parametrize("initial_spin", ["hill", "inertial"])
