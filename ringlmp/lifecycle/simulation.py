@@ -370,6 +370,8 @@ class Simulation:
         recorded = h5md.recorded_velocities(self.trajectory_path, state.step)
         if recorded is not None and recorded.shape == state.velocities.shape:
             slips, against = radial_image_slips(state.velocities, recorded, shift), f"the frame at step {state.step}"
+        elif self.plan.respa_inner == 1:  # without rRESPA every step wraps the atoms before a checkpoint
+            return state
         else:
             slips = unremapped_radial_crossings(state.positions, state.velocities, omega, length_radial,
                                                 self.plan.schedule.lammps_dt)
