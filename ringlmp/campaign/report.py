@@ -12,6 +12,10 @@ figures against cohesion (the paper's red boxes: stopped early). Runs whose clum
 branch limit (a quarter of the patch side: the structure spans the patch) are flagged `spans_patch`. Every figure
 gives a run the same colour (report_figures.run_colors).
 
+A report keeps what an earlier report in its directory wrote where this machine lacks the frames: the rows of a
+run whose trajectory is not here (summary.csv, evolution.csv, report.md), and a resumed run's evolution rows from
+before its trajectory's first frame, its equilibrium start then found over all its rows (column equilibrium_over).
+
 Several campaigns report together into one directory (`sweep report A.toml B.toml --out DIR`): the runs of all of
 them, grouped by every physics key that differs between any two of them -- a softening-1 campaign reported with a
 softening sweep draws the softenings apart, as if one campaign had swept them all.
@@ -27,8 +31,8 @@ from pathlib import Path
 from ringlmp.campaign import report_figures as figures_of
 from ringlmp.campaign import run_states
 from ringlmp.io.folder_layout import trajectory_in
-from ringlmp.campaign.report_evolution import (DEFAULT_TIMES_ORBITS, RunEvolution, parsed_row, run_evolution,
-                                               with_earlier_rows, write_evolution)
+from ringlmp.campaign.report_evolution import (DEFAULT_TIMES_ORBITS, RunEvolution, equilibrium_of_rows, parsed_row,
+                                               run_evolution, with_earlier_rows, write_evolution)
 from ringlmp.campaign.report_snapshots import snapshot_grids
 from ringlmp.campaign.report_window import write_window
 from ringlmp.campaign.report_tables import write_report_tables
@@ -193,9 +197,17 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
             log(f"ringlmp sweep report: {run.statepoint.id} is {run.state} at {run.orbits_done:.3g} orbits: "
                 "reported from the frames so far")
     keys = varied_keys(campaigns)
-    rows = []
+    rows, frame_rows = [], {}
     for run, campaign in done:
         row = row_for(run, _analysis(run, campaign, n_rays))
+        own = run_evolution(trajectory_in(run.directory))
+        frame_rows[row["id"]] = with_earlier_rows(
+            [parsed_row(frame) for frame in earlier_evolution.get(row["id"], [])], own)
+        row["equilibrium_over"] = "trajectory"
+        if len(frame_rows[row["id"]]) > len(own):  # rows from before this machine's frames: MSER over them all
+            row.pop("equilibrium_orbits", None)
+            row.update(equilibrium_of_rows(frame_rows[row["id"]], run.statepoint.config.physics.omega_orbit),
+                       equilibrium_over="evolution rows")
         rows.append({**row, **{key: physics_value(run, key) for key in keys if key not in row}})
     name = " + ".join(campaign.name for campaign in campaigns)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -230,8 +242,7 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
                 figures.append(figures_of.trend_figure(rows, groups, key, out_dir / f"trend_{key}.png",
                                                        colors=style["colors"]))
         evolutions = [RunEvolution(style["labels"][row["id"]], {"id": row["id"], **{key: row[key] for key in keys}},
-                                   with_earlier_rows([parsed_row(frame) for frame in earlier_evolution.get(row["id"], [])],
-                                                     run_evolution(trajectory_in(run.directory))),
+                                   frame_rows[row["id"]],
                                    run.statepoint.config.physics.omega_orbit * run.statepoint.config.physics.reference_radius)
                       for row, (run, _) in zip(rows, done)]
         kept_rows = [frame for run_id in kept for frame in earlier_evolution.get(run_id, [])]

@@ -114,6 +114,19 @@ def parsed_row(frame: dict) -> dict:
             **{column: float(frame[column]) for column in BODY_COLUMNS if frame.get(column, "") != ""}}
 
 
+def equilibrium_of_rows(rows: list[dict], omega_orbit: float) -> dict:
+    """summary.csv's equilibrium columns (equilibrated, equilibrium_time_s, equilibrium_orbits) from MSER on the
+    rows' kinetic energy (ringlmp.analysis.equilibrium): for a run whose trajectory here lacks its earlier frames,
+    whose own analysis sees only the frames since its resume. omega_orbit in s^-1."""
+    from ringlmp.analysis.equilibrium import EquilibriumDetector
+    orbits = np.array([row["orbits"] for row in rows])
+    found = EquilibriumDetector(orbits * 2.0 * math.pi / omega_orbit,
+                                [row["kinetic_energy_j_kg"] for row in rows]).run().results
+    start = float(orbits[found.index])
+    return {"equilibrated": found.equilibrated, "equilibrium_time_s": found.time,
+            **({"equilibrium_orbits": start} if found.equilibrated else {})}
+
+
 def with_earlier_rows(earlier: list[dict], rows: list[dict]) -> list[dict]:
     """A run's rows from its trajectory (parsed, in time order) after those of `earlier` (an earlier report's,
     parsed) from before its first frame: a run resumed on a machine that lacks its earlier frames keeps them."""

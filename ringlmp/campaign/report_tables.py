@@ -49,6 +49,8 @@ def run_table(row: dict, config) -> list[str]:
         aggregate += f" (percolates the patch in {float(percolating):.0%} of the frames)"
     equilibrium = (f"from {_number(row.get('equilibrium_orbits'))} orbits" if str(row.get("equilibrated")) == "True"
                    else "not detected (averages over the second half)")
+    if row.get("equilibrium_over") == "evolution rows":
+        equilibrium += " (over the evolution rows: this machine's frames start at the resume)"
     lines = [
         f"### {row['id']}: c = {_number(config.physics.cohesion.strength)} Pa, τ_dyn {_number(config.physics.patch.tau_dyn)}, "
         f"ρ {_number(config.physics.particles.density, 4)} kg m⁻³, ε {_number(config.physics.contact.restitution_n)}, "

@@ -320,7 +320,7 @@ def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tin
         summary = {row["id"]: row for row in csv.DictReader(handle)}
     assert {key: value for key, value in summary[finished.id].items() if value != ""} == \
         {key: value for key, value in earlier_summary[finished.id].items() if value != ""}
-    assert summary[resumed.id]["state"] == "done"
+    assert summary[resumed.id]["state"] == "done" and summary[resumed.id]["equilibrium_over"] == "evolution rows"
     assert _csv_rows(out / "evolution.csv", finished.id) == earlier_text
     rows = read_evolution(out / "evolution.csv", resumed.id)
     times = [row["orbits"] for row in rows]

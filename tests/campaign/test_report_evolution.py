@@ -9,8 +9,8 @@ import pytest
 
 from ring_synthetic import OMEGA, box_edges, keplerian_velocities, sample_wave
 from ringlmp.analysis import ShearLattice
-from ringlmp.campaign.report_evolution import (MAX_FRAMES, RunEvolution, nearest, read_evolution, run_evolution,
-                                               write_evolution)
+from ringlmp.campaign.report_evolution import (MAX_FRAMES, RunEvolution, equilibrium_of_rows, nearest,
+                                               read_evolution, run_evolution, write_evolution)
 
 
 def _planted(n_frames=5, n=400, seed=3):
@@ -129,3 +129,20 @@ def test_equal_time_table_takes_each_runs_nearest_frame_or_none(tmp_path, figure
     read_back = read_evolution(paths["csv"], "b")
     assert read_back == short_run and all(isinstance(r["aggregates_count"], int) for r in read_back)  # as written
     figure_has_content(paths["figure"])
+
+
+def test_equilibrium_of_rows_finds_where_a_relaxing_energy_settles():
+    """MSER over evolution rows: an energy relaxing from 3e-6 to 1e-6 J/kg with time constant 0.3 orbit and 2 %
+    noise settles where the transient falls below the noise (~1.1 orbits, e^-t/0.3 * 2 = 0.02); a steady rise
+    never settles."""
+    omega = 2.0e-4
+    orbits = np.linspace(0.0, 5.0, 51)
+    noise = 0.02 * np.random.default_rng(3).standard_normal(orbits.size)
+    settling = [{"orbits": t, "kinetic_energy_j_kg": 1e-6 * (1.0 + 2.0 * np.exp(-t / 0.3) + n)}
+                for t, n in zip(orbits, noise)]
+    found = equilibrium_of_rows(settling, omega)
+    assert found["equilibrated"] and 0.6 <= found["equilibrium_orbits"] <= 1.6
+    assert found["equilibrium_time_s"] == pytest.approx(found["equilibrium_orbits"] * 2 * np.pi / omega)
+    rising = [{"orbits": t, "kinetic_energy_j_kg": 1e-6 * (1.0 + t + n)} for t, n in zip(orbits, noise)]
+    assert not equilibrium_of_rows(rising, omega)["equilibrated"]
+    assert "equilibrium_orbits" not in equilibrium_of_rows(rising, omega)
