@@ -294,7 +294,7 @@ def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tin
     its new frames, so its evolution still starts at orbit 0."""
     from ringlmp import Simulation
     from ringlmp.campaign.report_evolution import read_evolution
-    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.05, 2.0]', orbits=0.004))
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.05, 2.0]'))
     assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)] == ["done"] * 2
     finished, resumed = campaign.statepoints
     half = 0.5 * resumed.config.run.orbits
