@@ -123,6 +123,21 @@ def _reportable(run: run_states.RunState, partial: bool) -> bool:
     return (run.state == "done" or under_way) and trajectory_in(run.directory).is_file()
 
 
+def summary_values(row: dict) -> dict:
+    """A summary.csv row as csv reads it (strings) with its values typed as report rows hold them: "" None,
+    "True"/"False" bools, numbers floats, the rest text."""
+    def typed(text: str):
+        if text == "":
+            return None
+        if text in ("True", "False"):
+            return text == "True"
+        try:
+            return float(text)
+        except ValueError:
+            return text
+    return {key: value if key in ("id", "state") else typed(value) for key, value in row.items()}
+
+
 def earlier_report(out_dir: Path) -> tuple[dict[str, dict], dict[str, list[dict]]]:
     """What a report in out_dir wrote before: its summary.csv rows by run id, its evolution.csv rows by run id (as
     csv reads them: strings); empty where it wrote none."""
@@ -220,26 +235,27 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         writer.writerows(rows + kept_summary)
     figures = []
     if rows:
-        groups = figures_of.group_columns(rows, keys)
-        ordered = figures_of.in_group_order(rows, groups)
+        every_row = rows + [summary_values(row) for row in kept_summary]  # the figures of summary numbers
+        groups = figures_of.group_columns(every_row, keys)
+        ordered = figures_of.in_group_order(every_row, groups)
         style = {"colors": figures_of.run_colors(row["id"] for row in ordered),  # one colour per run everywhere
-                 "labels": {row["id"]: figures_of.run_label(row, keys) for row in rows}}
+                 "labels": {row["id"]: figures_of.run_label(row, keys) for row in every_row}}
         trajectories = {run.statepoint.id: trajectory_in(run.directory) for run, _ in done}
         figures.append(figures_of.versus_cohesion(
-            rows, groups, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
-                           ("clump_max_number_density_m2", "max number density [m$^{-2}$]"),
-                           ("largest_aggregate_share", "largest aggregate: share of particles")],
+            every_row, groups, [("clump_semi_major_axis_m", "clump semi-major axis [m]"),
+                                ("clump_max_number_density_m2", "max number density [m$^{-2}$]"),
+                                ("largest_aggregate_share", "largest aggregate: share of particles")],
             out_dir / "fig5_clumps_vs_cohesion.png", "Fig. 5", colors=style["colors"]))
         figures.append(figures_of.versus_cohesion(
-            rows, groups, [("tau_phys", "photometric optical depth tau_phys")],
+            every_row, groups, [("tau_phys", "photometric optical depth tau_phys")],
             out_dir / "fig6_tau_phys_vs_cohesion.png", "Fig. 6", tau_plateau=True, colors=style["colors"]))
         figures.extend(snapshot_grids(rows, groups, trajectories, out_dir))
         figures.append(figures_of.kinetic_energy_figure(rows, groups, trajectories,
                                                         out_dir / "fig8_kinetic_energy.png", **style))
         figures.append(figures_of.speed_figure(rows, groups, trajectories, out_dir / "fig10_speeds.png", **style))
         for key in groups[3:]:
-            if all(isinstance(row[key], (int, float)) and row[key] > 0 for row in rows):
-                figures.append(figures_of.trend_figure(rows, groups, key, out_dir / f"trend_{key}.png",
+            if all(isinstance(row[key], (int, float)) and row[key] > 0 for row in every_row):
+                figures.append(figures_of.trend_figure(every_row, groups, key, out_dir / f"trend_{key}.png",
                                                        colors=style["colors"]))
         evolutions = [RunEvolution(style["labels"][row["id"]], {"id": row["id"], **{key: row[key] for key in keys}},
                                    frame_rows[row["id"]],

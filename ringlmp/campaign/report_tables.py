@@ -151,7 +151,8 @@ def write_report_tables(rows_and_configs, path: Path, title: str, kept=()) -> Pa
     if kept:
         lines += [f"Kept from the earlier report in this folder (their trajectories are not on the machine that "
                   f"wrote this one; their rows, here and in summary.csv and evolution.csv, are the earlier "
-                  f"report's): {', '.join(kept)}.", ""]
+                  f"report's, and they are in the figures of summary numbers, not in those drawn from frames): "
+                  f"{', '.join(kept)}.", ""]
     lines += ["## All runs", "", OVERVIEW_NOTE, ""]
     lines += overview_table([(row["id"], row, config.physics.omega_orbit * config.physics.reference_radius)
                              for row, config in rows_and_configs]) + ["", "## Each run", ""]

@@ -287,7 +287,7 @@ def _same(rows, others) -> bool:
     return [{k: key(v) for k, v in row.items()} for row in rows] == [{k: key(v) for k, v in row.items()} for row in others]
 
 
-def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tiny_campaign, tmp_path):
+def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tiny_campaign, tmp_path, monkeypatch):
     """A campaign reported into a folder, then taken to a machine that has neither a done run's trajectory (its
     parked record only) nor a resumed run's frames from before the resume: the new report keeps the done run's
     summary and evolution rows as they were, and the resumed run's rows from before its resume ahead of those of
@@ -313,8 +313,11 @@ def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tin
         (campaign.run_directory(finished) / name).unlink()
     (campaign.run_directory(resumed) / "trajectory.h5").unlink()
     assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)][1] == "done"
-    told = []
+    told, drawn = [], _drawn_figures(monkeypatch)
     result = report(campaign, n_rays=20_000, out_dir=out, log=told.append)
+    for name in ("fig5_clumps_vs_cohesion.png", "fig6_tau_phys_vs_cohesion.png"):  # its summary numbers are drawn
+        assert set(_run_colours(drawn[name])) == {finished.id, resumed.id}, name
+    assert set(_run_colours(drawn["fig8_kinetic_energy.png"])) == {resumed.id}  # what frames are here
     assert any(finished.id in line and "kept" in line for line in told)
     with open(out / "summary.csv") as handle:
         summary = {row["id"]: row for row in csv.DictReader(handle)}
