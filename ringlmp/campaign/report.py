@@ -198,15 +198,15 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         out_dir = campaigns[0].directory
     out_dir = Path(out_dir)
     pairs = _unique_runs(campaigns)
-    done = [(run, campaign) for run, campaign in pairs if _reportable(run, partial)]
+    reportable = {run.statepoint.id: _reportable(run, partial) for run, _ in pairs}
+    done = [(run, campaign) for run, campaign in pairs if reportable[run.statepoint.id]]
     earlier_summary, earlier_evolution = earlier_report(out_dir)
-    kept = [run.statepoint.id for run, _ in pairs
-            if not _reportable(run, partial) and run.statepoint.id in earlier_summary]
+    kept = [run_id for run_id, ok in reportable.items() if not ok and run_id in earlier_summary]
     for run, _ in pairs:
         if run.statepoint.id in kept:
             log(f"ringlmp sweep report: {run.statepoint.id} is {run.state} without its trajectory here: its rows in "
                 f"{out_dir} are kept as they were")
-        elif not _reportable(run, partial):
+        elif not reportable[run.statepoint.id]:
             log(f"ringlmp sweep report: {run.statepoint.id} is {run.state}, left out")
         elif run.state != "done":
             log(f"ringlmp sweep report: {run.statepoint.id} is {run.state} at {run.orbits_done:.3g} orbits: "
