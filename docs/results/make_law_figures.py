@@ -2,9 +2,11 @@
 record (the granular law, Gaussian start; docs/records/science/runs_of_record) and issue 30's runs of pkdgrav's law
 and start in the 2 x 2 lambda_c box (the softening-4 screens and the softening-1 runs of paper_stiffness.toml), from
 the rows their reports committed: summary.csv (second-half means, as the runs of record's figures) for Figs. 5 and
-6, evolution.csv (the frames) for Fig. 8 and the other quantities against time.
+6, evolution.csv (the frames) for Fig. 8 and the other quantities against time; and the table of record
+(runs.csv: final-orbit means at the paper's sampling, three frames over the last orbit) for the same runs against
+cohesion, the verdict's figure.
 
-Writes, next to this file: fig5_laws.png, fig6_laws.png and laws_evolution/ (evolution.png: E/M, sigma_z, wakes and
+Writes, next to this file: fig5_laws.png, fig6_laws.png, paper_sampling_laws.png and laws_evolution/ (evolution.png: E/M, sigma_z, wakes and
 the largest aggregate against time; equal_time.md; evolution.csv). A run of NEW_RUNS that no report has rows of yet
 is left out. Run from the repository root: python docs/results/make_law_figures.py
 """
@@ -12,9 +14,11 @@ from __future__ import annotations
 
 import csv
 import importlib.util
+import math
 from pathlib import Path
 
 from matplotlib import colormaps
+from matplotlib.figure import Figure
 
 from ringlmp.campaign import report_figures
 from ringlmp.campaign.report_evolution import RunEvolution, read_evolution, write_evolution
@@ -42,6 +46,13 @@ NEW_RUNS = {"290f308cfecf": (7.0, 4.0), "9d34f00929c1": (3.82, 4.0), "b0f4a1b83f
 # runs are in the runs of record's own figures)
 OLD_EVOLUTIONS = ("e5d85a06445c", "7668a42076f9", "690be7eb6463")
 EQUAL_TIMES_ORBITS = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
+# runs.csv columns against cohesion at the paper's sampling (each with its _sd as the error bar)
+SAMPLED_PANELS = (("largest_body_share", "largest body of touching\nparticles / layer mass"),
+                  ("bodies_per_lambda2", "bodies of >= 50 particles\nper lambda_c$^2$"),
+                  ("tau_phys", "photometric optical\ndepth tau_phys"),
+                  ("energy_per_mass", "kinetic energy\nper mass [J kg$^{-1}$]"),
+                  ("sigma_z_omega_r", "sigma_z [Omega R]"),
+                  ("wake_frames_share", "share of frames\nwith wakes"))
 
 
 def report_folders() -> dict[str, Path]:
@@ -69,6 +80,62 @@ def new_summary_rows() -> list[dict]:
 def old_summary_rows() -> list[dict]:
     """The runs of record's rows, with the law they ran (the granular law: before issue 30 it was the only one)."""
     return [{**row, "contact.law": "granular"} for row in runs_of_record.record_rows()]
+
+
+def sampled_rows() -> list[dict]:
+    """runs.csv's rows of the runs of record (the granular law) and of NEW_RUNS, each a final-orbit mean at the
+    paper's sampling with its sd, as versus_cohesion rows (grouped by law and softening, the group values from the
+    campaign files)."""
+    configs = make_runs.configs()
+    old_ids = {row["id"] for row in old_summary_rows()}
+    rows = []
+    with open(HERE / "runs.csv", newline="") as handle:
+        for record in csv.DictReader(handle):
+            if record["run_id"] not in old_ids and record["run_id"] not in NEW_RUNS:
+                continue
+            physics = configs[record["run_id"]].physics
+            numbers = {}
+            for column, _ in SAMPLED_PANELS:
+                for name in (column, f"{column}_sd"):
+                    numbers[name] = float(record[name]) if record[name] else math.nan
+            rows.append({"id": record["run_id"], **numbers, "cohesion_paper_equivalent_pa": physics.cohesion.strength,
+                         "patch.tau_dyn": physics.patch.tau_dyn, "particles.density": physics.particles.density,
+                         "contact.restitution_n": physics.contact.restitution_n, "contact.law": physics.contact.law,
+                         "contact.softening": physics.contact.softening})
+    return rows
+
+
+def sampled_figure(rows: list[dict], columns, path: Path) -> Path:
+    """SAMPLED_PANELS against cohesion (sampled_rows), one grey line per law and softening, the shares and the
+    energy on log axes, tau_dyn on the tau_phys panel (the paper's plateau); written to `path`."""
+    figure = Figure(figsize=(6, 2.1 * len(SAMPLED_PANELS) + 0.6), layout="constrained")
+    axes = figure.subplots(len(SAMPLED_PANELS), 1, squeeze=False, sharex=True)[:, 0]
+    report_figures.draw_versus_cohesion(axes, rows, columns,
+                                        [(column, label, f"{column}_sd") for column, label in SAMPLED_PANELS],
+                                        group_colors(rows))
+    for ax, (column, _) in zip(axes, SAMPLED_PANELS):
+        if column in ("largest_body_share", "energy_per_mass"):
+            ax.set_yscale("log")
+        if column == "tau_phys":
+            ax.axhline(rows[0]["patch.tau_dyn"], color="grey", linestyle=":", linewidth=1,
+                       label=f"paper: tau_phys plateaus near tau_dyn = {rows[0]['patch.tau_dyn']:g} above ~2 Pa")
+    axes[0].set_title("At the paper's sampling (final orbit, 3 frames; mean ± sd):\n"
+                      "the granular law (issue 13) and pkdgrav's (issue 30)")
+    report_figures.legend_below(figure, axes)
+    return report_figures.save(figure, path)
+
+
+def group_colors(rows: list[dict]) -> dict:
+    """Run id -> colour by law and softening: the granular law's in blues, pkdgrav's in reds, darker at the
+    stiffer (lower) softening."""
+    colors = {}
+    for law, cmap in (("granular", "Blues"), ("pkdgrav", "Reds")):
+        softenings = sorted({row["contact.softening"] for row in rows if row["contact.law"] == law})
+        for row in rows:
+            if row["contact.law"] == law:
+                k = softenings.index(row["contact.softening"])
+                colors[row["id"]] = colormaps[cmap](0.95 - 0.5 * k / max(len(softenings) - 1, 1))
+    return colors
 
 
 def new_label(run_id: str) -> str:
@@ -99,6 +166,7 @@ def main() -> None:
     report_figures.versus_cohesion(
         rows, columns, [("tau_phys", "photometric optical depth tau_phys")], HERE / "fig6_laws.png",
         "Fig. 6: the granular law (issue 13) and pkdgrav's (issue 30)", tau_plateau=True)
+    sampled_figure(sampled_rows(), columns, HERE / "paper_sampling_laws.png")
     out_dir = HERE / "laws_evolution"
     out_dir.mkdir(exist_ok=True)
     runs = evolutions()

@@ -173,14 +173,15 @@ def _group_labels(groups: dict, columns) -> dict:
 
 
 def draw_versus_cohesion(axes, rows, columns, panels, colors, tau_plateau=False):
-    """Columns against the paper-equivalent cohesion on `axes` (one per panel: (column, label)), one grey line per
-    group (columns), each run a point of its colour (colors: id -> colour) with its error, and what the paper's text
-    gives: the transition near 2 Pa, and (tau_plateau) tau_phys levelling off near tau_dyn above it; returns axes."""
+    """Columns against the paper-equivalent cohesion on `axes` (one per panel: (column, label) or (column, label,
+    error column); ERROR_COLUMNS gives a 2-tuple's), one grey line per group (columns), each run a point of its
+    colour (colors: id -> colour) with its error, and what the paper's text gives: the transition near 2 Pa, and
+    (tau_plateau) tau_phys levelling off near tau_dyn above it; returns axes."""
     groups = _groups(rows, columns)
     labels = _group_labels(groups, columns)
-    for ax, (column, label) in zip(axes, panels):
+    for ax, (column, label, *error) in zip(axes, panels):
         draw_runs_against(ax, {labels[key]: group for key, group in groups.items()}, "cohesion_paper_equivalent_pa",
-                          column, colors, ERROR_COLUMNS.get(column))
+                          column, colors, error[0] if error else ERROR_COLUMNS.get(column))
         ax.axvline(PAPER_TRANSITION_PA, color="grey", linestyle="--", linewidth=1,
                    label="paper: wakes → clumps near 2 Pa")
         if tau_plateau:

@@ -4,7 +4,9 @@ runs)."""
 
 from __future__ import annotations
 
+import csv
 import importlib.util
+import math
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -27,3 +29,23 @@ def test_the_new_law_runs_are_the_runs_it_names():
         assert (physics.cohesion.strength, physics.contact.softening) == (cohesion, softening), run_id
         assert (round(lx / physics.toomre_wavelength, 6), round(ly / physics.toomre_wavelength, 6)) == (2.0, 2.0)
         assert physics.gravity.enabled and physics.contact.restitution_n == 0.8 and not physics.contact.pkdgrav_parts
+
+
+def test_the_verdict_figure_draws_the_table_of_record_for_both_laws():
+    figures = _script("make_law_figures")
+    with open(ROOT / "docs" / "results" / "runs.csv", newline="") as handle:
+        table = {row["run_id"]: row for row in csv.DictReader(handle)}
+    rows = figures.sampled_rows()
+    assert {row["id"] for row in rows if row["contact.law"] == "pkdgrav"} == set(figures.NEW_RUNS) & set(table)
+    assert {row["id"] for row in rows if row["contact.law"] == "granular"} == {
+        row["id"] for row in figures.old_summary_rows()} & set(table)
+    for row in rows:
+        record = table[row["id"]]
+        assert row["cohesion_paper_equivalent_pa"] == float(record["cohesion_pa"])
+        assert row["contact.law"] == record["contact_law"] and row["contact.softening"] == float(record["softening"])
+        for column, _ in figures.SAMPLED_PANELS:
+            for name in (column, f"{column}_sd"):
+                assert (math.isnan(row[name]) and record[name] == "") or row[name] == float(record[name])
+    colors = figures.group_colors(rows)
+    blue_over_red = {row["contact.law"]: colors[row["id"]][2] > colors[row["id"]][0] for row in rows}
+    assert blue_over_red == {"granular": True, "pkdgrav": False}

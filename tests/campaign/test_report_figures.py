@@ -147,3 +147,18 @@ def test_a_long_legend_stays_inside_the_figure(trajectories, tmp_path):
     box, page = legend.get_window_extent(), figure.bbox
     assert page.x0 <= box.x0 and box.x1 <= page.x1 and page.y0 <= box.y0
     assert figure.axes[0].get_window_extent().y0 > box.y1  # below the axes, not over the curves
+
+
+def test_a_panel_that_names_its_error_column_draws_that_column_as_the_error_bar():
+    rows = [{**row, "tau_phys_sd": 0.01 * (index + 1)} for index, row in enumerate(ROWS)]
+    colors = report_figures.run_colors(row["id"] for row in rows)
+    for panel, half_widths in ((("tau_phys", "tau_phys", "tau_phys_sd"), [0.01, 0.02, 0.03]),
+                               (("tau_phys", "tau_phys"), [0.05, 0.05, 0.05])):  # ERROR_COLUMNS' tau_phys_err
+        ax = report_figures.draw_versus_cohesion(Figure().subplots(1, 1, squeeze=False)[:, 0], rows, COLUMNS,
+                                                 [panel], colors)[0]
+        drawn = []
+        for collection in ax.collections:  # an error bar's vertical segment: (x, y - e) to (x, y + e)
+            for (x0, y0), (_, y1) in collection.get_segments():
+                drawn.append((x0, (y1 - y0) / 2))
+        assert [x for x, _ in sorted(drawn)] == [0.1, 1.0, 5.0]
+        assert [e for _, e in sorted(drawn)] == pytest.approx(half_widths)
