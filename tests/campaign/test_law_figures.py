@@ -1,6 +1,6 @@
 """docs/results/make_law_figures.py draws, as the new law, the runs it names: pkdgrav's law and start in the
 2 x 2 lambda_c box at the cohesion and softening it gives each (checked against the campaign files that define the
-runs)."""
+runs), and its verdict figure draws the table of record's numbers for both laws."""
 
 from __future__ import annotations
 
