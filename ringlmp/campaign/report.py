@@ -15,6 +15,7 @@ gives a run the same colour (report_figures.run_colors).
 A report keeps what an earlier report in its directory wrote where this machine lacks the frames: the rows of a
 run whose trajectory is not here (summary.csv, evolution.csv, report.md), and a resumed run's evolution rows from
 before its trajectory's first frame, its equilibrium start then found over all its rows (column equilibrium_over).
+A kept run whose parked record brought its last frame (last_frame.h5) is drawn in the snapshot grids from it.
 
 Several campaigns report together into one directory (`sweep report A.toml B.toml --out DIR`): the runs of all of
 them, grouped by every physics key that differs between any two of them -- a softening-1 campaign reported with a
@@ -30,7 +31,7 @@ from pathlib import Path
 
 from ringlmp.campaign import report_figures as figures_of
 from ringlmp.campaign import run_states
-from ringlmp.io.folder_layout import trajectory_in
+from ringlmp.io.folder_layout import LAST_FRAME_NAME, trajectory_in
 from ringlmp.campaign.report_evolution import (DEFAULT_TIMES_ORBITS, RunEvolution, equilibrium_of_rows, parsed_row,
                                                run_evolution, with_earlier_rows, write_evolution)
 from ringlmp.campaign.report_snapshots import snapshot_grids
@@ -249,7 +250,10 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         figures.append(figures_of.versus_cohesion(
             every_row, groups, [("tau_phys", "photometric optical depth tau_phys")],
             out_dir / "fig6_tau_phys_vs_cohesion.png", "Fig. 6", tau_plateau=True, colors=style["colors"]))
-        figures.extend(snapshot_grids(rows, groups, trajectories, out_dir))
+        last_frames = {run.statepoint.id: run.directory / LAST_FRAME_NAME for run, _ in pairs
+                       if run.statepoint.id in kept and (run.directory / LAST_FRAME_NAME).is_file()}
+        framed = rows + [summary_values(earlier_summary[run_id]) for run_id in last_frames]  # a kept run's end
+        figures.extend(snapshot_grids(framed, groups, {**trajectories, **last_frames}, out_dir))
         figures.append(figures_of.kinetic_energy_figure(rows, groups, trajectories,
                                                         out_dir / "fig8_kinetic_energy.png", **style))
         figures.append(figures_of.speed_figure(rows, groups, trajectories, out_dir / "fig10_speeds.png", **style))

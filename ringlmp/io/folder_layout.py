@@ -5,7 +5,8 @@ config.toml (the run's config, absolute paths), in.lmp + initial.data (the stand
 trajectory.h5, log.lammps, status.json (progress, the statepoint id, the checkpoint to resume from),
 checkpoint.<step>.restart (the newest and one per retained interval; written as .partial and renamed once
 complete), snapshot.png, .plan.pickle (the run plan handed to MPI ranks), .lock while a process owns the folder; a
-parked folder holds checkpoint.<step>.restart.xz instead of the restart file.
+parked folder holds checkpoint.<step>.restart.xz instead of the restart file, a done run's parked record its last
+frame (last_frame.h5.xz: a one-frame trajectory, last_frame.h5 once taken back into a run folder).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ CONFIG_NAME = "config.toml"
 DECK_NAME = "in.lmp"
 DATA_NAME = "initial.data"
 TRAJECTORY_NAME = "trajectory.h5"
+LAST_FRAME_NAME = "last_frame.h5"  # a done run's last frame alone, kept with its parked record
 STATUS_NAME = "status.json"
 LOG_NAME = "log.lammps"
 SNAPSHOT_NAME = "snapshot.png"

@@ -5,8 +5,10 @@ on from that step with the same statepoint id, on any machine; the trajectory's 
 they were committed (the campaign's per-frame rows), the resumed trajectory starts at the step.
 
 Parking again replaces the folder's checkpoint with the newer one, so a folder kept in git holds one state per run.
-A finished run parks as its record alone (config.toml and status.json, state "done", no checkpoint): a fresh clone
-then knows it is done and does not run it again.
+A finished run parks as its record (config.toml and status.json, state "done", no checkpoint): a fresh clone
+then knows it is done and does not run it again. The record keeps the run's last frame too (last_frame.h5.xz, a
+one-frame trajectory, ~2.5 MB for 30 000 particles, written once per finished state), so the state a run ended in
+(a report's snapshot grid, any analysis of one frame) outlives the machine that has its trajectory.
 """
 
 from __future__ import annotations
@@ -14,12 +16,16 @@ from __future__ import annotations
 import lzma
 import os
 import shutil
+import tempfile
 from pathlib import Path
 
-from ringlmp.io.folder_layout import CHECKPOINT_GLOB, PARKED_SUFFIX, checkpoint_step
+from ringlmp.io.folder_layout import (CHECKPOINT_GLOB, LAST_FRAME_NAME, PARKED_SUFFIX, TRAJECTORY_NAME,
+                                      checkpoint_step)
+from ringlmp.io import h5md
 from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError, write_json_atomic
 
 PARKED_GLOB = CHECKPOINT_GLOB + PARKED_SUFFIX
+PARKED_LAST_FRAME = LAST_FRAME_NAME + PARKED_SUFFIX
 PROCESS_FIELDS = ("pid", "host")  # status.json fields of the process that wrote it: meaningless on another machine
 CHUNK_BYTES = 1 << 22
 
@@ -84,13 +90,28 @@ def park(run_dir: Path, into: Path, failure: str | None = None) -> Path:
 
 def park_done(run_dir: Path, into: Path) -> None:
     """Record the finished run of `run_dir` in the folder `into`: its config.toml and status.json (state "done",
-    without the process), any parked checkpoint removed. RunFolderError if the run is not done."""
+    without the process), its last frame (last_frame.h5.xz, from its trajectory if that is here), any parked
+    checkpoint removed. RunFolderError if the run is not done."""
     run, into = RunFolder(run_dir), Path(into)
     status = run.read_status()
     if status.get("state") != "done":
         raise RunFolderError(f"cannot record {run.path} as done: its state is {status.get('state')!r}")
     into.mkdir(parents=True, exist_ok=True)
+    recorded = RunFolder(into).read_status() if RunFolder(into).status_file.is_file() else {}
+    if not (into / PARKED_LAST_FRAME).is_file() or recorded.get("step") != status.get("step"):
+        _park_last_frame(run.path / TRAJECTORY_NAME, into)  # once per finished state: the same bytes are not rewritten
     _write_record(run, into, status, keep=None)
+
+
+def _park_last_frame(trajectory: Path, into: Path) -> None:
+    """into/last_frame.h5.xz: the trajectory's last frame alone, compressed (replacing an older one); nothing if
+    the trajectory is not on this machine (a record taken back on a fresh clone keeps the frame it has)."""
+    if not trajectory.is_file():
+        return
+    with tempfile.TemporaryDirectory(dir=into) as scratch:
+        plain = Path(scratch) / LAST_FRAME_NAME
+        h5md.last_frame(trajectory, plain)
+        _copy_compressed(plain, into / PARKED_LAST_FRAME)
 
 
 def _write_record(run: RunFolder, into: Path, status: dict, keep: Path | None) -> None:
@@ -137,6 +158,8 @@ def unpark(parked_dir: Path, run_dir: Path) -> bool:
         if run.status_file.is_file():
             return False  # the run folder has its own record (this machine ran it, or runs it now)
         run_dir.mkdir(parents=True, exist_ok=True)
+        if (parked_dir / PARKED_LAST_FRAME).is_file():
+            _copy_expanded(parked_dir / PARKED_LAST_FRAME, run_dir / LAST_FRAME_NAME)
     else:
         step = parked_step(parked_dir)
         if step is None:

@@ -12,10 +12,12 @@ import time
 from pathlib import Path
 
 import h5py
+import numpy as np
 
 from ringlmp.lifecycle import parked_run
 from ringlmp.campaign import load_campaign, states
 from ringlmp.campaign.parking import default_directory, park
+from ringlmp.io.h5md import Trajectory
 
 
 def _git(*args, cwd):
@@ -89,6 +91,10 @@ def test_a_parked_run_resumes_from_a_fresh_clone(tiny_campaign, tmp_path):
     park(cloned, log=lambda *_: None)
     cloned_folder = default_directory(cloned) / cloned.statepoints[0].id
     assert parked_run.parked_done(cloned_folder) and not list(cloned_folder.glob("checkpoint.*"))
+    packed_frame = cloned_folder / "last_frame.h5.xz"  # with its last frame, written once
+    written = (packed_frame.read_bytes(), packed_frame.stat().st_mtime_ns)
+    park(cloned, log=lambda *_: None)
+    assert (packed_frame.read_bytes(), packed_frame.stat().st_mtime_ns) == written
     _git("add", "-A", "parked", cwd=clone)
     _git("commit", "-q", "-m", "done", cwd=clone)
     again = tmp_path / "again"
@@ -98,6 +104,11 @@ def test_a_parked_run_resumes_from_a_fresh_clone(tiny_campaign, tmp_path):
     assert result.returncode == 0, result.stderr[-2000:]
     finished = states(load_campaign(again / path.name))[0]
     assert finished.state == "done" and not (finished.directory / "trajectory.h5").exists()
+    # ... and the state it ended in: the last frame of the trajectory the other machine wrote
+    whole, alone = Trajectory(run.directory / "trajectory.h5"), Trajectory(finished.directory / "last_frame.h5")
+    assert len(alone) == 1 and alone.steps[0] == whole.steps[-1]
+    for name in ("positions_hill", "velocities_hill", "angular_velocities_hill"):
+        np.testing.assert_array_equal(getattr(alone[0], name), getattr(whole[len(whole) - 1], name))
 
 
 def test_run_resume_goes_on_from_a_parked_folder(tiny_campaign, tmp_path):

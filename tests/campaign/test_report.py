@@ -6,12 +6,15 @@ import csv
 import json
 import math
 
+import numpy as np
 import pytest
 from matplotlib.colors import to_hex
 
 from ringlmp.campaign import load_campaign, report, run_local
 from ringlmp.campaign.report import escape_speed
 from ringlmp.campaign.report_tables import OVERVIEW_HEADER
+from ringlmp.io import h5md
+from ringlmp.io.h5md import Trajectory
 
 QUIET = dict(log=lambda *_: None)
 
@@ -309,8 +312,11 @@ def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tin
     earlier_text = _csv_rows(out / "evolution.csv", finished.id)
     assert earlier[resumed.id][-1]["orbits"] == pytest.approx(half, rel=0.01)  # whole steps
 
+    finished_dir = campaign.run_directory(finished)
+    h5md.last_frame(finished_dir / "trajectory.h5", finished_dir / "last_frame.h5")  # what its parked record brings
+    end = Trajectory(finished_dir / "last_frame.h5")[0].positions_hill
     for name in ("trajectory.h5", "analysis.json"):  # the other machine: a parked record, a parked checkpoint
-        (campaign.run_directory(finished) / name).unlink()
+        (finished_dir / name).unlink()
     (campaign.run_directory(resumed) / "trajectory.h5").unlink()
     assert [run.state for run in run_local(campaign, max_cores=2, **QUIET)][1] == "done"
     told, drawn = [], _drawn_figures(monkeypatch)
@@ -318,6 +324,11 @@ def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tin
     for name in ("fig5_clumps_vs_cohesion.png", "fig6_tau_phys_vs_cohesion.png"):  # its summary numbers are drawn
         assert set(_run_colours(drawn[name])) == {finished.id, resumed.id}, name
     assert set(_run_colours(drawn["fig8_kinetic_energy.png"])) == {resumed.id}  # what frames are here
+    (grid,) = [figure for name, figure in drawn.items() if name.startswith("snapshots_")]
+    seen_from_above = end[np.lexsort(end[:, 1::-1].T), :2]  # the overhead view's disc centres (x, y), sorted
+    drawn_xy = [np.asarray(collection.get_offsets()) for ax in grid.axes for collection in ax.collections]
+    assert any(xy.shape == seen_from_above.shape and np.array_equal(xy[np.lexsort(xy.T[::-1])], seen_from_above)
+               for xy in drawn_xy)  # the kept run's end is drawn, from its last frame
     assert any(finished.id in line and "kept" in line for line in told)
     with open(out / "summary.csv") as handle:
         summary = {row["id"]: row for row in csv.DictReader(handle)}

@@ -122,3 +122,25 @@ def test_rebuild_copies_the_image_counts_or_keeps_a_file_without_them(with_image
             np.testing.assert_array_equal(ring[f"{name}/value"], values[:2])
         if images:
             assert ring["image/step"] == ring["position/step"]
+
+
+def test_the_last_frame_alone_is_the_trajectory_s_last_frame(with_images, tmp_path):
+    path, positions, images = with_images
+    h5md.mark_recomputed(path, 10, 20, 0)
+    target = tmp_path / "last_frame.h5"
+    assert h5md.last_frame(path, target) == 10 * (N_FRAMES - 1)
+    whole, alone = Trajectory(path), Trajectory(target)
+    assert len(alone) == 1 and alone.steps.tolist() == [whole.steps[-1]] and alone.times[0] == whole.times[-1]
+    last, only = whole[N_FRAMES - 1], alone[0]
+    np.testing.assert_array_equal(only.positions_hill, positions[-1])
+    np.testing.assert_array_equal(only.images_hill, images[-1])
+    for name in ("velocities_hill", "box_edges_hill"):
+        np.testing.assert_array_equal(getattr(only, name), getattr(last, name))
+    np.testing.assert_array_equal(alone.radius, whole.radius)
+    assert alone.omega_orbit == whole.omega_orbit
+    for name in h5md.OBSERVABLES:
+        np.testing.assert_array_equal(alone.observable(name), whole.observable(name)[-1:])
+    with h5py.File(target, "r") as h5file:
+        assert h5file["particles/ring"].attrs[h5md.RECOMPUTED].tolist() == [[10, 20, 0]]
+    with pytest.raises(FileExistsError):
+        h5md.last_frame(path, target)  # never over a file

@@ -16,12 +16,13 @@ from ringlmp.io.h5md.layout import (INTERVAL_OBSERVABLES, OBSERVABLES, PARTICLE_
                                     TIME_SERIES)
 from ringlmp.io.h5md.reader import (Frame, Trajectory, TrajectoryError, energy_history, frame_steps,
                                     recorded_config_toml, recorded_images, recorded_velocities)
-from ringlmp.io.h5md.repair import RebuildReport, damaged_frames, mark_recomputed, rebuild, truncate_after
+from ringlmp.io.h5md.repair import (RebuildReport, damaged_frames, last_frame, mark_recomputed, rebuild,
+                                    truncate_after)
 from ringlmp.io.h5md.writer import H5MDWriter, append_frame, create
 from ringlmp.io.salvage import needs_salvage
 
 __all__ = ["INTERVAL_OBSERVABLES", "LIVE_WINDOW", "OBSERVABLES", "PARTICLE_GROUP", "PUBLISHED_FRAMES", "RECOMPUTED",
            "TIME_SERIES", "Frame", "H5MDWriter", "RebuildReport", "Trajectory", "TrajectoryError", "append_frame",
-           "create", "damaged_frames", "energy_history", "frame_steps", "intact_frames", "mark_recomputed",
+           "create", "damaged_frames", "energy_history", "frame_steps", "intact_frames", "last_frame", "mark_recomputed",
            "needs_salvage", "published_frames", "rebuild", "recorded_config_toml", "recorded_images",
            "recorded_velocities", "truncate_after"]

@@ -1,5 +1,6 @@
-"""Repairs and inspections of a trajectory a crash damaged: drop the frames past a step, record frames recomputed,
-rebuild a fresh file from the intact frames, and find the frames whose chunks fail to read."""
+"""Repairs, inspections and copies of a trajectory's frames: drop the frames past a step, record frames recomputed,
+rebuild a fresh file from the intact frames of one a crash damaged, find the frames whose chunks fail to read, and
+copy the last frame alone into a fresh file (what a done run's parked record keeps of its trajectory)."""
 from __future__ import annotations
 
 import os
@@ -80,9 +81,31 @@ def rebuild(path: Path, step: int, radii: np.ndarray, masses: np.ndarray, parame
     return RebuildReport(damaged=damaged, frames=copied, unreadable=unreadable)
 
 
-def _copy_frames(old: h5py.File, new: h5py.File, step: int) -> tuple[int, str | None]:
-    """Copy the intact frames of `old` with step <= `step` into the fresh `new`, as stored, and its recomputed
-    record; returns (frames copied, the first frame that failed to read or None)."""
+def last_frame(path: Path, target: Path) -> int:
+    """Write `target` (which must not exist), a trajectory of `path`'s last published frame alone: every series and
+    observable as stored, the radii, masses, parameters and config, the recomputed record; return its step.
+    OSError or KeyError if `path` has no readable last frame."""
+    with open_file(path) as old:
+        count = published_frames(old)
+        if count == 0:
+            raise KeyError(f"{path} has no frame")
+        ring = old[PARTICLE_GROUP]
+        parameters = {key: value for key, value in old["parameters"].attrs.items()
+                      if key not in ("config_toml", "units")}
+        images = all(f"{PARTICLE_GROUP}/{name}" in old for name in LINKED_TO_POSITION)
+        create(target, ring["radius"][:], ring["mass"][:], parameters, str(old["parameters"].attrs["config_toml"]),
+               str(old["h5md/creator"].attrs.get("version", "")), images=images)
+        with open_file(target, "a") as new:
+            copied, unreadable = _copy_frames(old, new, int(ring["position/step"][count - 1]), first=count - 1)
+        if copied != 1:
+            Path(target).unlink()
+            raise OSError(f"{path}: its last frame does not read ({unreadable})")
+        return int(ring["position/step"][count - 1])
+
+
+def _copy_frames(old: h5py.File, new: h5py.File, step: int, first: int = 0) -> tuple[int, str | None]:
+    """Copy the intact frames of `old` from index `first` with step <= `step` into the fresh `new`, as stored,
+    and its recomputed record; returns (frames copied, the first frame that failed to read or None)."""
     names = [group.name for group in series_groups(old)]
     copied, unreadable = 0, None
     try:
@@ -90,7 +113,7 @@ def _copy_frames(old: h5py.File, new: h5py.File, step: int) -> tuple[int, str | 
         steps = np.asarray(old[f"{PARTICLE_GROUP}/position/step"][:count])
     except (OSError, KeyError, ValueError):
         count, steps = 0, np.empty(0, np.int64)
-    for index in range(count):
+    for index in range(first, count):
         if steps[index] > step:
             break
         try:
@@ -106,9 +129,9 @@ def _copy_frames(old: h5py.File, new: h5py.File, step: int) -> tuple[int, str | 
         for name, (shape, _unit) in OBSERVABLES.items():
             if f"observables/{name}" not in old:  # a file of an older ringlmp: NaN rows keep one per frame
                 rows.update(_rows(new[f"observables/{name}"], row_step, row_time, np.full(shape, np.nan)))
-        _append(rows, index)
+        _append(rows, index - first)
         new.flush()
-        new[PARTICLE_GROUP].attrs[PUBLISHED_FRAMES] = copied = index + 1
+        new[PARTICLE_GROUP].attrs[PUBLISHED_FRAMES] = copied = index - first + 1
     if RECOMPUTED in old[PARTICLE_GROUP].attrs:
         new[PARTICLE_GROUP].attrs[RECOMPUTED] = old[PARTICLE_GROUP].attrs[RECOMPUTED]
         new[PARTICLE_GROUP].attrs[f"{RECOMPUTED}_note"] = old[PARTICLE_GROUP].attrs[f"{RECOMPUTED}_note"]
