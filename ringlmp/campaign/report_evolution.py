@@ -14,7 +14,8 @@ the bodies' translation and rotation, the motion inside them and the particles' 
 the four add up to the kinetic energy), the largest body's share of the particles, the bodies of >= MIN_MEMBERS
 particles per lambda_c^2 and the largest body's radial width / L_x (ringlmp.analysis.body_mass). Written as
 evolution.csv, equal_time.md (the runs side by side at chosen times, each at its nearest frame) and evolution.png
-(A, the pitch, sigma_z, E/M, the fast fraction and the largest aggregate's share against time).
+(A, the pitch, sigma_z, E/M, the fast fraction, the largest aggregate's and the largest touching body's share
+and tau_phys against time; a record's rows without a column are gaps).
 """
 
 from __future__ import annotations
@@ -197,7 +198,7 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
                          f"{row['aggregates_count']:d}; {row['share_in_aggregates']:.2g} |")
         lines.append("")
     paths["table"].write_text("\n".join(lines))
-    figure = Figure(figsize=(7, 13), layout="constrained")
+    figure = Figure(figsize=(7, 2.1 * len(EVOLUTION_PANELS) + 1.5), layout="constrained")
     axes = figure.subplots(len(EVOLUTION_PANELS), 1, sharex=True)
     draw_evolution(axes, runs, colors or run_colors(run.columns["id"] for run in runs))
     axes[0].set_title("evolution of each run (single frames)")
@@ -211,15 +212,18 @@ EVOLUTION_PANELS = (("wake_amplitude", "strongest wave:\nrelative amplitude A", 
                     ("sigma_z_m_s", "sigma_z [m s$^{-1}$]", "log"),
                     ("kinetic_energy_j_kg", "kinetic energy\nper mass [J kg$^{-1}$]", "log"),
                     ("fraction_faster_5mm_s", "fraction faster\nthan 5 mm s$^{-1}$", "linear"),
-                    ("largest_aggregate_share", "largest aggregate:\nshare of particles", "linear"))
+                    ("largest_aggregate_share", "largest aggregate:\nshare of particles", "linear"),
+                    ("largest_body_share", "largest body of touching\nparticles: share", "log"),
+                    ("tau_phys", "photometric optical\ndepth tau_phys", "linear"))
 
 
 def draw_evolution(axes, runs: list[RunEvolution], colors: dict):
     """EVOLUTION_PANELS against time [orbits] on `axes` (one per panel), each run a line of its colour (colors:
     run id -> colour) labelled by its label; returns axes."""
     for ax, (column, label, scale) in zip(axes, EVOLUTION_PANELS):
-        for run in runs:
-            ax.plot([r["orbits"] for r in run.rows], [r[column] for r in run.rows], marker=".",
+        for run in runs:  # a row without the column (written before its diagnostic existed) is a gap
+            values = [np.nan if r.get(column) is None else r[column] for r in run.rows]
+            ax.plot([r["orbits"] for r in run.rows], values, marker=".",
                     color=colors[run.columns["id"]], label=run.label, gid=run.columns["id"])
         ax.set(ylabel=label, yscale=scale)
     axes[-1].set_xlabel("time [orbits]")

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 from ring_synthetic import OMEGA, box_edges
 from ringlmp.campaign import report_figures
-from ringlmp.campaign.report_evolution import RunEvolution, draw_evolution
+from ringlmp.campaign.report_evolution import EVOLUTION_PANELS, RunEvolution, draw_evolution
 from ringlmp.campaign.report_window import PANELS as WINDOW_PANELS
 from ringlmp.campaign.report_window import draw_window
 
@@ -67,7 +67,7 @@ def _draws(trajectories, colors, labels):
             ("kinetic_energy", 1, lambda axes: report_figures.draw_kinetic_energy(axes[0], ROWS, trajectories,
                                                                                    colors, labels)),
             ("speeds", 1, lambda axes: report_figures.draw_speeds(axes[0], ROWS, trajectories, colors, labels)),
-            ("evolution", 6, lambda axes: draw_evolution(axes, _evolutions(), colors)),
+            ("evolution", len(EVOLUTION_PANELS), lambda axes: draw_evolution(axes, _evolutions(), colors)),
             ("window", 6, lambda axes: draw_window(axes, _window_rows(), "cohesion.strength", (), colors))]
 
 
@@ -162,3 +162,15 @@ def test_a_panel_that_names_its_error_column_draws_that_column_as_the_error_bar(
                 drawn.append((x0, (y1 - y0) / 2))
         assert [x for x, _ in sorted(drawn)] == [0.1, 1.0, 5.0]
         assert [e for _, e in sorted(drawn)] == pytest.approx(half_widths)
+
+
+def test_a_row_without_a_panel_s_column_is_a_gap_in_its_line():
+    rows = [{"orbits": 0.1 * k, "wake_amplitude": 0.1, "wake_pitch_deg": 20.0, "sigma_z_m_s": 1e-3,
+             "kinetic_energy_j_kg": 1e-6, "fraction_faster_5mm_s": 0.0, "largest_aggregate_share": 0.1,
+             "tau_phys": 0.5 + 0.1 * k} for k in range(3)]
+    rows[1] = {**rows[1], "largest_body_share": 0.02}  # the only row with the body diagnostic
+    axes = Figure().subplots(len(EVOLUTION_PANELS), 1, squeeze=False)[:, 0]
+    draw_evolution(axes, [RunEvolution("r", {"id": "r"}, rows, 2e-4)], {"r": "k"})
+    drawn = {column: axes[i].lines[0].get_ydata() for i, (column, _, _) in enumerate(EVOLUTION_PANELS)}
+    np.testing.assert_array_equal(drawn["largest_body_share"], [np.nan, 0.02, np.nan])
+    np.testing.assert_allclose(drawn["tau_phys"], [0.5, 0.6, 0.7])
