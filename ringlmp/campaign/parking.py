@@ -75,9 +75,10 @@ def park(campaign: Campaign, into: Path | None = None, timeout: float = 3600.0, 
     parked = []
     for run in run_states.states(campaign):
         if run.state == "done" and run.directory.is_dir():
-            parked_run.park_done(run.directory, into / run.statepoint.id)
+            frame = parked_run.park_done(run.directory, into / run.statepoint.id)
+            kept = f"with its last frame ({frame.stat().st_size / 1e6:.1f} MB)" if frame else "without a last frame"
             log(f"ringlmp sweep park: {run.statepoint.id} done at {run.orbits_done:.3g} orbits -> its record in "
-                f"{into / run.statepoint.id}")
+                f"{into / run.statepoint.id}, {kept}")
             continue
         if not run.has_checkpoint:
             continue

@@ -88,10 +88,11 @@ def park(run_dir: Path, into: Path, failure: str | None = None) -> Path:
         run.lock.release()
 
 
-def park_done(run_dir: Path, into: Path) -> None:
+def park_done(run_dir: Path, into: Path) -> Path | None:
     """Record the finished run of `run_dir` in the folder `into`: its config.toml and status.json (state "done",
-    without the process), its last frame (last_frame.h5.xz, from its trajectory if that is here), any parked
-    checkpoint removed. RunFolderError if the run is not done."""
+    without the process), its last frame (last_frame.h5.xz, from its trajectory if that is here and its last frame
+    reads), any parked checkpoint removed; return the parked last frame (None if there is none). RunFolderError if
+    the run is not done."""
     run, into = RunFolder(run_dir), Path(into)
     status = run.read_status()
     if status.get("state") != "done":
@@ -101,16 +102,21 @@ def park_done(run_dir: Path, into: Path) -> None:
     if not (into / PARKED_LAST_FRAME).is_file() or recorded.get("step") != status.get("step"):
         _park_last_frame(run.path / TRAJECTORY_NAME, into)  # once per finished state: the same bytes are not rewritten
     _write_record(run, into, status, keep=None)
+    return into / PARKED_LAST_FRAME if (into / PARKED_LAST_FRAME).is_file() else None
 
 
 def _park_last_frame(trajectory: Path, into: Path) -> None:
     """into/last_frame.h5.xz: the trajectory's last frame alone, compressed (replacing an older one); nothing if
-    the trajectory is not on this machine (a record taken back on a fresh clone keeps the frame it has)."""
+    the trajectory is not on this machine (a record taken back on a fresh clone keeps the frame it has) or its
+    last frame does not read (the record matters more than its picture: parking goes on)."""
     if not trajectory.is_file():
         return
     with tempfile.TemporaryDirectory(dir=into) as scratch:
         plain = Path(scratch) / LAST_FRAME_NAME
-        h5md.last_frame(trajectory, plain)
+        try:
+            h5md.last_frame(trajectory, plain)
+        except (OSError, KeyError, ValueError):
+            return
         _copy_compressed(plain, into / PARKED_LAST_FRAME)
 
 

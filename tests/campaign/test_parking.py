@@ -19,6 +19,8 @@ from ringlmp.campaign import load_campaign, states
 from ringlmp.campaign.parking import default_directory, park
 from ringlmp.io.h5md import Trajectory
 
+from ring_synthetic import box_edges
+
 
 def _git(*args, cwd):
     subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True,
@@ -172,3 +174,30 @@ def test_a_failed_run_parks_as_failed_and_comes_back_failed(tmp_path):
     parked_run.park(tmp_path / "fresh", tmp_path / "parked_again", failure="exit code 1: Out of range atoms")
     again = json.loads((tmp_path / "parked_again" / "status.json").read_text())
     assert again["state"] == "failed" and again["error"] == "exit code 1: Out of range atoms"
+
+
+def test_a_done_run_whose_last_frame_does_not_read_parks_its_record_without_it(write_trajectory, tmp_path):
+    """The record is what a fresh clone needs (not to run the run again); its last frame is a picture: a damaged
+    one is left out, and a record taken back without a trajectory keeps the frame it has."""
+    rng = np.random.default_rng(3)
+    path = write_trajectory((rng.random((3, 20, 3)) - 0.5) * [50.0, 50.0, 4.0], 0.5, box_edges(50.0, 50.0))
+    run_dir = path.parent
+    (run_dir / "config.toml").write_text("# a finished run's config\n")
+    (run_dir / "status.json").write_text(json.dumps({"state": "done", "step": 20, "pid": 1}))
+    with h5py.File(path, "r") as h5file:
+        info = h5file["particles/ring/position/value"].id.get_chunk_info_by_coord((2, 0, 0))
+    data = bytearray(path.read_bytes())
+    data[info.byte_offset + 8: info.byte_offset + 64] = bytes(56)  # the last frame's positions
+    path.write_bytes(bytes(data))
+
+    record = tmp_path / "parked" / "run"
+    assert parked_run.park_done(run_dir, record) is None
+    assert parked_run.parked_done(record) and json.loads((record / "status.json").read_text()) == \
+        {"state": "done", "step": 20}
+    assert sorted(p.name for p in record.iterdir()) == ["config.toml", "status.json"]
+
+    (record / "last_frame.h5.xz").write_bytes(b"a frame parked on another machine")
+    path.unlink()  # a fresh clone: the record taken back, no trajectory (the run extended there: a later step)
+    (run_dir / "status.json").write_text(json.dumps({"state": "done", "step": 30}))
+    assert parked_run.park_done(run_dir, record) == record / "last_frame.h5.xz"
+    assert (record / "last_frame.h5.xz").read_bytes() == b"a frame parked on another machine"
