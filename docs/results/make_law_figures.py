@@ -85,7 +85,8 @@ def old_summary_rows() -> list[dict]:
 def sampled_rows() -> list[dict]:
     """runs.csv's rows of the runs of record (the granular law) and of NEW_RUNS, each a final-orbit mean at the
     paper's sampling with its sd, as versus_cohesion rows (grouped by law and softening, the group values from the
-    campaign files)."""
+    campaign files; a run whose rows end before its campaign's length and not at an equilibrium stop is "stopped",
+    marked red: its final orbit is an earlier epoch than the others')."""
     configs = make_runs.configs()
     old_ids = {row["id"] for row in old_summary_rows()}
     rows = []
@@ -98,7 +99,11 @@ def sampled_rows() -> list[dict]:
             for column, _ in SAMPLED_PANELS:
                 for name in (column, f"{column}_sd"):
                     numbers[name] = float(record[name]) if record[name] else math.nan
+            asked = configs[record["run_id"]].run.orbits
+            short = float(record["orbits"]) < 0.99 * asked and not record["equilibrium_orbit"]  # not its early stop
             rows.append({"id": record["run_id"], **numbers, "cohesion_paper_equivalent_pa": physics.cohesion.strength,
+                         "state": "stopped" if short else "done", "orbits_done": float(record["orbits"]),
+                         "orbits_asked": asked,
                          "patch.tau_dyn": physics.patch.tau_dyn, "particles.density": physics.particles.density,
                          "contact.restitution_n": physics.contact.restitution_n, "contact.law": physics.contact.law,
                          "contact.softening": physics.contact.softening})

@@ -26,6 +26,7 @@ from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError, write_json_a
 
 PARKED_GLOB = CHECKPOINT_GLOB + PARKED_SUFFIX
 PARKED_LAST_FRAME = LAST_FRAME_NAME + PARKED_SUFFIX
+LAST_FRAME_OF = "last_frame_of_step"  # a done record's status field: the run's step when its last frame was parked
 PROCESS_FIELDS = ("pid", "host")  # status.json fields of the process that wrote it: meaningless on another machine
 CHUNK_BYTES = 1 << 22
 
@@ -45,16 +46,22 @@ def parked_step(folder: Path) -> int | None:
 
 def _copy_compressed(source: Path, target: Path) -> None:
     partial = target.with_name(target.name + ".partial")
-    with open(source, "rb") as raw, lzma.open(partial, "wb", preset=6) as packed:
-        shutil.copyfileobj(raw, packed, CHUNK_BYTES)
-    os.replace(partial, target)
+    try:
+        with open(source, "rb") as raw, lzma.open(partial, "wb", preset=6) as packed:
+            shutil.copyfileobj(raw, packed, CHUNK_BYTES)
+        os.replace(partial, target)
+    finally:
+        partial.unlink(missing_ok=True)  # a failed copy leaves nothing beside the target
 
 
 def _copy_expanded(source: Path, target: Path) -> None:
     partial = target.with_name(target.name + ".partial")
-    with lzma.open(source, "rb") as packed, open(partial, "wb") as raw:
-        shutil.copyfileobj(packed, raw, CHUNK_BYTES)
-    os.replace(partial, target)
+    try:
+        with lzma.open(source, "rb") as packed, open(partial, "wb") as raw:
+            shutil.copyfileobj(packed, raw, CHUNK_BYTES)
+        os.replace(partial, target)
+    finally:
+        partial.unlink(missing_ok=True)
 
 
 def park(run_dir: Path, into: Path, failure: str | None = None) -> Path:
@@ -83,6 +90,7 @@ def park(run_dir: Path, into: Path, failure: str | None = None) -> Path:
         state = status.get("state") if status.get("state") in ("done", "failed") else "killed"
         _write_record(run, into, {**status, "checkpoint": checkpoint.name, "step": checkpoint_step(checkpoint),
                                       "state": state}, keep=target)
+        (into / PARKED_LAST_FRAME).unlink(missing_ok=True)  # a done record's frame, from before the run went on
         return target
     finally:
         run.lock.release()
@@ -90,34 +98,45 @@ def park(run_dir: Path, into: Path, failure: str | None = None) -> Path:
 
 def park_done(run_dir: Path, into: Path) -> Path | None:
     """Record the finished run of `run_dir` in the folder `into`: its config.toml and status.json (state "done",
-    without the process), its last frame (last_frame.h5.xz, from its trajectory if that is here and its last frame
-    reads), any parked checkpoint removed; return the parked last frame (None if there is none). RunFolderError if
-    the run is not done."""
+    without the process), its last frame (last_frame.h5.xz, made once per finished state from its trajectory if
+    that is here and its last frame reads; a frame of an earlier state is dropped), any parked checkpoint removed;
+    return the parked last frame (None if there is none). RunFolderError if the run is not done."""
     run, into = RunFolder(run_dir), Path(into)
-    status = run.read_status()
+    status = {key: value for key, value in run.read_status().items() if key != LAST_FRAME_OF}
     if status.get("state") != "done":
         raise RunFolderError(f"cannot record {run.path} as done: its state is {status.get('state')!r}")
     into.mkdir(parents=True, exist_ok=True)
-    recorded = RunFolder(into).read_status() if RunFolder(into).status_file.is_file() else {}
-    if not (into / PARKED_LAST_FRAME).is_file() or recorded.get("step") != status.get("step"):
-        _park_last_frame(run.path / TRAJECTORY_NAME, into)  # once per finished state: the same bytes are not rewritten
-    _write_record(run, into, status, keep=None)
-    return into / PARKED_LAST_FRAME if (into / PARKED_LAST_FRAME).is_file() else None
+    frame = into / PARKED_LAST_FRAME
+    if not (frame.is_file() and _frame_of_step(into) == status.get("step")):  # the same bytes are not rewritten
+        frame.unlink(missing_ok=True)
+        _park_last_frame(run.path, frame)
+    kept = frame.is_file()
+    _write_record(run, into, {**status, LAST_FRAME_OF: status.get("step")} if kept else status, keep=None)
+    return frame if kept else None
 
 
-def _park_last_frame(trajectory: Path, into: Path) -> None:
-    """into/last_frame.h5.xz: the trajectory's last frame alone, compressed (replacing an older one); nothing if
-    the trajectory is not on this machine (a record taken back on a fresh clone keeps the frame it has) or its
-    last frame does not read (the record matters more than its picture: parking goes on)."""
+def _frame_of_step(record: Path):
+    """The run's step when the record's last frame was parked (None if unknown or the record unreadable)."""
+    try:
+        return RunFolder(record).read_status().get(LAST_FRAME_OF)
+    except (OSError, ValueError, RunFolderError):
+        return None
+
+
+def _park_last_frame(run_dir: Path, frame: Path) -> None:
+    """`frame` (last_frame.h5.xz): the last frame alone of the run's trajectory, compressed, made in the run folder
+    (never in the record's); nothing if the trajectory is not on this machine or its last frame does not read, or
+    the copy fails: the record matters more than its picture, and parking goes on."""
+    trajectory = run_dir / TRAJECTORY_NAME
     if not trajectory.is_file():
         return
-    with tempfile.TemporaryDirectory(dir=into) as scratch:
-        plain = Path(scratch) / LAST_FRAME_NAME
-        try:
+    try:
+        with tempfile.TemporaryDirectory(dir=run_dir) as scratch:
+            plain = Path(scratch) / LAST_FRAME_NAME
             h5md.last_frame(trajectory, plain)
-        except (OSError, KeyError, ValueError):
-            return
-        _copy_compressed(plain, into / PARKED_LAST_FRAME)
+            _copy_compressed(plain, frame)
+    except (OSError, KeyError, ValueError, lzma.LZMAError):
+        frame.unlink(missing_ok=True)
 
 
 def _write_record(run: RunFolder, into: Path, status: dict, keep: Path | None) -> None:
@@ -164,8 +183,6 @@ def unpark(parked_dir: Path, run_dir: Path) -> bool:
         if run.status_file.is_file():
             return False  # the run folder has its own record (this machine ran it, or runs it now)
         run_dir.mkdir(parents=True, exist_ok=True)
-        if (parked_dir / PARKED_LAST_FRAME).is_file():
-            _copy_expanded(parked_dir / PARKED_LAST_FRAME, run_dir / LAST_FRAME_NAME)
     else:
         step = parked_step(parked_dir)
         if step is None:
@@ -179,4 +196,9 @@ def unpark(parked_dir: Path, run_dir: Path) -> bool:
     if not run.config_file.is_file():
         shutil.copyfile(parked.config_file, run.config_file)
     run.write_status(parked.read_status())
+    if parked_done(parked_dir) and (parked_dir / PARKED_LAST_FRAME).is_file():
+        try:  # after the record: a damaged frame costs the picture, never the record
+            _copy_expanded(parked_dir / PARKED_LAST_FRAME, run_dir / LAST_FRAME_NAME)
+        except (OSError, EOFError, lzma.LZMAError):
+            (run_dir / LAST_FRAME_NAME).unlink(missing_ok=True)
     return True

@@ -176,28 +176,51 @@ def test_a_failed_run_parks_as_failed_and_comes_back_failed(tmp_path):
     assert again["state"] == "failed" and again["error"] == "exit code 1: Out of range atoms"
 
 
-def test_a_done_run_whose_last_frame_does_not_read_parks_its_record_without_it(write_trajectory, tmp_path):
-    """The record is what a fresh clone needs (not to run the run again); its last frame is a picture: a damaged
-    one is left out, and a record taken back without a trajectory keeps the frame it has."""
+def test_a_done_run_s_record_carries_the_last_frame_of_its_state_or_none(write_trajectory, tmp_path):
+    """The record is what a fresh clone needs (not to run the run again); its last frame is a picture of the state
+    the record names: made once per finished state, dropped (not kept) when the run went on and no new one can be
+    made, left out when it does not read; a damaged one taken back costs the picture, never the record."""
     rng = np.random.default_rng(3)
     path = write_trajectory((rng.random((3, 20, 3)) - 0.5) * [50.0, 50.0, 4.0], 0.5, box_edges(50.0, 50.0))
     run_dir = path.parent
     (run_dir / "config.toml").write_text("# a finished run's config\n")
     (run_dir / "status.json").write_text(json.dumps({"state": "done", "step": 20, "pid": 1}))
+    record = tmp_path / "parked" / "run"
+    frame = record / "last_frame.h5.xz"
+    assert parked_run.park_done(run_dir, record) == frame
+    assert json.loads((record / "status.json").read_text()) == {"state": "done", "step": 20, "last_frame_of_step": 20}
+    made = frame.read_bytes()
+
+    (run_dir / "status.json").write_text(json.dumps({"state": "done", "step": 30}))  # the run went on here
+    write_trajectory((rng.random((4, 20, 3)) - 0.5) * [50.0, 50.0, 4.0], 0.5, box_edges(50.0, 50.0),
+                     name="longer.h5").replace(path)
+    assert parked_run.park_done(run_dir, record) == frame and frame.read_bytes() != made  # the new state's frame
+    assert json.loads((record / "status.json").read_text())["last_frame_of_step"] == 30
+
+    fresh = tmp_path / "fresh"  # a damaged frame taken back on a fresh clone: the record, not the picture
+    frame.write_bytes(frame.read_bytes()[:1000])
+    assert parked_run.unpark(record, fresh)
+    assert json.loads((fresh / "status.json").read_text())["state"] == "done"
+    assert sorted(p.name for p in fresh.iterdir()) == ["config.toml", "status.json"]
+
+    path.unlink()  # no trajectory here, and the run went on: its old frame is no picture of the new state
+    (run_dir / "status.json").write_text(json.dumps({"state": "done", "step": 40}))
+    assert parked_run.park_done(run_dir, record) is None and not frame.exists()
+    assert json.loads((record / "status.json").read_text()) == {"state": "done", "step": 40}
+
+    write_trajectory((rng.random((3, 20, 3)) - 0.5) * [50.0, 50.0, 4.0], 0.5, box_edges(50.0, 50.0))
     with h5py.File(path, "r") as h5file:
         info = h5file["particles/ring/position/value"].id.get_chunk_info_by_coord((2, 0, 0))
     data = bytearray(path.read_bytes())
     data[info.byte_offset + 8: info.byte_offset + 64] = bytes(56)  # the last frame's positions
     path.write_bytes(bytes(data))
-
-    record = tmp_path / "parked" / "run"
     assert parked_run.park_done(run_dir, record) is None
-    assert parked_run.parked_done(record) and json.loads((record / "status.json").read_text()) == \
-        {"state": "done", "step": 20}
     assert sorted(p.name for p in record.iterdir()) == ["config.toml", "status.json"]
+    assert not [p for p in run_dir.iterdir() if p.name.startswith("tmp")]  # its scratch copy went too
 
-    (record / "last_frame.h5.xz").write_bytes(b"a frame parked on another machine")
-    path.unlink()  # a fresh clone: the record taken back, no trajectory (the run extended there: a later step)
-    (run_dir / "status.json").write_text(json.dumps({"state": "done", "step": 30}))
-    assert parked_run.park_done(run_dir, record) == record / "last_frame.h5.xz"
-    assert (record / "last_frame.h5.xz").read_bytes() == b"a frame parked on another machine"
+    frame.write_bytes(b"a done state's frame")  # the run went on and was stopped: a checkpoint record, no frame
+    (run_dir / "checkpoint.50.restart").write_bytes(b"restart")
+    (run_dir / "status.json").write_text(json.dumps({"state": "killed", "step": 50,
+                                                     "checkpoint": "checkpoint.50.restart"}))
+    parked_run.park(run_dir, record)
+    assert sorted(p.name for p in record.iterdir()) == ["checkpoint.50.restart.xz", "config.toml", "status.json"]

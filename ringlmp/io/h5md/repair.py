@@ -90,17 +90,21 @@ def last_frame(path: Path, target: Path) -> int:
         if count == 0:
             raise KeyError(f"{path} has no frame")
         ring = old[PARTICLE_GROUP]
+        step = int(ring["position/step"][count - 1])
         parameters = {key: value for key, value in old["parameters"].attrs.items()
                       if key not in ("config_toml", "units")}
         images = all(f"{PARTICLE_GROUP}/{name}" in old for name in LINKED_TO_POSITION)
         create(target, ring["radius"][:], ring["mass"][:], parameters, str(old["parameters"].attrs["config_toml"]),
                str(old["h5md/creator"].attrs.get("version", "")), images=images)
-        with open_file(target, "a") as new:
-            copied, unreadable = _copy_frames(old, new, int(ring["position/step"][count - 1]), first=count - 1)
-        if copied != 1:
-            Path(target).unlink()
-            raise OSError(f"{path}: its last frame does not read ({unreadable})")
-        return int(ring["position/step"][count - 1])
+        try:
+            with open_file(target, "a") as new:
+                copied, unreadable = _copy_frames(old, new, step, first=count - 1)
+            if copied != 1:
+                raise OSError(f"{path}: its last frame does not read ({unreadable})")
+        except BaseException:
+            Path(target).unlink(missing_ok=True)  # no half-written copy is left
+            raise
+        return step
 
 
 def _copy_frames(old: h5py.File, new: h5py.File, step: int, first: int = 0) -> tuple[int, str | None]:
