@@ -24,6 +24,7 @@ softening sweep draws the softenings apart, as if one campaign had swept them al
 
 from __future__ import annotations
 
+import ast
 import csv
 import json
 import math
@@ -126,12 +127,18 @@ def _reportable(run: run_states.RunState, partial: bool) -> bool:
 
 def summary_values(row: dict) -> dict:
     """A summary.csv row as csv reads it (strings) with its values typed as report rows hold them: "" None,
-    "True"/"False" bools, numbers floats, the rest text."""
+    "True"/"False" bools, numbers floats, a list as csv wrote it (a swept patch.size_lambda, contact.pkdgrav_parts)
+    a list, the rest text."""
     def typed(text: str):
         if text == "":
             return None
         if text in ("True", "False"):
             return text == "True"
+        if text[:1] == "[":
+            try:
+                return list(ast.literal_eval(text))
+            except (ValueError, SyntaxError):
+                return text
         try:
             return float(text)
         except ValueError:

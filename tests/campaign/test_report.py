@@ -343,3 +343,24 @@ def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tin
     before = [row for row in rows if row["orbits"] < half - 1e-9]
     assert before and _same(before, [row for row in earlier[resumed.id] if row["orbits"] < half - 1e-9])
     assert finished.id in (out / "report.md").read_text() and len(result["rows"]) == 1
+
+
+def test_a_kept_summary_row_reads_back_as_the_report_held_it():
+    """summary.csv's text typed back (summary_values) is the row the report wrote, lists included, so kept rows
+    group and sort with the rows reported now (a swept list once made the groups' keys text against tuples)."""
+    import io
+    from ringlmp.campaign import report_figures
+    from ringlmp.campaign.report import summary_values
+    held = {"id": "0123456789ab", "state": "done", "cohesion_paper_equivalent_pa": 7.0, "patch.tau_dyn": 1.4,
+            "patch.size_lambda": [2.0, 2.0], "contact.pkdgrav_parts": ["sliding", "limit_springs"],
+            "tau_phys": 1.16, "spans_patch": False, "equilibrium_orbits": None, "structure": "wakes"}
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=list(held))
+    writer.writeheader()
+    writer.writerow(held)
+    (read,) = csv.DictReader(io.StringIO(text.getvalue()))
+    assert summary_values(read) == held
+    now = {**held, "id": "ba9876543210", "contact.pkdgrav_parts": []}
+    columns = ("patch.tau_dyn", "patch.size_lambda", "contact.pkdgrav_parts")
+    assert [row["id"] for row in report_figures.in_group_order([now, summary_values(read)], columns)] == \
+        ["ba9876543210", "0123456789ab"]
