@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import textwrap
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +33,7 @@ CELL_WIDTH = (1.4, 2.4)  # inches: a cell's width, between these, filling ~7 inc
 PAGE_WIDTH = 7.0  # inches
 GAP_COLUMN, GAP_ROW, GAP_STRIP = 0.1, 0.16, 0.03  # inches between cells, rows, an overhead view and its strip
 MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM = 0.85, 0.72, 0.72  # inches: colour bar, titles, ticks and caption
+HEADING_TOP, HEADING_LINE, COLUMN_TITLES = 0.08, 0.155, 0.3  # inches: above the heading, per 9 pt line, below it
 MARGIN_LEFT_AXIS = 0.55  # inches: the left column's tick labels and axis labels
 TITLE_CHARACTER = 0.058  # inches per character of a row title at 7 pt
 TITLE_LINE = 28  # characters: a row title's longer lines are broken after their "+"
@@ -82,6 +83,7 @@ class GridLayout:
     z_extent: float
     margin_left: float
     cell_width: float
+    margin_top: float = MARGIN_TOP  # inches above the first row: the heading's lines and the column titles
     figure_size: tuple[float, float] | None = None  # inches, of a given figure the layout was fitted to
 
     @property
@@ -101,21 +103,21 @@ class GridLayout:
         if self.figure_size is not None:
             return self.figure_size
         return (self.margin_left + self.n_cols * self.cell_width + (self.n_cols - 1) * GAP_COLUMN + MARGIN_RIGHT,
-                MARGIN_TOP + self.n_rows * self.row_height + (self.n_rows - 1) * GAP_ROW + MARGIN_BOTTOM)
+                self.margin_top + self.n_rows * self.row_height + (self.n_rows - 1) * GAP_ROW + MARGIN_BOTTOM)
 
     def fitted(self, size) -> "GridLayout":
         """This layout with the largest cell width that fits a figure of size (width, height) [inches]."""
         width = (size[0] - self.margin_left - MARGIN_RIGHT - (self.n_cols - 1) * GAP_COLUMN) / self.n_cols
         per_width = (self.half_y + self.z_extent) / self.half_x  # a row's height per inch of cell width
-        height = (size[1] - MARGIN_TOP - MARGIN_BOTTOM - (self.n_rows - 1) * GAP_ROW - self.n_rows * GAP_STRIP) \
+        height = (size[1] - self.margin_top - MARGIN_BOTTOM - (self.n_rows - 1) * GAP_ROW - self.n_rows * GAP_STRIP) \
             / (self.n_rows * per_width)
         return GridLayout(self.n_rows, self.n_cols, self.half_x, self.half_y, self.z_extent, self.margin_left,
-                          max(min(width, height), 0.1), tuple(size))
+                          max(min(width, height), 0.1), self.margin_top, tuple(size))
 
     def overhead(self, row: int, column: int) -> tuple[float, float, float, float]:
         """(left, bottom, width, height) [inches] of a cell's overhead view (row 0 at the top)."""
         left = self.margin_left + column * (self.cell_width + GAP_COLUMN)
-        top = self.size()[1] - MARGIN_TOP - row * (self.row_height + GAP_ROW)
+        top = self.size()[1] - self.margin_top - row * (self.row_height + GAP_ROW)
         return left, top - self.overhead_height, self.cell_width, self.overhead_height
 
     def strip(self, row: int, column: int) -> tuple[float, float, float, float]:
@@ -146,10 +148,11 @@ def _row_title(row: dict, keys) -> str:
     return "\n".join(line for key in keys for line in _wrapped(_value_text(key, row[key])))
 
 
-def grid_layout(cells: list[Cell], down=("patch.tau_dyn",), size=None) -> GridLayout:
+def grid_layout(cells: list[Cell], down=("patch.tau_dyn",), size=None, heading: list[str] = ()) -> GridLayout:
     """The layout of a grid of cells (columns: ACROSS values, rows: values of the `down` columns): the largest
-    patch of the cells, the highest particle top as z-range, the row titles' width; the cell width fills PAGE_WIDTH
-    within CELL_WIDTH, or fits size (width, height) [inches] if given."""
+    patch of the cells, the highest particle top as z-range, the row titles' width, room above for the heading's
+    paragraphs (as wrapped to the figure's width); the cell width fills PAGE_WIDTH within CELL_WIDTH, or fits size
+    (width, height) [inches] if given."""
     half_x = max(0.5 * c.frame.lattice.length_radial for c in cells)
     half_y = max(0.5 * c.frame.lattice.length_azimuthal for c in cells)
     z_extent = max(float(np.abs(c.frame.positions_hill[:, 2]).max() + np.max(c.radius)) for c in cells)
@@ -159,7 +162,15 @@ def grid_layout(cells: list[Cell], down=("patch.tau_dyn",), size=None) -> GridLa
     layout = GridLayout(len({row_key(c.row, down) for c in cells}), n_cols, half_x, half_y, z_extent,
                         MARGIN_LEFT_AXIS + TITLE_CHARACTER * longest + (0.1 if longest else 0.0),
                         float(np.clip(PAGE_WIDTH / n_cols, *CELL_WIDTH)))
+    width = size[0] if size is not None else layout.size()[0]  # the top margin leaves the width as it is
+    lines = len(_fill(list(heading), width, 9).splitlines()) if heading else 0
+    layout = replace(layout, margin_top=max(MARGIN_TOP, HEADING_TOP + HEADING_LINE * lines + COLUMN_TITLES))
     return layout if size is None else layout.fitted(size)
+
+
+def _heading(title: str, time_orbits: float) -> list[str]:
+    """The grid's heading paragraphs: what its runs share, and the time they are drawn at."""
+    return ([title] if title else []) + [f"every run at t = {time_orbits:.3g} orbits (red: stopped early, at its end)"]
 
 
 def _nice_below(value: float) -> float:
@@ -240,7 +251,9 @@ def draw_snapshot_grid(figure, cells: list[Cell], time_orbits: float, down=("pat
     cohesion), rows by the values of the `down` columns (titled by those that vary), one height colour scale
     (height_norm) and z-range; title: what the grid's runs share. Returns the figure; each Cell gets its Axes and
     red frame."""
-    layout = grid_layout(cells, down, size=(figure.bbox.width / figure.dpi, figure.bbox.height / figure.dpi))
+    heading = _heading(title, time_orbits)
+    layout = grid_layout(cells, down, size=(figure.bbox.width / figure.dpi, figure.bbox.height / figure.dpi),
+                         heading=heading)
     width, height = layout.size()
     across = sorted({c.row[ACROSS] for c in cells})
     downs = sorted({row_key(c.row, down) for c in cells})
@@ -266,13 +279,11 @@ def draw_snapshot_grid(figure, cells: list[Cell], time_orbits: float, down=("pat
         figure.text((left + 0.5 * cell_width) / width, (bottom + cell_height + 0.06) / height, text, ha="center",
                     va="bottom", fontsize=8)
     bar_height = min(2.5, layout.n_rows * layout.row_height + (layout.n_rows - 1) * GAP_ROW)
-    bar = figure.add_axes(_inches_to_figure((width - MARGIN_RIGHT + 0.15, height - MARGIN_TOP - bar_height, 0.1,
-                                             bar_height), (width, height)))
+    bar = figure.add_axes(_inches_to_figure((width - MARGIN_RIGHT + 0.15, height - layout.margin_top - bar_height,
+                                             0.1, bar_height), (width, height)))
     figure.colorbar(ScalarMappable(norm, COLORMAP), cax=bar, extend="both").set_label("height z [m]", fontsize=7)
     bar.tick_params(labelsize=6)
-    heading = [title] if title else []
-    heading.append(f"every run at t = {time_orbits:.3g} orbits (red: stopped early, at its end)")
-    figure.text(0.5, 1 - 0.08 / height, _fill(heading, width, 9), ha="center", va="top", fontsize=9)
+    figure.text(0.5, 1 - HEADING_TOP / height, _fill(heading, width, 9), ha="center", va="top", fontsize=9)
     figure.text(0.5, 0.06 / height, _fill(_caption(cells, paper_equivalent), width, 6.5), ha="center",
                 va="bottom", fontsize=6.5)
     return figure
@@ -308,7 +319,7 @@ def snapshot_grids(rows: list[dict], columns, trajectory_paths: dict, out_dir: P
         time, cells = grid_cells(group, trajectory_paths)
         shared = [_value_text(key, group[0][key]) for key in down if key not in _varying(cells, down)]
         title = ", ".join([f"ρ = {rho:g} kg m⁻³", f"ε = {eps:g}"] + shared)
-        figure = Figure(figsize=grid_layout(cells, down).size())
+        figure = Figure(figsize=grid_layout(cells, down, heading=_heading(title, time)).size())
         draw_snapshot_grid(figure, cells, time, down, title)
         paths.append(save(figure, out_dir / f"snapshots_rho{rho:g}_eps{eps:g}.png", dpi=200))
     return paths

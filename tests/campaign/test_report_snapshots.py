@@ -147,3 +147,22 @@ def test_snapshot_grids_writes_one_grid_per_density_and_restitution(campaign_row
     assert [path.name for path in written] == ["snapshots_rho900_eps0.55.png", "snapshots_rho900_eps0.8.png"]
     for path in written:
         figure_has_content(path)
+
+
+def test_a_long_heading_over_one_column_stays_above_the_column_titles_and_the_cells(campaign_rows):
+    """A one-column grid wraps its heading into many lines: the top margin grows with them, so the heading, the
+    column title and the overhead view stack without overlapping (they did, in a grid of one kept run)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    rows, paths = campaign_rows
+    time, cells = grid_cells(rows[:1], paths)
+    title = ", ".join(f"parameter_{k}=value_{k}" for k in range(12))
+    figure = Figure(figsize=grid_layout(cells, heading=[title, "a time"]).size())
+    draw_snapshot_grid(figure, cells, time, title=title)
+    renderer = FigureCanvasAgg(figure).get_renderer()
+    texts = sorted(figure.texts, key=lambda t: -t.get_window_extent(renderer).y1)
+    heading, column = texts[0], next(t for t in texts if t.get_text().startswith("c = "))
+    assert heading.get_text().count("\n") >= 3  # wrapped to many lines
+    overhead_top = cells[0].overhead.get_window_extent(renderer).y1
+    assert heading.get_window_extent(renderer).y0 > column.get_window_extent(renderer).y1
+    assert column.get_window_extent(renderer).y0 > overhead_top
+    assert heading.get_window_extent(renderer).y1 <= figure.bbox.height  # inside the figure
