@@ -242,8 +242,8 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         writer.writeheader()
         writer.writerows(rows + kept_summary)
     figures = []
-    if rows:
-        every_row = rows + [summary_values(row) for row in kept_summary]  # the figures of summary numbers
+    every_row = rows + [summary_values(row) for row in kept_summary]  # the figures of summary numbers
+    if every_row:  # kept rows alone (every run's frames elsewhere) still draw the figures of their numbers
         groups = figures_of.group_columns(every_row, keys)
         ordered = figures_of.in_group_order(every_row, groups)
         style = {"colors": figures_of.run_colors(row["id"] for row in ordered),  # one colour per run everywhere
@@ -260,14 +260,18 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         last_frames = {run.statepoint.id: run.directory / LAST_FRAME_NAME for run, _ in pairs
                        if run.statepoint.id in kept and (run.directory / LAST_FRAME_NAME).is_file()}
         framed = rows + [summary_values(earlier_summary[run_id]) for run_id in last_frames]  # a kept run's end
-        figures.extend(snapshot_grids(framed, groups, {**trajectories, **last_frames}, out_dir))
-        figures.append(figures_of.kinetic_energy_figure(rows, groups, trajectories,
-                                                        out_dir / "fig8_kinetic_energy.png", **style))
-        figures.append(figures_of.speed_figure(rows, groups, trajectories, out_dir / "fig10_speeds.png", **style))
+        if framed:
+            figures.extend(snapshot_grids(framed, groups, {**trajectories, **last_frames}, out_dir))
+        if rows:
+            figures.append(figures_of.kinetic_energy_figure(rows, groups, trajectories,
+                                                            out_dir / "fig8_kinetic_energy.png", **style))
+            figures.append(figures_of.speed_figure(rows, groups, trajectories, out_dir / "fig10_speeds.png",
+                                                   **style))
         for key in groups[3:]:
             if all(isinstance(row[key], (int, float)) and row[key] > 0 for row in every_row):
                 figures.append(figures_of.trend_figure(every_row, groups, key, out_dir / f"trend_{key}.png",
                                                        colors=style["colors"]))
+    if rows:  # with no run reported now, evolution.csv already holds every kept row as it was
         evolutions = [RunEvolution(style["labels"][row["id"]], {"id": row["id"], **{key: row[key] for key in keys}},
                                    frame_rows[row["id"]],
                                    run.statepoint.config.physics.omega_orbit * run.statepoint.config.physics.reference_radius)

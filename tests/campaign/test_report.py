@@ -344,6 +344,16 @@ def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tin
     assert before and _same(before, [row for row in earlier[resumed.id] if row["orbits"] < half - 1e-9])
     assert finished.id in (out / "report.md").read_text() and len(result["rows"]) == 1
 
+    # a third machine has no run's trajectory: every row is kept, the figures of summary numbers and the kept
+    # run's end are still drawn, and evolution.csv stays as the second report wrote it
+    evolution_text = (out / "evolution.csv").read_text()
+    (campaign.run_directory(resumed) / "trajectory.h5").unlink()
+    drawn.clear()
+    result = report(campaign, n_rays=20_000, out_dir=out, **QUIET)
+    assert result["rows"] == [] and (out / "evolution.csv").read_text() == evolution_text
+    assert set(_run_colours(drawn["fig6_tau_phys_vs_cohesion.png"])) == {finished.id, resumed.id}
+    assert "fig8_kinetic_energy.png" not in drawn and any(name.startswith("snapshots_") for name in drawn)
+
 
 def test_a_kept_summary_row_reads_back_as_the_report_held_it():
     """summary.csv's text typed back (summary_values) is the row the report wrote, lists included, so kept rows
