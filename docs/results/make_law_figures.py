@@ -132,15 +132,19 @@ def sampled_figure(rows: list[dict], columns, path: Path) -> Path:
 
 
 def group_colors(rows: list[dict]) -> dict:
-    """Run id -> colour by law and softening: the granular law's in blues, pkdgrav's in reds, darker at the
-    stiffer (lower) softening."""
+    """Run id -> colour by law and softening (law_shades): darker at the stiffer (lower) softening."""
+    return law_shades([(row["id"], row["contact.law"], -row["contact.softening"]) for row in rows])
+
+
+def law_shades(members) -> dict:
+    """Run id -> colour for members (run id, law, rank): the granular law's in blues, pkdgrav's in reds, each law's
+    ranks from light to dark in their sorted order (members of one rank share a shade)."""
     colors = {}
     for law, cmap in (("granular", "Blues"), ("pkdgrav", "Reds")):
-        softenings = sorted({row["contact.softening"] for row in rows if row["contact.law"] == law})
-        for row in rows:
-            if row["contact.law"] == law:
-                k = softenings.index(row["contact.softening"])
-                colors[row["id"]] = colormaps[cmap](0.95 - 0.5 * k / max(len(softenings) - 1, 1))
+        ranks = sorted({rank for _, of, rank in members if of == law})
+        for run_id, of, rank in members:
+            if of == law:
+                colors[run_id] = colormaps[cmap](0.35 + 0.65 * ranks.index(rank) / max(len(ranks) - 1, 1))
     return colors
 
 
@@ -180,14 +184,9 @@ def main() -> None:
 
 
 def law_colors(runs: list[RunEvolution]) -> dict:
-    """Run id -> colour: the granular law's runs in blues, pkdgrav's in reds, darker with higher cohesion."""
-    colors = {}
-    for law, cmap in (("granular", "Blues"), ("pkdgrav", "Reds")):
-        chosen = sorted((run for run in runs if run.label.startswith(law)),
-                        key=lambda run: (run.columns["cohesion.strength"], -run.columns["contact.softening"]))
-        for k, run in enumerate(chosen):
-            colors[run.columns["id"]] = colormaps[cmap](0.35 + 0.65 * k / max(len(chosen) - 1, 1))
-    return colors
+    """Run id -> colour (law_shades): darker with higher cohesion, then with the stiffer softening."""
+    return law_shades([(run.columns["id"], run.label.split(" law")[0],
+                        (run.columns["cohesion.strength"], -run.columns["contact.softening"])) for run in runs])
 
 
 if __name__ == "__main__":

@@ -242,7 +242,8 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         writer.writeheader()
         writer.writerows(rows + kept_summary)
     figures = []
-    every_row = rows + [summary_values(row) for row in kept_summary]  # the figures of summary numbers
+    kept_rows_typed = {row["id"]: summary_values(row) for row in kept_summary}
+    every_row = rows + list(kept_rows_typed.values())  # the figures of summary numbers
     if every_row:  # kept rows alone (every run's frames elsewhere) still draw the figures of their numbers
         groups = figures_of.group_columns(every_row, keys)
         ordered = figures_of.in_group_order(every_row, groups)
@@ -259,7 +260,7 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
             out_dir / "fig6_tau_phys_vs_cohesion.png", "Fig. 6", tau_plateau=True, colors=style["colors"]))
         last_frames = {run.statepoint.id: run.directory / LAST_FRAME_NAME for run, _ in pairs
                        if run.statepoint.id in kept and (run.directory / LAST_FRAME_NAME).is_file()}
-        framed = rows + [summary_values(earlier_summary[run_id]) for run_id in last_frames]  # a kept run's end
+        framed = rows + [kept_rows_typed[run_id] for run_id in last_frames]  # a kept run's end, from its frame
         if framed:
             figures.extend(snapshot_grids(framed, groups, {**trajectories, **last_frames}, out_dir))
         if rows:

@@ -36,7 +36,6 @@ def test_the_verdict_figure_draws_the_table_of_record_for_both_laws():
     with open(ROOT / "docs" / "results" / "runs.csv", newline="") as handle:
         table = {row["run_id"]: row for row in csv.DictReader(handle)}
     rows = figures.sampled_rows()
-    configs = figures.make_runs.configs()
     assert {row["id"] for row in rows if row["contact.law"] == "pkdgrav"} == set(figures.NEW_RUNS) & set(table)
     assert {row["id"] for row in rows if row["contact.law"] == "granular"} == {
         row["id"] for row in figures.old_summary_rows()} & set(table)
@@ -47,10 +46,10 @@ def test_the_verdict_figure_draws_the_table_of_record_for_both_laws():
         for column, _ in figures.SAMPLED_PANELS:
             for name in (column, f"{column}_sd"):
                 assert (math.isnan(row[name]) and record[name] == "") or row[name] == float(record[name])
-        asked = configs[row["id"]].run.orbits
-        assert (row["state"] == "stopped") == (float(record["orbits"]) < 0.99 * asked
-                                               and record["equilibrium_orbit"] == "")
-    assert {row["id"] for row in rows if row["state"] == "stopped"} >= {"e5d85a06445c"}  # lost at 2.14 of 5 orbits
+    # the granular 0.32 Pa rerun was lost with its machine at 2.14 of 5 orbits; the 7 Pa screen's 2.45 of 3 orbits
+    # is its stop at equilibrium + 1, and every other run reached its campaign's length
+    assert {row["id"] for row in rows if row["state"] == "stopped"} == {"e5d85a06445c"}
+    assert {row["id"]: row["state"] for row in rows}["290f308cfecf"] == "done"
     colors = figures.group_colors(rows)
     for row in rows:  # blue (blue > red channel) for the granular law, red for pkdgrav's
         assert (colors[row["id"]][2] > colors[row["id"]][0]) == (row["contact.law"] == "granular"), row["id"]
