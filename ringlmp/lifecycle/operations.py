@@ -35,7 +35,7 @@ from ringlmp.engine import deck
 from ringlmp.lifecycle.equilibrium_stop import EquilibriumStop
 from ringlmp.lifecycle.guards import check_frame
 from ringlmp.lifecycle.progress import Progress
-from ringlmp.lifecycle.run_folder import RunFolder, RunFolderError, write_json_atomic
+from ringlmp.lifecycle.run_folder import STATUS_WRITES, RunFolder, RunFolderError, write_json_atomic
 from ringlmp.io import h5md
 from ringlmp.physics.observables import frame_observables, interval_observables
 from ringlmp.physics.ring import particles_surface_density
@@ -44,7 +44,7 @@ FRAME_BYTES_PER_PARTICLE = 92  # a frame's position, velocity, angular velocity,
 FRAME_BYTES_FIXED = 4096  # its observables and HDF5 chunk records
 RESTART_BYTES_PER_PARTICLE = 400  # a first checkpoint's size, bytes per particle (measured ~170 without gravity)
 PARENT_POLL_S = 0.5  # s between two looks at an MPI run's parent process
-RANK0_FIRST_S = 2.0  # s the other ranks wait after seeing the parent gone, for rank 0 to write status.json
+RANK0_RECORD_WAIT_S = 60.0  # s the other ranks wait at most, once the parent is gone, for rank 0 to write status.json
 ORPHAN_EXIT_CODE = 3
 
 
@@ -289,8 +289,9 @@ class OrphanGuard:
         while process_alive(self.parent):
             time.sleep(PARENT_POLL_S)
         if self.rank != 0:
-            time.sleep(RANK0_FIRST_S)  # rank 0 records why first: the first rank to exit makes hydra kill the others
+            self.wait_for_rank0_record()  # the first rank to exit makes hydra kill the others
             os._exit(ORPHAN_EXIT_CODE)
+        STATUS_WRITES.acquire()  # kept till os._exit: no status write of the main thread replaces this record
         try:
             status = self.folder.read_status()
         except RunFolderError:
@@ -303,6 +304,18 @@ class OrphanGuard:
         finally:
             print(f"ringlmp: error: {reason}", file=sys.stderr, flush=True)
             os._exit(ORPHAN_EXIT_CODE)
+
+    def wait_for_rank0_record(self) -> None:
+        """Return once status.json records rank 0's reason (state "failed"), or after RANK0_RECORD_WAIT_S if rank 0
+        never writes it (itself killed or hung)."""
+        deadline = time.monotonic() + RANK0_RECORD_WAIT_S
+        while time.monotonic() < deadline:
+            try:
+                if self.folder.read_status().get("state") == "failed":
+                    return
+            except RunFolderError:
+                pass  # torn mid-write by rank 0: look again
+            time.sleep(PARENT_POLL_S)
 
     @classmethod
     def for_this_rank(cls, run_dir: Path, parent_env: str, host_env: str) -> "OrphanGuard | None":

@@ -61,6 +61,9 @@ class ResumePoint:
 FRESH_START = ResumePoint(None, None)
 
 
+STATUS_WRITES = threading.Lock()  # one status.json write at a time in this process (the orphan guard keeps it)
+
+
 def write_json_atomic(path: Path, data: dict) -> None:
     """Replace `path` by `data` as JSON in one rename (a temporary name per process and thread); the temporary file
     is removed if writing fails."""
@@ -202,8 +205,9 @@ class RunFolder:
         return status
 
     def write_status(self, status: dict) -> None:
-        """Replace status.json in one rename."""
-        write_json_atomic(self.status_file, status)
+        """Replace status.json in one rename (one writer at a time: STATUS_WRITES)."""
+        with STATUS_WRITES:
+            write_json_atomic(self.status_file, status)
 
     def record_failure(self, status: dict, state: str, reason: str, when: float) -> None:
         """status.json with `status` (over what is on disk) marked `state` ("failed", "killed") for `reason`; best
@@ -213,13 +217,14 @@ class RunFolder:
         except RunFolderError:
             status = dict(status)
         status.update(state=state, error=reason, updated=when)
-        try:
-            write_json_atomic(self.status_file, status)
-        except OSError:
+        with STATUS_WRITES:
             try:
-                write_json_in_place(self.status_file, status)
+                write_json_atomic(self.status_file, status)
             except OSError:
-                pass
+                try:
+                    write_json_in_place(self.status_file, status)
+                except OSError:
+                    pass
 
     # ---- checkpoints -------------------------------------------------------------------------------------------
     def kept_checkpoints(self) -> list[Path]:
