@@ -27,8 +27,10 @@ def _guarded(run, rank, main_loop):
         from ringlmp.lifecycle.run_folder import RunFolder
         folder = RunFolder(Path({str(run)!r}))
         OrphanGuard({_dead_pid()}, {rank}, folder.path).start()
+        print("watching", flush=True)
     """) + textwrap.dedent(main_loop)
-    return subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
 
 
 def test_rank0_record_is_not_replaced_by_the_main_threads_status_writes(tmp_path):
@@ -53,7 +55,8 @@ def test_other_ranks_exit_only_once_rank0_has_recorded_why(tmp_path):
     run.mkdir()
     (run / "status.json").write_text(json.dumps({"state": "running", "step": 7}))
     process = _guarded(run, 1, "time.sleep(600)")
-    time.sleep(4.0)  # well past the guard's first look at its dead parent
+    assert process.stdout.readline() == "watching\n"
+    time.sleep(3.0)  # well past the guard's first look at its dead parent (at once, then every 0.5 s)
     assert process.poll() is None, "a rank exited before rank 0 recorded why (the launcher would kill rank 0)"
     (run / "status.json").write_text(json.dumps({"state": "failed", "step": 7, "error": "the parent is gone"}))
     process.communicate(timeout=10)
