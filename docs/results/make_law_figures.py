@@ -42,7 +42,7 @@ make_runs = _script("make_runs", HERE / "make_runs.py")  # which report holds ea
 NEW_RUNS = {"290f308cfecf": (7.0, 4.0), "9d34f00929c1": (3.82, 4.0), "b0f4a1b83f47": (2.05, 4.0),  # the screens
             "8c77055eb4a9": (5.0, 4.0),  # screens_transition
             "2b7cb1365a2a": (7.0, 1.0), "313cabc9889a": (3.82, 1.0), "528db7b679d9": (2.05, 1.0),  # paper_stiffness
-            "25a660c27747": (0.32, 1.0)}
+            "25a660c27747": (0.32, 1.0), "f33c7cfae5d1": (5.0, 1.0)}
 # the old law's runs drawn against time: its softening-1 runs at the cohesions the new law has (its s 2 and s 4
 # runs are in the runs of record's own figures)
 OLD_EVOLUTIONS = ("e5d85a06445c", "7668a42076f9", "690be7eb6463")
