@@ -35,7 +35,7 @@ from ringlmp.engine import deck
 from ringlmp.lifecycle.equilibrium_stop import EquilibriumStop
 from ringlmp.lifecycle.guards import check_frame
 from ringlmp.lifecycle.progress import Progress
-from ringlmp.lifecycle.run_folder import STATUS_WRITES, RunFolder, RunFolderError, write_json_atomic
+from ringlmp.lifecycle.run_folder import STATUS_WRITES, RunFolder, RunFolderError
 from ringlmp.io import h5md
 from ringlmp.physics.observables import frame_observables, interval_observables
 from ringlmp.physics.ring import particles_surface_density
@@ -293,14 +293,13 @@ class OrphanGuard:
             os._exit(ORPHAN_EXIT_CODE)
         STATUS_WRITES.acquire()  # kept till os._exit: no status write of the main thread replaces this record
         try:
-            status = self.folder.read_status()
+            step = self.folder.read_status().get("step", 0)
         except RunFolderError:
-            status = {}
+            step = 0
         reason = (f"the ringlmp process that started this MPI run (pid {self.parent}) is gone: stopped after step "
-                  f"{status.get('step', 0)}; resume with `ringlmp run --resume {self.folder.path}`")
+                  f"{step}; resume with `ringlmp run --resume {self.folder.path}`")
         try:
-            write_json_atomic(self.folder.status_file, {**status, "state": "failed", "error": reason,
-                                                        "updated": time.time()})
+            self.folder.record_failure({}, "failed", reason, time.time())  # over what is on disk; best effort
         finally:
             print(f"ringlmp: error: {reason}", file=sys.stderr, flush=True)
             os._exit(ORPHAN_EXIT_CODE)
@@ -314,7 +313,7 @@ class OrphanGuard:
                 if self.folder.read_status().get("state") == "failed":
                     return
             except RunFolderError:
-                pass  # torn mid-write by rank 0: look again
+                pass  # torn by an in-place write (a full disk's fallback): look again
             time.sleep(PARENT_POLL_S)
 
     @classmethod

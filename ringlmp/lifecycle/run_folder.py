@@ -61,7 +61,7 @@ class ResumePoint:
 FRESH_START = ResumePoint(None, None)
 
 
-STATUS_WRITES = threading.Lock()  # one status.json write at a time in this process (the orphan guard keeps it)
+STATUS_WRITES = threading.RLock()  # one status.json writer at a time in this process (the orphan guard keeps it)
 
 
 def write_json_atomic(path: Path, data: dict) -> None:

@@ -36,7 +36,7 @@ def _guarded(run, rank, main_loop):
 def test_rank0_record_is_not_replaced_by_the_main_threads_status_writes(tmp_path):
     run = tmp_path / "r"
     run.mkdir()
-    for attempt in range(5):  # the main thread writes "running" without pause: a race it must lose every time
+    for _ in range(5):  # the main thread writes "running" without pause: a race it must lose every time
         process = _guarded(run, 0, """
             step = 0
             while True:
