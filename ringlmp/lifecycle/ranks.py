@@ -28,6 +28,7 @@ class RankLauncher:
     def __init__(self, folder: RunFolder, plan: RunPlan, quiet: bool):
         self.folder, self.plan, self.quiet = folder, plan, quiet
         self._process: subprocess.Popen | None = None
+        self._terminate_asked = False
 
     def command(self, target_step: int, start: ResumePoint) -> list[str]:
         run = self.plan.config.run
@@ -46,6 +47,8 @@ class RankLauncher:
         try:
             self._process = subprocess.Popen(self.command(target_step, start), env=env,
                                              pass_fds=(self.folder.lock.fileno(),))
+            if self._terminate_asked:  # asked while the launcher was being started
+                self._process.terminate()
             returncode = self._process.wait()
         except BaseException:
             if self._process is not None and self._process.poll() is None:
@@ -67,5 +70,6 @@ class RankLauncher:
                 f"with code {returncode}; see its output and {self.folder.log_file}")
 
     def terminate(self) -> None:
+        self._terminate_asked = True
         if self._process is not None and self._process.poll() is None:
             self._process.terminate()

@@ -259,12 +259,47 @@ class Simulation:
         if stopped and (more_orbits is not None or asked > float(stopped.get("orbits_asked", 0.0))):
             self._past_stop = True  # extending a run that stopped early: it runs to its new end
         target = steps.target_step(done, self.config.run, to_orbits, more_orbits)
+        if target <= done and done >= steps.n_lammps_steps and self._unfinished_at_end():
+            self._finish_at_end(done)
+            return self
         if target <= done:
             if self.rank == 0:
                 print(f"ringlmp: {self.out_dir} is already at {steps.orbits(done):.4g} orbits (asked for "
                       f"{steps.orbits(target):.4g}); nothing to do, nothing changed", file=sys.stderr)
             return self
         return self.run_to_step(target)
+
+    def _unfinished_at_end(self) -> bool:
+        """Whether status.json records the run's last step (its frame, checkpoint and progress are written only
+        after the step's chunk) but not its end: stopped, killed or failed between that write and "done" (a lost
+        status.json records nothing: such a run is left as it is)."""
+        if self.lmp is not None or self.worker:
+            return False
+        try:
+            return self.folder.read_status().get("state") in ("running", "killed", "failed")
+        except RunFolderError:
+            return False
+
+    def _finish_at_end(self, step: int) -> None:
+        """End a run that reached its last step but not its "done": status done, the snapshot drawn."""
+        if self.rank != 0:
+            return
+        SnapshotWriter().finish(self)  # first: a run whose snapshot failed stays failed if it fails again
+        status = self.folder.read_status()
+        was = status.get("state")
+        status.pop("error", None)
+        status.update(state="done", updated=time.time())
+        self.folder.write_status(status)
+        print(f"ringlmp: {self.out_dir} had reached its last step ({step}, {self.plan.schedule.orbits(step):.4g} "
+              f"orbits) when it was {was}: its frames and checkpoint are complete; marked done", file=sys.stderr)
+
+    def _ranks_reached(self, target_step: int) -> bool:
+        """Whether the ranks of a multi-rank run ended their segment at `target_step` (status.json, theirs)."""
+        try:
+            status = self.folder.read_status()
+        except RunFolderError:
+            return False
+        return status.get("state") in ("done", "paused") and int(status.get("step", -1)) >= target_step
 
     def _stopped_at_equilibrium(self) -> dict | None:
         """status.json's record of an early stop at equilibrium (None if the run never stopped so)."""
@@ -469,8 +504,8 @@ class Simulation:
                     break
         finally:
             progress.finish(self)
-        if (stopped or self._stop_reason is not None) and not equilibrated:
-            raise Stopped(self._stop_reason)
+        if (stopped or self._stop_reason is not None) and not equilibrated and step < target_step:
+            raise Stopped(self._stop_reason)  # a stop asked for in the last chunk ends a complete segment
         self.status.update(state="done" if step >= steps.n_lammps_steps or equilibrated else "paused")
         self._write_status()
         for operation in operations:
@@ -549,10 +584,14 @@ class Simulation:
             self.render()
         start = self._resume_point() if self.resume else FRESH_START
         self._ranks = RankLauncher(self.folder, self.plan, quiet=not self.show_progress)
+        if self._stop_reason is not None:  # asked for before the launcher existed to pass it on
+            self._ranks.terminate()
         try:
             failure = self._ranks.run(target_step, start)
             if self._stop_reason is not None:
-                raise Stopped(self._stop_reason)
+                if not self._ranks_reached(target_step):
+                    raise Stopped(self._stop_reason)
+                failure = None  # they had ended the segment when the stop came (srun may then kill them)
         except BaseException as err:
             self._record_failure(err)
             raise

@@ -232,8 +232,10 @@ def assert_every_frame_once(run_directory, config):
 def test_a_walltime_warning_stops_the_run_and_the_task_resubmitted_finishes_it(slurm, tiny_campaign, request):
     """A 2-rank run under srun gets the walltime warning the way Slurm sends it (USR1 to the batch shell, here by
     scancel instead of a clock): it stops at a checkpoint, the task submits itself again, and the new job resumes
-    and finishes the run with every frame once."""
-    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]', orbits=0.006,
+    and finishes the run with every frame once. The run is long enough (0.1 orbit, ~4 s on CI's 2 cores) that the
+    warning, sent at its first checkpoint, reaches it well before its end: at 0.006 orbit (0.25 s) CI's run had
+    finished its last chunk by the time the stop arrived."""
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]', orbits=0.1,
                                            extra='ranks = 2\nlauncher = "srun"\n[slurm]\npartition = "debug"\n'
                                                  'walltime = "00:10:00"'))
     result = submit(campaign, log=lambda *_: None)

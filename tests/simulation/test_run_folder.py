@@ -14,6 +14,7 @@ import pytest
 
 from ringlmp import Simulation, from_dict
 from ringlmp.io.h5md import Trajectory
+from ringlmp.lifecycle.operations import Operation
 from ringlmp.lifecycle.run_folder import RunFolderError
 from ringlmp.lifecycle.simulation import SimulationError
 
@@ -298,6 +299,59 @@ def test_request_stop_ends_the_run_after_its_chunk_with_everything_written(tmp_p
     assert 0 < step < config.n_contact_steps and status["step"] == step
     assert steps_of(tmp_path / "s" / "trajectory.h5")[-1] == step  # the chunk's frame is there
     assert status["checkpoint_step"] == step and (tmp_path / "s" / status["checkpoint"]).is_file()  # and its work
+
+
+class StopsAt(Operation):
+    """Asks the run to stop at the frame of step `step` (as SIGTERM would arrive during that chunk)."""
+
+    def __init__(self, step):
+        self.step = step
+
+    def act(self, sim, moment):
+        if moment.step == self.step:
+            sim.request_stop("asked to stop")
+
+
+def test_a_stop_asked_for_in_the_last_chunk_ends_the_run_done(tmp_path):
+    """The last chunk's frame, checkpoint and progress are written whether or not a stop was asked for during
+    it: the run is complete, so it is done (not killed at its end with nothing left to resume)."""
+    config = patch()
+    with Simulation(config, tmp_path / "s", progress=False) as sim:
+        sim.add_operation(StopsAt(config.n_contact_steps))
+        sim.run()
+    status = json.loads((tmp_path / "s" / "status.json").read_text())
+    assert status["state"] == "done" and "error" not in status and status["step"] == config.n_contact_steps
+    assert (tmp_path / "s" / "snapshot.png").is_file()
+    from ringlmp.lifecycle.simulation import Stopped
+    with Simulation(config, tmp_path / "early", progress=False) as sim:  # one chunk earlier it does stop
+        sim.add_operation(StopsAt(1600))  # the frame before the last (output every 200 of 1743 steps)
+        with pytest.raises(Stopped):
+            sim.run()
+    assert json.loads((tmp_path / "early" / "status.json").read_text())["state"] == "killed"
+
+
+def test_a_run_killed_after_its_last_step_was_written_resumes_to_done_without_stepping(tmp_path):
+    """SIGKILL between the last chunk's writes and "done" leaves status "running" at the last step with a dead pid
+    (and a stop before the fix above left "killed" there): resuming marks it done and draws its snapshot; it does
+    not say "nothing to do" and leave it unfinished for ever."""
+    config = patch()
+    with Simulation(config, tmp_path / "r", progress=False) as sim:
+        sim.run()
+    status_file = tmp_path / "r" / "status.json"
+    frames = steps_of(tmp_path / "r" / "trajectory.h5")
+    for left in ({"state": "running", "pid": 2 ** 22 + 12345}, {"state": "killed", "error": "terminated by signal 15"}):
+        status = {**json.loads(status_file.read_text()), **left}
+        status_file.write_text(json.dumps(status))
+        (tmp_path / "r" / "snapshot.png").unlink()
+        result = cli("run", "--resume", str(tmp_path / "r"))
+        assert result.returncode == 0, result.stderr
+        assert "marked done" in result.stderr
+        after = json.loads(status_file.read_text())
+        assert after["state"] == "done" and "error" not in after and after["step"] == config.n_contact_steps
+        assert (tmp_path / "r" / "snapshot.png").is_file()
+        np.testing.assert_array_equal(steps_of(tmp_path / "r" / "trajectory.h5"), frames)  # nothing re-stepped
+    again = cli("run", "--resume", str(tmp_path / "r"))  # and a done run is left as it is
+    assert again.returncode == 0 and "nothing to do" in again.stderr
 
 
 def test_a_closed_simulation_refuses_to_run_and_changes_nothing(tmp_path):
