@@ -107,3 +107,24 @@ def unpark(campaign: Campaign, source: Path | None = None, log=print) -> int:
                 else f"ringlmp sweep: {statepoint.id} resumes from its parked state at step "
                 f"{parked_run.parked_step(folder)} ({folder})")
     return taken
+
+
+def parked_notes(campaign: Campaign, runs: list[run_states.RunState], source: Path | None = None) -> dict[str, str]:
+    """Per pending run that has a parked state in `source` (default_directory): what `sweep run` will take back —
+    its finished record, or the step and orbits it resumes from (a fresh clone has no run folders yet)."""
+    source = Path(source) if source is not None else default_directory(campaign)
+    notes = {}
+    for run in runs:
+        folder = source / run.statepoint.id
+        if run.state != "pending" or not folder.is_dir():
+            continue
+        try:
+            orbits = float(RunFolder(folder).read_status().get("orbits_done") or 0.0)
+        except RunFolderError:
+            continue
+        if parked_run.parked_done(folder):
+            notes[run.statepoint.id] = f"parked done at {orbits:.4g} orbits: `sweep run` takes its record back"
+        elif parked_run.parked_step(folder) is not None:
+            notes[run.statepoint.id] = (f"parked at {orbits:.4g} orbits (step {parked_run.parked_step(folder)}): "
+                                        "`sweep run` resumes it there")
+    return notes

@@ -27,13 +27,14 @@ def _campaign(args):
     return load_campaign(args.campaign, directory=None if args.dir is None else Path(args.dir).resolve())
 
 
-def _status(campaign, executor) -> int:
-    from ringlmp.campaign import run_states
+def _status(campaign, executor, parked: Path | None) -> int:
+    from ringlmp.campaign import parking, run_states
     from ringlmp.campaign.slurm import scheduler_states
     runs = scheduler_states(campaign) if executor == "slurm" or \
         (campaign.directory / "slurm" / "jobs.json").is_file() else run_states.states(campaign)
     print(f"campaign {campaign.name}: {campaign.directory}")
-    print("\n".join(run_states.summary_lines(runs, _time_left(campaign, runs))))
+    notes = {**_time_left(campaign, runs), **parking.parked_notes(campaign, runs, parked)}
+    print("\n".join(run_states.summary_lines(runs, notes)))
     return 1 if any(run.state == "failed" for run in runs) else 0
 
 
@@ -74,8 +75,8 @@ def _cmd_sweep(args) -> int:
                             f"ringlmp sweep {action} takes one CAMPAIGN.toml (report takes several)")
     if args.out is not None and action != "report":
         raise CampaignError("--out is an option of `ringlmp sweep report`")
-    if args.parked is not None and action not in ("run", "park"):
-        raise CampaignError("--parked is an option of `ringlmp sweep run` and `ringlmp sweep park`")
+    if args.parked is not None and action == "report":
+        raise CampaignError("--parked is an option of `ringlmp sweep run`, `status` and `park`")
     if action == "report":
         return _report(args, words)
     args.campaign = words[0] if words else None
@@ -85,10 +86,10 @@ def _cmd_sweep(args) -> int:
             raise CampaignError("--nodes is an option of --executor slurm (slurm.nodes: the nodes of each run's job)")
         from ringlmp.campaign.spec import with_slurm
         campaign = with_slurm(campaign, nodes=args.nodes)
-    if action == "status":
-        return _status(campaign, args.executor)
-    from ringlmp.campaign import parking
     parked = None if args.parked is None else Path(args.parked).resolve()
+    if action == "status":
+        return _status(campaign, args.executor, parked)
+    from ringlmp.campaign import parking
     if action == "park":
         parking.park(campaign, parked)
         return 0
@@ -143,7 +144,8 @@ def _configure_sweep(sweep) -> None:
     sweep.add_argument("--preset", help="a shipped campaign instead of a file: paper or mini")
     sweep.add_argument("--dir", help="campaign directory (default: campaign.directory of the file, or ./PRESET)")
     sweep.add_argument("--parked", metavar="DIR",
-                       help="where the campaign's parked resume states are (park: written; run: taken back first); "
+                       help="where the campaign's parked resume states are (park: written; run: taken back first; "
+                            "status: named for runs not here yet); "
                             "default: parked/<campaign name> beside the campaign file")
     sweep.add_argument("--executor", choices=("local", "slurm"), default="local",
                        help="local subprocesses (default) or a Slurm job array")

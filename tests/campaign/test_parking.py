@@ -33,6 +33,13 @@ def _sweep(path: Path, *extra) -> subprocess.Popen:
                              *extra], start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+def _status(path: Path) -> str:
+    result = subprocess.run([sys.executable, "-m", "ringlmp.cli", "sweep", "status", str(path)], capture_output=True,
+                            text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
 def _wait_for_a_checkpoint(campaign, deadline_s: float = 90.0) -> None:
     """Until the run has a checkpoint past its first and is not finished."""
     status_path = campaign.run_directory(campaign.statepoints[0]) / "status.json"
@@ -77,6 +84,8 @@ def test_a_parked_run_resumes_from_a_fresh_clone(tiny_campaign, tmp_path):
     cloned = load_campaign(clone / path.name)
     assert not cloned.runs_directory.exists()  # a fresh machine: no run folder, only what git kept
     assert [sp.id for sp in cloned.statepoints] == [sp.id for sp in campaign.statepoints]
+    listed = _status(clone / path.name)  # before anything is taken back, status names the parked state
+    assert f"parked at {status['orbits_done']:.4g} orbits (step {step})" in listed, listed
 
     _sweep(clone / path.name).wait(timeout=180)
     run = states(cloned)[0]
@@ -101,6 +110,8 @@ def test_a_parked_run_resumes_from_a_fresh_clone(tiny_campaign, tmp_path):
     _git("commit", "-q", "-m", "done", cwd=clone)
     again = tmp_path / "again"
     _git("clone", "-q", str(clone), str(again), cwd=tmp_path)
+    listed = _status(again / path.name)
+    assert f"parked done at {run.orbits_done:.4g} orbits" in listed, listed
     result = subprocess.run([sys.executable, "-m", "ringlmp.cli", "sweep", "run", str(again / path.name),
                              "--max-cores", "1"], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr[-2000:]
