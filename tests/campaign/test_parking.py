@@ -235,3 +235,12 @@ def test_a_done_run_s_record_carries_the_last_frame_of_its_state_or_none(write_t
                                                      "checkpoint": "checkpoint.50.restart"}))
     parked_run.park(run_dir, record)
     assert sorted(p.name for p in record.iterdir()) == ["checkpoint.50.restart.xz", "config.toml", "status.json"]
+
+
+def test_parked_is_refused_where_nothing_parked_is_read(tiny_campaign, tmp_path):
+    path = tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]')
+    result = subprocess.run([sys.executable, "-m", "ringlmp.cli", "sweep", "report", str(path), "--parked",
+                             str(tmp_path / "p")], capture_output=True, text=True, timeout=60)
+    assert result.returncode != 0 and "--parked is an option of `ringlmp sweep run`, `status` and `park`" in \
+        result.stderr, result.stderr
+    assert not (tmp_path / "p").exists()
