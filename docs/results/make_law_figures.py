@@ -38,11 +38,11 @@ def _script(name: str, path: Path):
 runs_of_record = _script("runs_of_record", SCIENCE / "runs_of_record" / "make_figures.py")
 make_runs = _script("make_runs", HERE / "make_runs.py")  # which report holds each run's rows furthest in time
 
-# issue 30's runs of pkdgrav's law and start, 2 x 2 lambda_c, gravity on, eps 0.8: id -> (cohesion [Pa], softening)
-NEW_RUNS = {"290f308cfecf": (7.0, 4.0), "9d34f00929c1": (3.82, 4.0), "b0f4a1b83f47": (2.05, 4.0),  # the screens
-            "8c77055eb4a9": (5.0, 4.0),  # screens_transition
-            "2b7cb1365a2a": (7.0, 1.0), "313cabc9889a": (3.82, 1.0), "528db7b679d9": (2.05, 1.0),  # paper_stiffness
-            "25a660c27747": (0.32, 1.0), "f33c7cfae5d1": (5.0, 1.0)}
+# issue 30's runs of pkdgrav's law and start, 2 x 2 lambda_c, gravity on, eps 0.8 (their cohesion and softening
+# are their campaign files', make_runs.configs)
+NEW_RUNS = ("290f308cfecf", "9d34f00929c1", "b0f4a1b83f47",  # the screens (s 4: 7, 3.82, 2.05 Pa)
+            "8c77055eb4a9",  # screens_transition (s 4: 5 Pa)
+            "2b7cb1365a2a", "313cabc9889a", "528db7b679d9", "25a660c27747", "f33c7cfae5d1")  # paper_stiffness (s 1)
 # the old law's runs drawn against time: its softening-1 runs at the cohesions the new law has (its s 2 and s 4
 # runs are in the runs of record's own figures)
 OLD_EVOLUTIONS = ("e5d85a06445c", "7668a42076f9", "690be7eb6463")
@@ -67,14 +67,14 @@ def report_folders() -> dict[str, Path]:
 
 def new_summary_rows() -> list[dict]:
     """The summary.csv row of each NEW_RUNS run (from report_folders' report), numbers parsed, labelled."""
-    rows = []
+    rows, configs = [], make_runs.configs()
     for run_id, folder in report_folders().items():
         with open(folder / "summary.csv", newline="") as handle:
             row = next(r for r in csv.DictReader(handle) if r["id"] == run_id)
         numbers = {key: float(row[key]) if row.get(key) not in (None, "") else None
                    for key in runs_of_record.NUMBERS}
         rows.append({**row, **numbers, "contact.law": "pkdgrav",  # a campaign that does not sweep it has no column
-                     "spans_patch": row.get("spans_patch") == "True", "label": f"pkdgrav law, {new_label(run_id)}"})
+                     "spans_patch": row.get("spans_patch") == "True", "label": f"pkdgrav law, {new_label(run_id, configs)}"})
     return rows
 
 
@@ -148,9 +148,15 @@ def law_shades(members) -> dict:
     return colors
 
 
-def new_label(run_id: str) -> str:
+def cohesion_and_softening(run_id: str, configs: dict) -> tuple[float, float]:
+    """A run's paper-equivalent cohesion [Pa] and softening, from its campaign file (configs: make_runs.configs)."""
+    physics = configs[run_id].physics
+    return physics.cohesion.strength, physics.contact.softening
+
+
+def new_label(run_id: str, configs: dict) -> str:
     """A new-law run's cohesion, softening and id, for legends."""
-    cohesion, softening = NEW_RUNS[run_id]
+    cohesion, softening = cohesion_and_softening(run_id, configs)
     return f"{cohesion:g} Pa, s {softening:g} ({run_id})"
 
 
@@ -158,11 +164,12 @@ def evolutions() -> list[RunEvolution]:
     """OLD_EVOLUTIONS' and NEW_RUNS' frames (those a report has), labelled by law, cohesion and softening."""
     runs = [RunEvolution(f"granular law, {run.label}", run.columns, run.rows, run.omega_r)
             for run in runs_of_record.evolution_runs() if run.columns["id"] in OLD_EVOLUTIONS]
+    configs = make_runs.configs()
     for run_id, folder in report_folders().items():
-        cohesion, softening = NEW_RUNS[run_id]
+        cohesion, softening = cohesion_and_softening(run_id, configs)
         columns = {"id": run_id, "cohesion.strength": cohesion, "contact.softening": softening}
         rows = read_evolution(folder / "evolution.csv", run_id)
-        runs.append(RunEvolution(f"pkdgrav law, {new_label(run_id)}", columns, rows, runs_of_record.OMEGA_R))
+        runs.append(RunEvolution(f"pkdgrav law, {new_label(run_id, configs)}", columns, rows, runs_of_record.OMEGA_R))
     return runs
 
 

@@ -1,6 +1,6 @@
 """docs/results/make_law_figures.py draws, as the new law, the runs it names: pkdgrav's law and start in the
-2 x 2 lambda_c box at the cohesion and softening it gives each (checked against the campaign files that define the
-runs), and its verdict figure draws the table of record's numbers for both laws."""
+2 x 2 lambda_c box, labelled with the cohesion and softening of the campaign files that define the runs, and its
+verdict figure draws the table of record's numbers for both laws."""
 
 from __future__ import annotations
 
@@ -22,11 +22,12 @@ def _script(name: str):
 def test_the_new_law_runs_are_the_runs_it_names():
     figures = _script("make_law_figures")
     configs = figures.make_runs.configs()
-    for run_id, (cohesion, softening) in figures.NEW_RUNS.items():
+    assert set(figures.NEW_RUNS) <= set(figures.make_runs.SOURCES)  # each is a run of the table of record
+    for run_id in figures.NEW_RUNS:
         physics = configs[run_id].physics
         lx, ly = physics.patch_size
         assert (physics.contact.law, physics.patch.velocity_distribution) == ("pkdgrav", "uniform"), run_id
-        assert (physics.cohesion.strength, physics.contact.softening) == (cohesion, softening), run_id
+        assert physics.contact.softening in (1.0, 4.0), run_id  # the screens' and the paper's stiffness
         assert (round(lx / physics.toomre_wavelength, 6), round(ly / physics.toomre_wavelength, 6)) == (2.0, 2.0)
         assert physics.gravity.enabled and physics.contact.restitution_n == 0.8 and not physics.contact.pkdgrav_parts
 
