@@ -170,7 +170,8 @@ def grid_layout(cells: list[Cell], down=("patch.tau_dyn",), size=None, heading: 
 
 def _heading(title: str, time_orbits: float) -> list[str]:
     """The grid's heading paragraphs: what its runs share, and the time they are drawn at."""
-    return ([title] if title else []) + [f"every run at t = {time_orbits:.3g} orbits (red: stopped early, at its end)"]
+    return ([title] if title else []) + [f"every run at t = {time_orbits:.3g} orbits (red: stopped early or still "
+                                         "running, at its last frame)"]
 
 
 def _nice_below(value: float) -> float:
@@ -194,6 +195,14 @@ def height_norm(cells: list[Cell]) -> Normalize:
     heights = np.concatenate([np.abs(c.frame.positions_hill[:, 2]) for c in cells])
     limit = max(float(np.percentile(heights, COLOR_PERCENTILE)), 1e-9)
     return Normalize(-limit, limit)
+
+
+def short_run_note(row: dict, frame_orbits: float) -> str:
+    """The red note of a run short of its asked length: still running, or where it stopped; at the later of its
+    status's progress and the frame drawn (a live run's status can lag its newest frame) [orbits]."""
+    reached = max(float(row["orbits_done"]), frame_orbits)
+    where = "running, at" if row.get("state") in ("running", "queued") else "stopped at"
+    return f"{where} {reached:.3g} of {row['orbits_asked']:g} orb."
 
 
 def _draw_cell(figure, cell: Cell, layout: GridLayout, place: tuple[int, int], norm, time_orbits: float,
@@ -225,7 +234,7 @@ def _draw_cell(figure, cell: Cell, layout: GridLayout, place: tuple[int, int], n
         cell.edge_on.set_xlabel("x (radial) [m]", fontsize=7, labelpad=1)
     notes = [f"t = {cell.time_orbits:.3g} orb."] if abs(cell.time_orbits - time_orbits) > 5e-3 else []
     if stopped_early(cell.row):
-        notes.append(f"stopped at {cell.row['orbits_done']:.3g} of {cell.row['orbits_asked']:g} orb.")
+        notes.append(short_run_note(cell.row, cell.time_orbits))
         left, bottom, width, _ = layout.strip(*place)
         top = sum(layout.overhead(*place)[1::2])
         cell.red_frame = Rectangle(*_red_frame_corner_and_size(left, bottom, width, top, size),

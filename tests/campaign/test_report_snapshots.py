@@ -166,3 +166,21 @@ def test_a_long_heading_over_one_column_stays_above_the_column_titles_and_the_ce
     assert heading.get_window_extent(renderer).y0 > column.get_window_extent(renderer).y1
     assert column.get_window_extent(renderer).y0 > overhead_top
     assert heading.get_window_extent(renderer).y1 <= figure.bbox.height  # inside the figure
+
+
+def _note_of(cell) -> str:
+    return "\n".join(text.get_text() for text in cell.overhead.texts)
+
+
+def test_a_short_run_s_note_says_whether_it_stopped_or_still_runs_and_where_its_drawn_frame_is(campaign_rows):
+    """A live run's status can lag its newest frame (the report reads the status, then the frames): the note gives
+    the frame's time when it is later, and says "running" for a run still going."""
+    rows, paths = campaign_rows
+    for state, status_orbits, expected in (("killed", 0.2, "stopped at 0.2 of 0.4 orb."),
+                                           ("running", 0.1, "running, at 0.2 of 0.4 orb.")):
+        changed = [{**row, "state": state, "orbits_done": status_orbits}
+                   if (row["cohesion.strength"], row["patch.tau_dyn"]) == SHORT else row for row in rows]
+        time, cells = grid_cells(changed, paths)
+        draw_snapshot_grid(Figure(figsize=grid_layout(cells).size()), cells, time)
+        (cell,) = [c for c in cells if c.red_frame is not None]
+        assert cell.time_orbits == pytest.approx(0.2) and expected in _note_of(cell), _note_of(cell)
