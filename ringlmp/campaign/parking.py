@@ -128,3 +128,30 @@ def parked_notes(campaign: Campaign, runs: list[run_states.RunState], source: Pa
             notes[run.statepoint.id] = (f"parked at {orbits:.4g} orbits (step {parked_run.parked_step(folder)}): "
                                         "`sweep run` resumes it there")
     return notes
+
+
+def unparked_notes(campaign: Campaign, runs: list[run_states.RunState], into: Path | None = None) -> dict[str, str]:
+    """Per run whose progress on this machine is ahead of its parked state in `into` (default_directory): what
+    would be lost with the machine — a finished record, or a checkpoint, that `sweep park` has not written yet."""
+    into = Path(into) if into is not None else default_directory(campaign)
+    notes = {}
+    for run in runs:
+        if run.state == "pending" or not run.directory.is_dir():
+            continue
+        folder = into / run.statepoint.id
+        if run.state == "done":
+            if not (folder.is_dir() and parked_run.parked_done(folder)):
+                notes[run.statepoint.id] = "done on this machine only: `sweep park` keeps its record"
+            continue
+        if not run.has_checkpoint:
+            continue
+        try:
+            here = RunFolder(run.directory).read_status().get("checkpoint_step")
+        except RunFolderError:
+            continue
+        parked = parked_run.parked_step(folder) if folder.is_dir() else None
+        if parked is None or (here is not None and parked < here):
+            where = "nothing parked" if parked is None else f"parked at step {parked}"
+            notes[run.statepoint.id] = (f"its checkpoint at step {here} is on this machine only ({where}): "
+                                        "`sweep park` before the machine goes")
+    return notes

@@ -33,7 +33,11 @@ def _status(campaign, executor, parked: Path | None) -> int:
     runs = scheduler_states(campaign) if executor == "slurm" or \
         (campaign.directory / "slurm" / "jobs.json").is_file() else run_states.states(campaign)
     print(f"campaign {campaign.name}: {campaign.directory}")
-    notes = {**_time_left(campaign, runs), **parking.parked_notes(campaign, runs, parked)}
+    notes = {}
+    for found in (_time_left(campaign, runs), parking.parked_notes(campaign, runs, parked),
+                  parking.unparked_notes(campaign, runs, parked)):
+        for run_id, note in found.items():
+            notes[run_id] = f"{notes[run_id]}; {note}" if run_id in notes else note
     print("\n".join(run_states.summary_lines(runs, notes)))
     return 1 if any(run.state == "failed" for run in runs) else 0
 

@@ -75,6 +75,7 @@ def test_a_parked_run_resumes_from_a_fresh_clone(tiny_campaign, tmp_path):
     # parking again keeps one state per run
     park(campaign, log=lambda *_: None)
     assert len(list(folder.glob("checkpoint.*.restart.xz"))) == 1
+    assert "on this machine only" not in _status(path)  # what is here is parked
 
     _git("init", "-q", cwd=repository)
     _git("add", path.name, "parked", cwd=repository)
@@ -98,8 +99,11 @@ def test_a_parked_run_resumes_from_a_fresh_clone(tiny_campaign, tmp_path):
     assert step < steps[0] <= step + (steps[1] - steps[0]) and steps == sorted(set(steps))
     assert json.loads((run.directory / "status.json").read_text())["statepoint"] == campaign.statepoints[0].id
 
+    # status warns that the finished run's record is only on this machine until it is parked
+    assert "done on this machine only" in _status(clone / path.name)
     # the finished run parks as its record: the next fresh clone knows it is done and does not run it again
     park(cloned, log=lambda *_: None)
+    assert "on this machine only" not in _status(clone / path.name)
     cloned_folder = default_directory(cloned) / cloned.statepoints[0].id
     assert parked_run.parked_done(cloned_folder) and not list(cloned_folder.glob("checkpoint.*"))
     packed_frame = cloned_folder / "last_frame.h5.xz"  # with its last frame, written once
@@ -244,3 +248,28 @@ def test_parked_is_refused_where_nothing_parked_is_read(tiny_campaign, tmp_path)
     assert result.returncode != 0 and "--parked is an option of `ringlmp sweep run`, `status` and `park`" in \
         result.stderr, result.stderr
     assert not (tmp_path / "p").exists()
+
+
+def test_status_names_a_checkpoint_newer_than_its_parked_state(tiny_campaign, tmp_path):
+    """A run that went on past its parked step (or was never parked) is named as on this machine only; once its
+    newest checkpoint is parked, it is not."""
+    from ringlmp.campaign.parking import unparked_notes
+    from ringlmp.campaign.run_states import RunState
+    campaign = load_campaign(tiny_campaign('[sweep]\n"cohesion.strength" = [0.5]'))
+    statepoint = campaign.statepoints[0]
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "checkpoint.200.restart").write_bytes(b"state")
+    (run_dir / "status.json").write_text(json.dumps({"state": "killed", "checkpoint": "checkpoint.200.restart",
+                                                     "checkpoint_step": 200, "step": 200}))
+    run = RunState(statepoint, run_dir, "killed", 0.5, 1.0, has_checkpoint=True)
+    parked = tmp_path / "parked"
+    assert "nothing parked" in unparked_notes(campaign, [run], parked)[statepoint.id]
+    folder = parked / statepoint.id
+    folder.mkdir(parents=True)
+    (folder / "status.json").write_text(json.dumps({"state": "killed", "checkpoint_step": 100}))
+    (folder / "checkpoint.100.restart.xz").write_bytes(b"older")
+    assert "step 200 is on this machine only (parked at step 100)" in unparked_notes(campaign, [run], parked)[
+        statepoint.id]
+    (folder / "checkpoint.100.restart.xz").rename(folder / "checkpoint.200.restart.xz")
+    assert unparked_notes(campaign, [run], parked) == {}
