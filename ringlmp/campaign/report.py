@@ -34,7 +34,8 @@ from ringlmp.campaign import report_figures as figures_of
 from ringlmp.campaign import run_states
 from ringlmp.io.folder_layout import LAST_FRAME_NAME, trajectory_in
 from ringlmp.campaign.report_evolution import (DEFAULT_TIMES_ORBITS, RunEvolution, equilibrium_of_rows, parsed_row,
-                                               run_evolution, with_earlier_rows, write_evolution)
+                                               run_evolution, with_earlier_rows, first_frame_orbits,
+                                               write_evolution)
 from ringlmp.campaign.report_snapshots import snapshot_grids
 from ringlmp.campaign.report_window import write_window
 from ringlmp.campaign.report_tables import write_report_tables
@@ -225,7 +226,8 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
         row = row_for(run, _analysis(run, campaign, n_rays))
         own = run_evolution(trajectory_in(run.directory))
         frame_rows[row["id"]] = with_earlier_rows(
-            [parsed_row(frame) for frame in earlier_evolution.get(row["id"], [])], own)
+            [parsed_row(frame) for frame in earlier_evolution.get(row["id"], [])], own,
+            first_frame_orbits(trajectory_in(run.directory)))
         row["equilibrium_over"] = "trajectory"
         if len(frame_rows[row["id"]]) > len(own):  # rows from before this machine's frames: MSER over them all
             row.pop("equilibrium_orbits", None)
@@ -278,8 +280,14 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
                                    run.statepoint.config.physics.omega_orbit * run.statepoint.config.physics.reference_radius)
                       for row, (run, _) in zip(rows, done)]
         kept_rows = [frame for run_id in kept for frame in earlier_evolution.get(run_id, [])]
+        physics_of = {run.statepoint.id: run.statepoint.config.physics for run, _ in pairs}
+        kept_runs = [RunEvolution(style["labels"][run_id],
+                                  {"id": run_id, **{key: kept_rows_typed[run_id].get(key) for key in keys}},
+                                  [parsed_row(frame) for frame in earlier_evolution[run_id]],
+                                  physics_of[run_id].omega_orbit * physics_of[run_id].reference_radius)
+                     for run_id in kept if earlier_evolution.get(run_id)]
         figures.append(write_evolution(evolutions, out_dir, times_orbits, colors=style["colors"],
-                                       kept_rows=kept_rows)["figure"])
+                                       kept_rows=kept_rows, kept_runs=kept_runs)["figure"])
         if window is not None:
             figures.extend(write_window(evolutions, out_dir, window, keys, colors=style["colors"])["figures"])
     configs = {run.statepoint.id: run.statepoint.config for run, _ in pairs}

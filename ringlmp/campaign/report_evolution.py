@@ -128,12 +128,21 @@ def equilibrium_of_rows(rows: list[dict], omega_orbit: float) -> dict:
             **({"equilibrium_orbits": start} if found.equilibrated else {})}
 
 
-def with_earlier_rows(earlier: list[dict], rows: list[dict]) -> list[dict]:
+def with_earlier_rows(earlier: list[dict], rows: list[dict], first_frame_orbits: float) -> list[dict]:
     """A run's rows from its trajectory (parsed, in time order) after those of `earlier` (an earlier report's,
-    parsed) from before its first frame: a run resumed on a machine that lacks its earlier frames keeps them."""
+    parsed) from before the trajectory's first frame at `first_frame_orbits`: a run resumed on a machine that lacks
+    its earlier frames keeps them. (The rows thin the frames from the last one back, so the first row can come
+    after the first frame: an earlier report's row between the two is of frames this trajectory has.)"""
     if not rows:
         return list(earlier)
-    return [row for row in earlier if row["orbits"] < rows[0]["orbits"] - 1e-9] + rows
+    return [row for row in earlier if row["orbits"] < first_frame_orbits - 1e-9] + rows
+
+
+def first_frame_orbits(trajectory_path: Path) -> float:
+    """The time of a trajectory's first frame [orbits]."""
+    from ringlmp.io.h5md import Trajectory
+    trajectory = Trajectory(trajectory_path)
+    return float(trajectory.times[0] * trajectory.omega_orbit / (2 * math.pi))
 
 
 def nearest(rows: list[dict], orbits: float, spacing: float) -> dict | None:
@@ -151,11 +160,12 @@ def frame_spacing(rows: list[dict]) -> float:
 
 
 def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAULT_TIMES_ORBITS,
-                    colors: dict | None = None, kept_rows: list[dict] = ()) -> dict[str, Path]:
+                    colors: dict | None = None, kept_rows: list[dict] = (),
+                    kept_runs: list[RunEvolution] = ()) -> dict[str, Path]:
     """evolution.csv, equal_time.md and evolution.png (draw_evolution, its legend below) of the runs; times_orbits:
     the equal-time table's times; colors: run id -> colour (default report_figures.run_colors of the runs);
     kept_rows: an earlier evolution.csv's rows (as csv reads them) of runs not reported now, written back as they
-    were (in the csv only)."""
+    were (in the csv); kept_runs: those runs made from them (parsed_row), drawn and tabled after `runs`."""
     from ringlmp.analysis.aggregates import MIN_MEMBERS
 
     paths = {"csv": out_dir / "evolution.csv", "table": out_dir / "equal_time.md", "figure": out_dir / "evolution.png"}
@@ -177,8 +187,9 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
              "surface-density wave and the frame's structure label (docs/analysis.md \"Wakes\"); the bodies of "
              "touching particles (docs/analysis.md \"Aggregates\"): the largest's share of the particles and its "
              f"radial width x azimuthal length, and how many bodies of >= {MIN_MEMBERS} particles hold what share.", ""]
+    shown = [*runs, *kept_runs]
     for orbits in times_orbits:
-        present = [(run, nearest(run.rows, orbits, frame_spacing(run.rows))) for run in runs]
+        present = [(run, nearest(run.rows, orbits, frame_spacing(run.rows))) for run in shown]
         present = [(run, row) for run, row in present if row is not None]
         if not present:
             continue
@@ -200,7 +211,7 @@ def write_evolution(runs: list[RunEvolution], out_dir: Path, times_orbits=DEFAUL
     paths["table"].write_text("\n".join(lines))
     figure = Figure(figsize=(7, 2.1 * len(EVOLUTION_PANELS) + 1.5), layout="constrained")
     axes = figure.subplots(len(EVOLUTION_PANELS), 1, sharex=True)
-    draw_evolution(axes, runs, colors or run_colors(run.columns["id"] for run in runs))
+    draw_evolution(axes, shown, colors or run_colors(run.columns["id"] for run in shown))
     axes[0].set_title("evolution of each run (single frames)")
     legend_below(figure, axes)
     save(figure, paths["figure"])

@@ -336,6 +336,8 @@ def test_a_report_on_another_machine_keeps_the_rows_the_earlier_report_wrote(tin
         {key: value for key, value in earlier_summary[finished.id].items() if value != ""}
     assert summary[resumed.id]["state"] == "done" and summary[resumed.id]["equilibrium_over"] == "evolution rows"
     assert _csv_rows(out / "evolution.csv", finished.id) == earlier_text
+    # the kept run stays in the evolution figure (and equal-time table), from its kept rows
+    assert set(_run_colours(drawn["evolution.png"])) == {finished.id, resumed.id}
     rows = read_evolution(out / "evolution.csv", resumed.id)
     times = [row["orbits"] for row in rows]
     assert times == sorted(times) and len(set(times)) == len(times)

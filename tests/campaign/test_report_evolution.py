@@ -10,6 +10,7 @@ import pytest
 from ring_synthetic import OMEGA, box_edges, keplerian_velocities, sample_wave
 from ringlmp.analysis import ShearLattice
 from ringlmp.campaign.report_evolution import (MAX_FRAMES, RunEvolution, equilibrium_of_rows, nearest,
+                                               with_earlier_rows,
                                                read_evolution, run_evolution, write_evolution)
 
 
@@ -146,3 +147,15 @@ def test_equilibrium_of_rows_finds_where_a_relaxing_energy_settles():
     rising = [{"orbits": t, "kinetic_energy_j_kg": 1e-6 * (1.0 + t + n)} for t, n in zip(orbits, noise)]
     assert not equilibrium_of_rows(rising, omega)["equilibrated"]
     assert "equilibrium_orbits" not in equilibrium_of_rows(rising, omega)
+
+
+def test_earlier_rows_are_kept_only_from_before_the_trajectory_s_first_frame():
+    """An earlier report's rows come before a run's own rows only where this trajectory has no frame: not between
+    its first frame and its first (thinned) row, which a fresh start of the same run also has."""
+    earlier = [{"orbits": t, "from": "earlier"} for t in (0.0, 0.05, 0.1, 0.15)]
+    own = [{"orbits": t, "from": "own"} for t in (0.05, 0.15, 0.25)]  # frames every 0.05 from 0, every 2nd kept
+    assert with_earlier_rows(earlier, own, first_frame_orbits=0.0) == own
+    resumed = with_earlier_rows(earlier, own[1:], first_frame_orbits=0.1)  # resumed here at 0.1 orbit
+    assert [(r["orbits"], r["from"]) for r in resumed] == [(0.0, "earlier"), (0.05, "earlier"), (0.15, "own"),
+                                                           (0.25, "own")]
+    assert with_earlier_rows(earlier, [], first_frame_orbits=0.0) == earlier
