@@ -43,7 +43,7 @@ make_runs = _script("make_runs", HERE / "make_runs.py")  # which report holds ea
 NEW_RUNS = ("290f308cfecf", "9d34f00929c1", "b0f4a1b83f47",  # the screens (s 4: 7, 3.82, 2.05 Pa)
             "8c77055eb4a9",  # screens_transition (s 4: 5 Pa)
             "2b7cb1365a2a", "313cabc9889a", "528db7b679d9", "25a660c27747", "f33c7cfae5d1",  # paper_stiffness (s 1)
-            "b6e7aa3ffcae")
+            "b6e7aa3ffcae", "7ad3eba607eb")
 # the old law's runs drawn against time: its softening-1 runs at the cohesions the new law has (its s 2 and s 4
 # runs are in the runs of record's own figures)
 OLD_EVOLUTIONS = ("e5d85a06445c", "7668a42076f9", "690be7eb6463")

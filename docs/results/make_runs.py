@@ -32,6 +32,7 @@ SOURCES = {
     # issue 30 item 4, the paper's stiffness (paper_stiffness.toml)
     "2b7cb1365a2a": "issue30", "313cabc9889a": "issue30", "528db7b679d9": "issue30", "25a660c27747": "issue30",
     "f33c7cfae5d1": "issue30", "b6e7aa3ffcae": "issue30",  # 5 Pa (session 25), 1.11 Pa (session 26)
+    "7ad3eba607eb": "issue30",  # 6 Pa (session 27)
     # issue 30, between 3.82 and 7 Pa at the screens' settings (screens_transition.toml)
     "8c77055eb4a9": "issue30",
 }
