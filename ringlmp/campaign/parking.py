@@ -140,7 +140,7 @@ def unparked_notes(campaign: Campaign, runs: list[run_states.RunState], into: Pa
             continue
         folder = into / run.statepoint.id
         if run.state == "done":
-            if not (folder.is_dir() and parked_run.parked_done(folder)):
+            if not parked_run.parked_done(folder):
                 notes[run.statepoint.id] = "done on this machine only: `sweep park` keeps its record"
             continue
         if not run.has_checkpoint:
@@ -149,7 +149,7 @@ def unparked_notes(campaign: Campaign, runs: list[run_states.RunState], into: Pa
             here = RunFolder(run.directory).read_status().get("checkpoint_step")
         except RunFolderError:
             continue
-        parked = parked_run.parked_step(folder) if folder.is_dir() else None
+        parked = parked_run.parked_step(folder)
         if parked is None or (here is not None and parked < here):
             where = "nothing parked" if parked is None else f"parked at step {parked}"
             notes[run.statepoint.id] = (f"its checkpoint at step {here} is on this machine only ({where}): "

@@ -224,10 +224,10 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
     rows, frame_rows = [], {}
     for run, campaign in done:
         row = row_for(run, _analysis(run, campaign, n_rays))
-        own = run_evolution(trajectory_in(run.directory))
+        trajectory = trajectory_in(run.directory)
+        own = run_evolution(trajectory)
         frame_rows[row["id"]] = with_earlier_rows(
-            [parsed_row(frame) for frame in earlier_evolution.get(row["id"], [])], own,
-            first_frame_orbits(trajectory_in(run.directory)))
+            [parsed_row(frame) for frame in earlier_evolution.get(row["id"], [])], own, first_frame_orbits(trajectory))
         row["equilibrium_over"] = "trajectory"
         if len(frame_rows[row["id"]]) > len(own):  # rows from before this machine's frames: MSER over them all
             row.pop("equilibrium_orbits", None)
@@ -274,23 +274,22 @@ def report(campaigns: Campaign | list[Campaign], n_rays: int = 200_000, partial:
             if all(isinstance(row[key], (int, float)) and row[key] > 0 for row in every_row):
                 figures.append(figures_of.trend_figure(every_row, groups, key, out_dir / f"trend_{key}.png",
                                                        colors=style["colors"]))
+    configs = {run.statepoint.id: run.statepoint.config for run, _ in pairs}
     if rows:  # with no run reported now, evolution.csv already holds every kept row as it was
-        evolutions = [RunEvolution(style["labels"][row["id"]], {"id": row["id"], **{key: row[key] for key in keys}},
-                                   frame_rows[row["id"]],
-                                   run.statepoint.config.physics.omega_orbit * run.statepoint.config.physics.reference_radius)
-                      for row, (run, _) in zip(rows, done)]
+        def evolution(values: dict, frames: list[dict]) -> RunEvolution:
+            physics = configs[values["id"]].physics
+            columns = {"id": values["id"], **{key: values.get(key) for key in keys}}
+            return RunEvolution(style["labels"][values["id"]], columns, frames,
+                                physics.omega_orbit * physics.reference_radius)
+
+        evolutions = [evolution(row, frame_rows[row["id"]]) for row in rows]
         kept_rows = [frame for run_id in kept for frame in earlier_evolution.get(run_id, [])]
-        physics_of = {run.statepoint.id: run.statepoint.config.physics for run, _ in pairs}
-        kept_runs = [RunEvolution(style["labels"][run_id],
-                                  {"id": run_id, **{key: kept_rows_typed[run_id].get(key) for key in keys}},
-                                  [parsed_row(frame) for frame in earlier_evolution[run_id]],
-                                  physics_of[run_id].omega_orbit * physics_of[run_id].reference_radius)
+        kept_runs = [evolution(kept_rows_typed[run_id], [parsed_row(frame) for frame in earlier_evolution[run_id]])
                      for run_id in kept if earlier_evolution.get(run_id)]
         figures.append(write_evolution(evolutions, out_dir, times_orbits, colors=style["colors"],
                                        kept_rows=kept_rows, kept_runs=kept_runs)["figure"])
         if window is not None:
             figures.extend(write_window(evolutions, out_dir, window, keys, colors=style["colors"])["figures"])
-    configs = {run.statepoint.id: run.statepoint.config for run, _ in pairs}
     tables = write_report_tables([(row, configs[row["id"]]) for row in rows + kept_summary],
                                  out_dir / "report.md",
                                  f"Campaign {name}" + (" (interim: runs not done included)" if partial else ""),

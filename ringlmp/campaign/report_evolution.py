@@ -140,9 +140,9 @@ def with_earlier_rows(earlier: list[dict], rows: list[dict], first_frame_orbits:
 
 def first_frame_orbits(trajectory_path: Path) -> float:
     """The time of a trajectory's first frame [orbits]."""
+    from ringlmp.campaign.report_times import orbits_of
     from ringlmp.io.h5md import Trajectory
-    trajectory = Trajectory(trajectory_path)
-    return float(trajectory.times[0] * trajectory.omega_orbit / (2 * math.pi))
+    return float(orbits_of(Trajectory(trajectory_path))[0])
 
 
 def nearest(rows: list[dict], orbits: float, spacing: float) -> dict | None:
